@@ -1,0 +1,154 @@
+"""Command line: ``trailersim run | check | model`` (also ``python -m trailersim``).
+
+Exit status: 0 on success (a run that ends in a jackknife is a result), 2 on
+bad input (one line on stderr naming the file and the problem), 1 on an
+internal error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import traceback
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT = 0, 1, 2
+
+DESCRIPTION = """\
+Drive a differential-drive robot with n passive trailers backward along a
+reference path with the Virtual Link Tracking Method, in an exact kinematic
+simulation and/or a MuJoCo physics simulation, and write a summary and time
+series. Scenario files (TOML) define the experiments: see scenarios/.
+"""
+
+EPILOG = """\
+examples:
+  trailersim check scenarios/circle_r2.toml
+  trailersim run scenarios/circle_r2.toml --out out/circle_r2
+  trailersim run scenarios/line_offset.toml --engine kinematic --duration 60
+  trailersim model --trailers 3 --out psr2_3.xml
+"""
+
+
+class BadInput(Exception):
+    """Bad user input detected by the command line itself."""
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="trailersim",
+        description=DESCRIPTION,
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    from trailersim import __version__
+
+    parser.add_argument("--version", action="version", version=f"trailersim {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    run = sub.add_parser(
+        "run",
+        help="run one scenario and write summary.json and ENGINE.csv",
+        description="Run one scenario; write DIR/summary.json and DIR/ENGINE.csv (a row per control step).",
+    )
+    run.add_argument("scenario", metavar="SCENARIO.toml", help="the scenario file")
+    run.add_argument(
+        "--engine",
+        choices=("kinematic", "physics", "both"),
+        default="kinematic",
+        help="which simulation to run; 'both' also compares them (default: kinematic)",
+    )
+    run.add_argument("--out", metavar="DIR", help="output folder (default: out/NAME, NAME from the scenario)")
+    run.add_argument("--seed", type=int, metavar="N", help="override the scenario's seed")
+    run.add_argument("--duration", type=float, metavar="S", help="override duration_s [s]")
+    run.add_argument("--quiet", action="store_true", help="no progress bar and no table")
+
+    check = sub.add_parser("check", help="validate a scenario file without running it")
+    check.add_argument("scenario", metavar="SCENARIO.toml")
+
+    model = sub.add_parser("model", help="write the generated MJCF model of a PSR2 with n trailers")
+    model.add_argument("--trailers", type=int, required=True, metavar="N", help="number of trailers")
+    model.add_argument(
+        "--caster", choices=("ball", "swivel"), default="ball", help="caster type (default: ball)"
+    )
+    model.add_argument("--out", metavar="FILE", help="output file (default: standard output)")
+    return parser
+
+
+def _overrides(args: argparse.Namespace) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    if getattr(args, "seed", None) is not None:
+        out["seed"] = args.seed
+    if getattr(args, "duration", None) is not None:
+        out["duration_s"] = args.duration
+    return out
+
+
+def _cmd_check(args: argparse.Namespace) -> int:
+    from trailersim.experiment import plan
+    from trailersim.scenario import load_scenario
+
+    sc = load_scenario(args.scenario)
+    profile = plan(sc)
+    direction = "backward" if sc.controller.backward else "forward"
+    note = "feasible" if profile.feasible else f"INFEASIBLE: {profile.reason}"
+    print(
+        f"{args.scenario}: ok — {sc.name}: {sc.vehicle.trailers} trailers, {direction}, "
+        f"{sc.path_kind} path {sc.path.length:.2f} m, {sc.duration_s:g} s; {note}"
+    )
+    return EXIT_OK
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from trailersim.experiment import format_table, run_scenario
+    from trailersim.scenario import load_scenario
+
+    sc = load_scenario(args.scenario, _overrides(args))
+    engines = ("kinematic", "physics") if args.engine == "both" else (args.engine,)
+    out = Path(args.out) if args.out else Path("out") / sc.name
+    if out.exists() and not out.is_dir():
+        raise BadInput(f"{out}: exists and is not a folder")
+    result = run_scenario(sc, engines, out_dir=out, progress=not args.quiet)
+    if not args.quiet:
+        print(format_table(result))
+        print(f"wrote {out}/")
+    return EXIT_OK
+
+
+def _cmd_model(args: argparse.Namespace) -> int:
+    if not 0 <= args.trailers <= 20:
+        raise BadInput(f"--trailers: expected an integer from 0 to 20, got {args.trailers}")
+    from trailersim.mjcf_model import ModelParams, build_model, to_xml
+
+    xml = to_xml(build_model(ModelParams.psr2(args.trailers, caster=args.caster)))
+    if args.out:
+        Path(args.out).write_text(xml, encoding="utf-8")
+    else:
+        sys.stdout.write(xml)
+    return EXIT_OK
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point; returns the exit status."""
+    from trailersim.scenario import ScenarioError
+
+    args = _parser().parse_args(argv)
+    handler = {"run": _cmd_run, "check": _cmd_check, "model": _cmd_model}[args.command]
+    try:
+        return handler(args)
+    except (ScenarioError, BadInput) as err:
+        print(f"trailersim: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("trailersim: interrupted", file=sys.stderr)
+        return 130
+    except Exception:
+        traceback.print_exc()
+        print("trailersim: internal error (the traceback above is a bug report)", file=sys.stderr)
+        return EXIT_INTERNAL
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
