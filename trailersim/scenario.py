@@ -368,7 +368,7 @@ def _build(source: str, stem: str, data: dict[str, Any]) -> Scenario:
 
     mt = top.table("metrics")
     metrics = MetricsParams(
-        settle_after_s=mt.number("settle_after_s", duration / 2.0, ge=0.0, le=duration),
+        settle_after_s=mt.number("settle_after_s", duration / 2.0, ge=0.0, le=1e6),
         lost_track_m=mt.number("lost_track_m", 1.0, gt=0.0, le=1000.0),
     )
     mt.done()

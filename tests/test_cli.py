@@ -1,0 +1,127 @@
+"""Command line: exit statuses, one-line errors for every class of bad file, outputs per DESIGN §5."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from trailersim.cli import main
+
+GOOD = """
+duration_s = 5.0
+[path]
+kind = "circle"
+radius_m = 2.0
+"""
+
+# (name, file contents, text the one-line message must contain)
+BAD_FILES = [
+    ("unknown_top_key", GOOD + "\nbogus = 1\n", "bogus: unknown key"),
+    (
+        "unknown_section_key",
+        GOOD.replace('kind = "circle"', 'kind = "circle"\nradius = 2'),
+        "path.radius: unknown key",
+    ),
+    ("wrong_type", GOOD.replace("duration_s = 5.0", 'duration_s = "long"'), "duration_s: expected a number"),
+    (
+        "bool_for_number",
+        GOOD.replace("duration_s = 5.0", "duration_s = true"),
+        "duration_s: expected a number",
+    ),
+    ("nan", GOOD.replace("duration_s = 5.0", "duration_s = nan"), "duration_s: expected a finite number"),
+    ("inf", GOOD.replace("radius_m = 2.0", "radius_m = inf"), "path.radius_m: expected a finite number"),
+    ("out_of_range", GOOD + "[limits]\nv_max_mps = -0.1\n", "limits.v_max_mps: expected a number > 0"),
+    (
+        "list_length",
+        GOOD + "[vehicle]\nhitch_front_m = [0.5, 0.5]\n",
+        "vehicle.hitch_front_m: expected a number or a list of 3",
+    ),
+    ("bad_kind", GOOD.replace('"circle"', '"spiral"'), 'path.kind: expected one of "line"'),
+    (
+        "corner_too_big",
+        '[path]\nkind = "polyline"\npoints = [[0,0],[1,0],[1,1]]\ncorner_radius_m = 2.0\n',
+        "path.corner_radius_m",
+    ),
+    (
+        "bad_points",
+        '[path]\nkind = "polyline"\npoints = [[0,0],[1]]\n',
+        "path.points: expected a list of [x, y] points",
+    ),
+    (
+        "empty_segments",
+        '[path]\nkind = "segments"\nsegments = []\n',
+        "path.segments: expected a non-empty list",
+    ),
+    ("direct_hooked_backward", GOOD + "[vehicle]\nhitch_rear_m = [0.52, 0.0, 0.52, 0.52]\n", "direct-hooked"),
+    (
+        "timestep_not_divisor",
+        GOOD + "[physics]\ntimestep_s = 0.003\n",
+        "physics.timestep_s: expected a divisor",
+    ),
+    ("toml_syntax", "duration_s = = 3\n", "invalid TOML"),
+    ("section_not_table", "vehicle = 3\n" + GOOD, "vehicle: expected a table"),
+]
+
+
+@pytest.mark.parametrize("name,text,message", BAD_FILES, ids=[b[0] for b in BAD_FILES])
+@pytest.mark.parametrize("command", ["run", "check"])
+def test_bad_files_exit_2_with_one_line_naming_file_and_key(tmp_path, capsys, name, text, message, command):
+    path = tmp_path / f"{name}.toml"
+    path.write_text(text)
+    out = tmp_path / "out"
+    args = [command, str(path)] + (["--out", str(out), "--quiet"] if command == "run" else [])
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1, err
+    assert str(path) in err and message in err, err
+    assert not out.exists()  # nothing half-written
+
+
+def test_missing_file_exits_2(tmp_path, capsys):
+    assert main(["check", str(tmp_path / "nope.toml")]) == 2
+    assert "no such file" in capsys.readouterr().err
+
+
+def test_every_scenario_file_checks(scenario_file, capsys):
+    assert main(["check", str(scenario_file)]) == 0
+    assert "ok" in capsys.readouterr().out
+
+
+def test_run_writes_summary_and_csv_per_contract(tmp_path):
+    scenario = tmp_path / "small.toml"
+    scenario.write_text(GOOD)
+    out = tmp_path / "out"
+    assert (
+        main(["run", str(scenario), "--engine", "kinematic", "--out", str(out), "--quiet", "--seed", "4"])
+        == 0
+    )
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["scenario"] == "small" and summary["seed"] == 4
+    assert set(summary["versions"]) >= {"trailersim", "mujoco", "numpy"}
+    s = summary["engines"]["kinematic"]
+    for key in ("status", "reason", "sim_time_s", "wall_time_s", "control_steps"):
+        assert key in s
+    assert set(s["tracking"]) >= {"rms_m", "max_m", "final_m", "settled_rms_m", "settled_max_m"}
+    assert set(s["hitch"]) >= {"final_rad", "max_abs_rad"}
+    assert set(s["inputs"]) >= {"v_abs_max", "w_abs_max", "dv_abs_max", "dw_abs_max", "saturated_fraction"}
+    header = (out / "kinematic.csv").read_text().splitlines()[0].split(",")
+    required = ["t", "ref_x", "ref_y", "hinge_x", "hinge_y", "err_m", "x0", "y0", "theta0"]
+    required += [f"phi_{i}" for i in (1, 2, 3)] + [f"phi_meas_{i}" for i in (1, 2, 3)] + ["v0_cmd", "w0_cmd"]
+    assert set(required) <= set(header)
+    rows = (out / "kinematic.csv").read_text().count("\n") - 1
+    assert rows == s["control_steps"] + 1 == 501  # 5 s at 100 Hz, plus the final row
+
+
+def test_module_entry_point_and_help():
+    res = subprocess.run(
+        [sys.executable, "-m", "trailersim", "run", "--help"], capture_output=True, text=True
+    )
+    assert res.returncode == 0
+    assert "--engine" in res.stdout and "--out" in res.stdout
+    res = subprocess.run(
+        [sys.executable, "-m", "trailersim", "check", "/nonexistent.toml"], capture_output=True, text=True
+    )
+    assert res.returncode == 2 and "Traceback" not in res.stderr
