@@ -58,6 +58,9 @@ class KinematicPlant:
         th = self.q[2:]
         return [th[i - 1] - th[i] for i in range(1, len(th))]
 
+    sensed_pose = pose  # ideal sensors: the models in trailersim.sensors add the error
+    sensed_hitch = hitch
+
     def advance(self, v0: float, w0: float, dt: float) -> str | None:
         self.q = integrate(self.vehicle, self.q, v0, w0, dt)
         if not all(math.isfinite(x) for x in self.q):

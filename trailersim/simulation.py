@@ -32,6 +32,12 @@ class Plant(Protocol):
     def hitch(self) -> list[float]:
         """True hitch angles ``φ_1..φ_n`` [rad]."""
 
+    def sensed_pose(self) -> tuple[float, float, float]:
+        """The raw pose sensor reading (before the localisation model)."""
+
+    def sensed_hitch(self) -> list[float]:
+        """The raw potentiometer readings as ``φ_1..φ_n`` (before the potentiometer model)."""
+
     def advance(self, v0: float, w0: float, dt: float) -> str | None:
         """Hold ``(v0, ω0)`` for ``dt`` seconds; return why the state diverged, or None."""
 
@@ -132,8 +138,8 @@ def run_closed_loop(
         t = k * dt
         x0, y0, th0 = plant.pose()
         phi = plant.hitch()
-        phi_meas = pots.measure(phi)
-        est = loc.measure(t, (x0, y0, th0), last_cmd, dt)
+        phi_meas = pots.measure(plant.sensed_hitch())
+        est = loc.measure(t, plant.sensed_pose(), last_cmd, dt)
         cmd = controller.step(est, phi_meas)
         hx, hy = controlled_point(vehicle, x0, y0, headings_from_hitch(th0, phi), link, backward)
         err = math.hypot(cmd.ref_x - hx, cmd.ref_y - hy)

@@ -1,0 +1,163 @@
+"""The physics engine: the generated MuJoCo model as a plant of the shared closed loop.
+
+Each control period the loop reads the sensors, the controller answers with
+``(v0, ω0)``, and :meth:`PhysicsPlant.advance` turns it into wheel speed
+commands and advances MuJoCo by the whole period in one ``mj_step(nstep)``.
+
+Measurements come from MuJoCo sensors (hitch ``jointpos``, robot
+``framepos``/``framequat``). MuJoCo evaluates sensors at the start of a step,
+so after ``mj_step`` they describe the state one physics timestep earlier: the
+potentiometers and pose sensor have a latency of one ``timestep_s`` (2 ms by
+default), which is physical and far below the control period. The *true*
+values logged beside them are read from the state itself.
+
+A divergence is a result, not a crash: autoreset is disabled in the model,
+and after every period any new MuJoCo warning or non-finite state ends the run
+as ``diverged`` with the warning's name.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import mujoco
+import numpy as np
+from dm_control import mjcf
+
+from trailersim.mjcf_model import HITCH_SIGN, build_model, model_params_for, yaw_quat
+from trailersim.scenario import Scenario
+from trailersim.simulation import Trace
+
+SETTLE_S = 0.5  # [s] at rest on the floor before t = 0, so the contacts have settled
+
+
+class PhysicsPlant:
+    """MuJoCo plant of a scenario's vehicle, placed at ``q0 = (x0, y0, θ0..θn)``.
+
+    Extra trace columns: ``lat_vel_0..n`` (sideways speed of each axle
+    midpoint [m/s], the violated non-holonomic constraint) and
+    ``wheel_slip_left``/``_right`` (rim speed minus ground speed of the driven
+    wheels [m/s]).
+    """
+
+    def __init__(self, sc: Scenario, q0: Sequence[float]) -> None:
+        ph = sc.physics
+        params = model_params_for(
+            sc.vehicle,
+            payload_kg=ph.payload_kg,
+            caster=ph.caster,
+            timestep_s=ph.timestep_s,
+            floor_friction=ph.floor_friction,
+            patches=[(p.center_m, p.size_m, p.friction) for p in ph.patches],
+        )
+        self.vehicle_model = vm = build_model(params)
+        self.physics = mjcf.Physics.from_mjcf_model(vm.root)
+        self.model, self.data = self.physics.model.ptr, self.physics.data.ptr
+        self.nstep = round(sc.controller.period_s / ph.timestep_s)
+        n = sc.vehicle.trailers
+        self.extra_columns = (
+            *(f"lat_vel_{i}" for i in range(n + 1)),
+            "wheel_slip_left",
+            "wheel_slip_right",
+        )
+        bind = self.physics.bind
+        self._root_qpos = int(bind(vm.root.find("joint", "root")).qposadr)
+        self._hitch_qpos = [int(bind(j).qposadr) for j in vm.hitch_joints]
+        self._pot_adr = [int(bind(s).adr) for s in vm.hitch_sensors]
+        self._pos_adr = int(bind(vm.pose_pos).adr)
+        self._quat_adr = int(bind(vm.pose_quat).adr)
+        self._act = [int(bind(a).element_id) for a in vm.wheel_actuators]
+        lat = [int(bind(s).adr) + 1 for s in vm.axle_sensors]  # velocimeter y: sideways
+        wheel = [int(bind(s).adr) for s in vm.wheel_sensors]
+        centre = [int(bind(s).adr) for s in vm.wheel_centre_sensors]  # velocimeter x: forward
+        self._extra_idx = np.array(lat + wheel + centre)
+        self._n_lat = len(lat)
+        self._wheel_radius = params.robot.wheel_radius_m
+        self._half_track = params.robot.track_m / 2
+        self._theta0 = q0[2]
+        self._place(q0, params.hitch_height_m)
+        self._warnings = self._warning_count()
+        why = self.advance(0.0, 0.0, SETTLE_S, steps=round(SETTLE_S / ph.timestep_s))
+        if why is not None:
+            raise RuntimeError(f"the model diverged while settling at rest: {why}")
+
+    def _place(self, q0: Sequence[float], height: float) -> None:
+        qpos = self.data.qpos
+        a = self._root_qpos
+        qpos[a : a + 3] = [q0[0], q0[1], height]
+        qpos[a + 3 : a + 7] = yaw_quat(q0[2])
+        thetas = q0[2:]
+        for i, adr in enumerate(self._hitch_qpos, start=1):
+            qpos[adr] = HITCH_SIGN * (thetas[i - 1] - thetas[i])
+        mujoco.mj_forward(self.model, self.data)
+
+    def _warning_count(self) -> int:
+        return sum(int(w.number) for w in self.data.warning)
+
+    def pose(self) -> tuple[float, float, float]:
+        """True pose from the free joint (the robot frame is its axle midpoint)."""
+        q = self.data.qpos
+        a = self._root_qpos
+        w, x, y, z = q[a + 3], q[a + 4], q[a + 5], q[a + 6]
+        yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+        # keep θ0 continuous across ±π, like the kinematic engine's
+        self._theta0 += math.remainder(yaw - self._theta0, 2.0 * math.pi)
+        return float(q[a]), float(q[a + 1]), self._theta0
+
+    def hitch(self) -> list[float]:
+        q = self.data.qpos
+        return [HITCH_SIGN * float(q[a]) for a in self._hitch_qpos]
+
+    def sensed_hitch(self) -> list[float]:
+        """The potentiometers' ``jointpos`` readings as ``φ_1..φ_n`` [rad]."""
+        sd = self.data.sensordata
+        return [HITCH_SIGN * float(sd[a]) for a in self._pot_adr]
+
+    def sensed_pose(self) -> tuple[float, float, float]:
+        """The pose sensors' reading ``(x0, y0, θ0)`` (θ0 continued from the true heading)."""
+        sd = self.data.sensordata
+        p, q = self._pos_adr, self._quat_adr
+        w, x, y, z = sd[q], sd[q + 1], sd[q + 2], sd[q + 3]
+        yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+        return (
+            float(sd[p]),
+            float(sd[p + 1]),
+            self._theta0 + math.remainder(yaw - self._theta0, 2.0 * math.pi),
+        )
+
+    def advance(self, v0: float, w0: float, dt: float, steps: int | None = None) -> str | None:
+        """Drive the wheels at the speeds of ``(v0, ω0)`` for one control period."""
+        ctrl = self.data.ctrl
+        r, b = self._wheel_radius, self._half_track
+        ctrl[self._act[0]] = (v0 - w0 * b) / r
+        ctrl[self._act[1]] = (v0 + w0 * b) / r
+        mujoco.mj_step(self.model, self.data, nstep=steps or self.nstep)
+        count = self._warning_count()
+        if count != self._warnings:
+            names = [mujoco.mjtWarning(i).name for i, w in enumerate(self.data.warning) if w.number]
+            self._warnings = count
+            return "MuJoCo warning " + ", ".join(names)
+        if not np.isfinite(self.data.qpos).all():
+            return "non-finite MuJoCo state"
+        return None
+
+    def extra(self) -> list[float]:
+        vals = self.data.sensordata[self._extra_idx]
+        k = self._n_lat
+        r = self._wheel_radius
+        return [*vals[:k].tolist(), r * vals[k] - vals[k + 2], r * vals[k + 1] - vals[k + 3]]
+
+    def summary(self, trace: Trace) -> dict[str, Any]:
+        """Slip figures of a trace: RMS sideways axle speed and RMS driven-wheel slip."""
+        lat = trace.columns_like("lat_vel_")
+        slip = np.column_stack([trace.column("wheel_slip_left"), trace.column("wheel_slip_right")])
+        rms = lambda a: np.sqrt(np.mean(np.square(a), axis=0)).tolist()  # noqa: E731
+        return {
+            "slip": {
+                "axle_lateral_rms_mps": rms(lat),
+                "axle_lateral_max_mps": np.max(np.abs(lat), axis=0).tolist(),
+                "wheel_slip_rms_mps": rms(slip),
+            }
+        }
