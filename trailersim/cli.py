@@ -57,8 +57,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--engine",
         choices=("kinematic", "physics", "both"),
-        default="kinematic",
-        help="which simulation to run; 'both' also compares them (default: kinematic)",
+        default="both",
+        help="which simulation to run; 'both' also compares them (default: both)",
     )
     run.add_argument("--out", metavar="DIR", help="output folder (default: out/NAME, NAME from the scenario)")
     run.add_argument("--seed", type=int, metavar="N", help="override the scenario's seed")

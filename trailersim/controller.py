@@ -36,7 +36,7 @@ from trailersim.geometry import (
     chain_velocities,
     controlled_point,
     headings_from_hitch,
-    input_map,
+    input_map_matrix,
 )
 from trailersim.paths import Path
 from trailersim.reference import Limits, Reference, SpeedProfile
@@ -141,16 +141,16 @@ class Controller:
         ]
         return self._phi
 
-    def _to_inputs(
-        self, thetas: Sequence[float], phi: Sequence[float], ux: float, uy: float
-    ) -> tuple[float, float]:
-        """Robot inputs that move the controlled point at velocity ``u`` (linear in ``u``)."""
+    def _velocity_map(self, thetas: Sequence[float], phi: Sequence[float]) -> tuple[float, ...]:
+        """The linear map from the controlled point's velocity ``u`` to ``(v0, ω0)``, as ``(a, b, c, d)``."""
         L = self.params.virtual_link_m
-        if not self.params.backward:
-            c, s = math.cos(thetas[0]), math.sin(thetas[0])
-            return c * ux + s * uy, (-s * ux + c * uy) / L
-        c, s = math.cos(thetas[-1]), math.sin(thetas[-1])
-        return input_map(self.vehicle, phi, c * ux + s * uy, (s * ux - c * uy) / L)
+        if not self.params.backward:  # (v0, ω0) = (e·u, n·u / L) on the robot
+            co, si = math.cos(thetas[0]), math.sin(thetas[0])
+            return co, si, -si / L, co / L
+        # (v_n, ω_n) = (e·u, −n·u / L) on the last trailer, then the input map
+        co, si = math.cos(thetas[-1]), math.sin(thetas[-1])
+        a, b, c, d = input_map_matrix(self.vehicle, phi)
+        return (a * co + b * si / L, a * si - b * co / L, c * co + d * si / L, c * si - d * co / L)
 
     def step(self, pose: Sequence[float], phi: Sequence[float]) -> Command:
         """Compute the command for the next control period.
@@ -164,8 +164,11 @@ class Controller:
         thetas = headings_from_hitch(pose[2], phi)
         hx, hy = controlled_point(self.vehicle, pose[0], pose[1], thetas, p.virtual_link_m, p.backward)
         rx, ry, psi, _ = self.reference.point()
-        fb = self._to_inputs(thetas, phi, p.gain * (rx - hx), p.gain * (ry - hy))
-        ff = self._to_inputs(thetas, phi, math.cos(psi), math.sin(psi)) if p.feedforward else (0.0, 0.0)
+        a, b, c, d = self._velocity_map(thetas, phi)
+        ex, ey = p.gain * (rx - hx), p.gain * (ry - hy)
+        fb = (a * ex + b * ey, c * ex + d * ey)
+        tx, ty = (math.cos(psi), math.sin(psi)) if p.feedforward else (0.0, 0.0)
+        ff = (a * tx + b * ty, c * tx + d * ty)
 
         # Fastest admissible reference speed: commands ff·ṡ + fb inside the speed limits.
         # (The rate limits are left to the safety layer: sensor noise moves fb from

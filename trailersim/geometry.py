@@ -109,18 +109,36 @@ def chain_velocities(
     return v, w
 
 
-def input_map(vehicle: Vehicle, phi: Sequence[float], v_n: float, w_n: float) -> tuple[float, float]:
-    """Inverse recursion: robot inputs ``(v0, ω0)`` that give the last trailer ``(v_n, ω_n)``.
+def input_map_matrix(vehicle: Vehicle, phi: Sequence[float]) -> tuple[float, float, float, float]:
+    """The input map as a 2×2 matrix ``(a, b, c, d)``: ``v0 = a v_n + b ω_n``, ``ω0 = c v_n + d ω_n``.
 
-    Applied for i = n, ..., 1; the caller guarantees every ``R_{i-1} > 0``
+    The inverse recursion, for i = n, ..., 1::
+
+        v_{i-1} = v_i cos φ_i + F_i ω_i sin φ_i
+        ω_{i-1} = (v_i sin φ_i − F_i ω_i cos φ_i) / R_{i-1}
+
+    is linear in ``(v_n, ω_n)`` for fixed ``φ``, so it is carried out once on
+    both columns. The caller guarantees every ``R_{i-1} > 0``
     (:meth:`Vehicle.require_input_map`).
     """
-    v, w = v_n, w_n
+    a, b, c, d = 1.0, 0.0, 0.0, 1.0  # rows: (v_i, ω_i) in terms of (v_n, ω_n)
+    front, rear = vehicle.hitch_front_m, vehicle.hitch_rear_m
     for i in range(len(phi), 0, -1):
-        c, s = math.cos(phi[i - 1]), math.sin(phi[i - 1])
-        f_w = vehicle.hitch_front_m[i - 1] * w
-        v, w = v * c + f_w * s, (v * s - f_w * c) / vehicle.hitch_rear_m[i - 1]
-    return v, w
+        co, si = math.cos(phi[i - 1]), math.sin(phi[i - 1])
+        f, r = front[i - 1], rear[i - 1]
+        a, b, c, d = (
+            a * co + f * c * si,
+            b * co + f * d * si,
+            (a * si - f * c * co) / r,
+            (b * si - f * d * co) / r,
+        )
+    return a, b, c, d
+
+
+def input_map(vehicle: Vehicle, phi: Sequence[float], v_n: float, w_n: float) -> tuple[float, float]:
+    """Robot inputs ``(v0, ω0)`` that give the last trailer ``(v_n, ω_n)`` (DESIGN §2)."""
+    a, b, c, d = input_map_matrix(vehicle, phi)
+    return a * v_n + b * w_n, c * v_n + d * w_n
 
 
 def state_derivative(vehicle: Vehicle, q: Sequence[float], v0: float, w0: float) -> list[float]:

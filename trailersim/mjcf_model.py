@@ -25,6 +25,7 @@ leak in).
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
@@ -35,6 +36,7 @@ from trailersim.geometry import Vehicle
 
 HITCH_SIGN = -1.0  # φ_i = HITCH_SIGN · (MuJoCo hinge angle of hitch i)
 XML_PRECISION = 8  # significant digits written to MJCF files
+GROUND_SOLREF_S = 0.008  # [s] time constant of the ground contact
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -226,6 +228,11 @@ def _add_defaults(model: mjcf.RootElement) -> None:
     d_ground = model.default.add("default", dclass="ground")
     d_ground.geom.priority = 1
     d_ground.geom.condim = 3
+    # Stiffer ground contact than MuJoCo's default (8 ms time constant instead of 20 ms, critically
+    # damped; refsafe keeps it at least two timesteps): at 20 ms the wheels creep and ring at ~10 Hz
+    # on the contact spring, a 2 mm/s slip figure no floor would show; at 4 ms sliding on low
+    # friction chatters and the robot hops.
+    d_ground.geom.solref = [GROUND_SOLREF_S, 1.0]
 
 
 def _trailer(i: int, p: ModelParams, parent_site) -> dict:
@@ -278,6 +285,66 @@ def _trailer(i: int, p: ModelParams, parent_site) -> dict:
     return {"body": chassis, "hitch": hitch, "pot": pot, "axle_vel": axle_vel, "rear": rear}
 
 
+GROUND_EXTENT_M = 100.0  # [m] half-size of the collision floor when it is tiled
+
+
+def _ground(wb, p: ModelParams) -> None:
+    """The floor: one plane, or flush tiles when friction patches are present.
+
+    A patch on top of the floor would be a step that wheels and casters bump
+    into, and a patch flush with the plane would not stop the plane's own
+    contact. So with patches the plane is only seen, and the floor that is
+    touched is a grid of boxes, all with their tops at z = 0, cut along every
+    patch edge; each tile has the friction of the last patch covering it, or
+    the floor's.
+    """
+    friction = [p.floor_friction, 0.005, 0.0001]
+    if not p.patches:
+        wb.add(
+            "geom",
+            name="floor",
+            type="plane",
+            size=[0, 0, 0.05],
+            material="floor",
+            friction=friction,
+            dclass="ground",
+        )
+        return
+    wb.add(
+        "geom",
+        name="floor",
+        type="plane",
+        size=[0, 0, 0.05],
+        material="floor",
+        pos=[0, 0, -0.0005],
+        dclass="visual",
+        rgba=[1, 1, 1, 1],
+    )
+    e = GROUND_EXTENT_M
+    xs = sorted({-e, e, *(c[0] + sx * size[0] / 2 for c, size, _ in p.patches for sx in (-1, 1))})
+    ys = sorted({-e, e, *(c[1] + sy * size[1] / 2 for c, size, _ in p.patches for sy in (-1, 1))})
+    k = 0
+    for x0, x1 in itertools.pairwise(xs):
+        for y0, y1 in itertools.pairwise(ys):
+            mx, my = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
+            mu, inside = p.floor_friction, False
+            for c, size, patch_mu in p.patches:
+                if abs(mx - c[0]) < size[0] / 2 and abs(my - c[1]) < size[1] / 2:
+                    mu, inside = patch_mu, True
+            k += 1
+            wb.add(
+                "geom",
+                name=f"ground_{k}",
+                type="box",
+                size=[0.5 * (x1 - x0), 0.5 * (y1 - y0), 0.05],
+                pos=[mx, my, -0.05],
+                friction=[mu, 0.005, 0.0001],
+                rgba=[0.3, 0.5, 0.9, 0.45] if inside else [0, 0, 0, 0],
+                group=1 if inside else 3,
+                dclass="ground",
+            )
+
+
 def build_model(p: ModelParams) -> VehicleModel:
     """Generate the MJCF model of the robot with ``p.vehicle.trailers`` trailers."""
     v, bp = p.vehicle, p.robot
@@ -308,26 +375,7 @@ def build_model(p: ModelParams) -> VehicleModel:
 
     wb = root.worldbody
     wb.add("light", name="sun", pos=[0, 0, 6], dir=[0, 0, -1], directional=True, diffuse=[0.7, 0.7, 0.7])
-    wb.add(
-        "geom",
-        name="floor",
-        type="plane",
-        size=[0, 0, 0.05],
-        material="floor",
-        friction=[p.floor_friction, 0.005, 0.0001],
-        dclass="ground",
-    )
-    for k, (centre, size, mu) in enumerate(p.patches, start=1):
-        wb.add(
-            "geom",
-            name=f"patch_{k}",
-            type="box",
-            size=[size[0] / 2, size[1] / 2, 0.0005],
-            pos=[centre[0], centre[1], 0.0005],  # top 1 mm above the floor: wheels touch the patch only
-            friction=[mu, 0.005, 0.0001],
-            rgba=[0.3, 0.5, 0.9, 0.5],
-            dclass="ground",
-        )
+    _ground(wb, p)
     wb.add("camera", name="top", pos=[0, 0, 14], xyaxes=[1, 0, 0, 0, 1, 0], fovy=45)
 
     robot = wb.add("body", name="robot", pos=[0, 0, p.hitch_height_m])

@@ -78,7 +78,7 @@ class PhysicsPlant:
         self._half_track = params.robot.track_m / 2
         self._theta0 = q0[2]
         self._place(q0, params.hitch_height_m)
-        self._warnings = self._warning_count()
+        self._warnings = self.data.warning.number  # a live view of MuJoCo's warning counters
         why = self.advance(0.0, 0.0, SETTLE_S, steps=round(SETTLE_S / ph.timestep_s))
         if why is not None:
             raise RuntimeError(f"the model diverged while settling at rest: {why}")
@@ -92,9 +92,6 @@ class PhysicsPlant:
         for i, adr in enumerate(self._hitch_qpos, start=1):
             qpos[adr] = HITCH_SIGN * (thetas[i - 1] - thetas[i])
         mujoco.mj_forward(self.model, self.data)
-
-    def _warning_count(self) -> int:
-        return sum(int(w.number) for w in self.data.warning)
 
     def pose(self) -> tuple[float, float, float]:
         """True pose from the free joint (the robot frame is its axle midpoint)."""
@@ -134,10 +131,8 @@ class PhysicsPlant:
         ctrl[self._act[0]] = (v0 - w0 * b) / r
         ctrl[self._act[1]] = (v0 + w0 * b) / r
         mujoco.mj_step(self.model, self.data, nstep=steps or self.nstep)
-        count = self._warning_count()
-        if count != self._warnings:
-            names = [mujoco.mjtWarning(i).name for i, w in enumerate(self.data.warning) if w.number]
-            self._warnings = count
+        if self._warnings.any():  # every warning is fatal: the first one ends the run
+            names = [mujoco.mjtWarning(i).name for i, c in enumerate(self._warnings) if c]
             return "MuJoCo warning " + ", ".join(names)
         if not np.isfinite(self.data.qpos).all():
             return "non-finite MuJoCo state"

@@ -20,6 +20,7 @@ robot never has to exceed its limits:
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 
@@ -66,11 +67,18 @@ class SpeedProfile:
     feasible: bool
     reason: str
 
+    def __post_init__(self) -> None:
+        # plain lists for the per-step look-up (np.interp on a scalar costs microseconds)
+        object.__setattr__(self, "_s", self.s_m.tolist())
+        object.__setattr__(self, "_v", self.speed_mps.tolist())
+
     def cap(self, s: float) -> float:
         """Planned speed cap at arc length ``s`` [m/s] (linear interpolation)."""
-        length = self.s_m[-1]
-        s = s % length if self.closed else min(max(s, 0.0), length)
-        return float(np.interp(s, self.s_m, self.speed_mps))
+        grid, speed = self._s, self._v
+        s = s % grid[-1] if self.closed else min(max(s, 0.0), grid[-1])
+        j = min(bisect.bisect_right(grid, s), len(grid) - 1)
+        s0, s1 = grid[j - 1], grid[j]
+        return speed[j - 1] + (speed[j] - speed[j - 1]) * (s - s0) / (s1 - s0)
 
     @property
     def planned_duration_s(self) -> float:

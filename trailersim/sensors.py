@@ -54,6 +54,7 @@ class Potentiometers:
         self._p = params
         self._rng = rng
         self._bias = list(params.pot_bias_rad) or [0.0] * trailers
+        self._biased = any(self._bias)
         self._half_play = 0.5 * params.pot_backlash_rad
         self._quantum = params.pot_range_rad / 2**params.adc_bits if params.adc_bits else 0.0
         self._half_range = 0.5 * params.pot_range_rad
@@ -61,11 +62,13 @@ class Potentiometers:
 
     def measure(self, phi: Sequence[float]) -> list[float]:
         """Measured ``φ_1..φ_n`` [rad] from the true ones."""
-        if self._coupler is None:
-            self._coupler = list(phi)
         h = self._half_play
-        self._coupler = [min(max(c, x - h), x + h) for c, x in zip(self._coupler, phi, strict=True)]
-        out = [c + b for c, b in zip(self._coupler, self._bias, strict=True)]
+        if h:
+            if self._coupler is None:
+                self._coupler = list(phi)
+            self._coupler = [min(max(c, x - h), x + h) for c, x in zip(self._coupler, phi, strict=True)]
+            phi = self._coupler
+        out = [c + b for c, b in zip(phi, self._bias, strict=True)] if self._biased else list(phi)
         if self._p.pot_noise_rad:
             noise = self._rng.normal(0.0, self._p.pot_noise_rad, len(out))
             out = [o + float(e) for o, e in zip(out, noise, strict=True)]

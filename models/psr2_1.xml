@@ -1,0 +1,112 @@
+<mujoco model="psr2_1_trailers">
+  <compiler angle="radian"/>
+  <option timestep="0.002" impratio="10" integrator="implicitfast" cone="elliptic">
+    <flag autoreset="disable"/>
+  </option>
+  <visual>
+    <global offwidth="1280" offheight="720"/>
+    <quality shadowsize="2048"/>
+  </visual>
+  <default>
+    <default class="/">
+      <default class="body">
+        <geom contype="0" conaffinity="0"/>
+      </default>
+      <default class="wheel">
+        <geom condim="3" group="3" priority="0" friction="1 0.005 0.0001" rgba="0.1 0.1 0.1 0.3"/>
+      </default>
+      <default class="visual">
+        <geom contype="0" conaffinity="0" group="1" rgba="0.1 0.1 0.1 1"/>
+      </default>
+      <default class="ball_caster">
+        <geom condim="1" priority="2" friction="0 0 0" mass="0.1" rgba="0.6 0.6 0.6 1"/>
+      </default>
+      <default class="ground">
+        <geom condim="3" priority="1" solref="0.008 1"/>
+      </default>
+    </default>
+    <default class="trailer_1/">
+      <default class="trailer_1/body">
+        <geom contype="0" conaffinity="0"/>
+      </default>
+      <default class="trailer_1/wheel">
+        <geom condim="3" group="3" priority="0" friction="1 0.005 0.0001" rgba="0.1 0.1 0.1 0.3"/>
+      </default>
+      <default class="trailer_1/visual">
+        <geom contype="0" conaffinity="0" group="1" rgba="0.1 0.1 0.1 1"/>
+      </default>
+      <default class="trailer_1/ball_caster">
+        <geom condim="1" priority="2" friction="0 0 0" mass="0.1" rgba="0.6 0.6 0.6 1"/>
+      </default>
+      <default class="trailer_1/ground">
+        <geom condim="3" priority="1" solref="0.008 1"/>
+      </default>
+    </default>
+  </default>
+  <asset>
+    <texture name="grid" class="/" type="2d" builtin="checker" rgb1="0.82 0.82 0.8" rgb2="0.72 0.72 0.7" width="512" height="512"/>
+    <material name="floor" class="/" texture="grid" texrepeat="1 1" texuniform="true"/>
+  </asset>
+  <worldbody>
+    <light name="sun" class="/" directional="true" pos="0 0 6" dir="0 0 -1" diffuse="0.7 0.7 0.7"/>
+    <geom name="floor" class="ground" type="plane" size="0 0 0.05" material="floor" friction="1 0.005 0.0001"/>
+    <camera name="top" class="/" fovy="45" pos="0 0 14" xyaxes="1 0 0 0 1 0"/>
+    <body name="robot" pos="0 0 0.12">
+      <freejoint name="root"/>
+      <geom name="chassis" class="body" type="box" size="0.3 0.225 0.175" mass="60" pos="0 0 0.175" rgba="0.85 0.3 0.25 1"/>
+      <body name="wheel_left" pos="0 0.25 -0.02">
+        <joint name="wheel_left" class="/" type="hinge" axis="0 1 0" damping="0"/>
+        <geom name="wheel_left_tyre" class="wheel" type="sphere" size="0.1" mass="1.5"/>
+        <geom name="wheel_left_visual" class="visual" type="cylinder" size="0.1 0.02" mass="0" zaxis="0 1 0"/>
+      </body>
+      <body name="wheel_right" pos="0 -0.25 -0.02">
+        <joint name="wheel_right" class="/" type="hinge" axis="0 1 0" damping="0"/>
+        <geom name="wheel_right_tyre" class="wheel" type="sphere" size="0.1" mass="1.5"/>
+        <geom name="wheel_right_visual" class="visual" type="cylinder" size="0.1 0.02" mass="0" zaxis="0 1 0"/>
+      </body>
+      <geom name="caster_1" class="ball_caster" type="sphere" size="0.03" pos="0.22 0 -0.09"/>
+      <geom name="caster_2" class="ball_caster" type="sphere" size="0.03" pos="-0.22 0 -0.09"/>
+      <site name="axle" class="/" pos="0 0 0" size="0.02"/>
+      <site name="wheel_left_centre" class="/" pos="0 0.25 -0.02" size="0.01"/>
+      <site name="wheel_right_centre" class="/" pos="0 -0.25 -0.02" size="0.01"/>
+      <site name="rear_hitch" class="/" pos="-0.52 0 0" size="0.015"/>
+      <body pos="-0.52 0 0" name="trailer_1/">
+        <body name="trailer_1/chassis">
+          <joint name="trailer_1/hitch" class="trailer_1/" type="hinge" axis="0 0 1" damping="0.05"/>
+          <geom name="trailer_1/tongue" class="trailer_1/body" type="capsule" size="0.015" mass="0.5" fromto="0 0 0 -0.52 0 0"/>
+          <geom name="trailer_1/chassis" class="trailer_1/body" type="box" size="0.25 0.18 0.06" mass="12" pos="-0.52 0 0.06" rgba="0.2 0.45 0.8 1"/>
+          <body name="trailer_1/wheel_left" pos="-0.52 0.2 -0.045">
+            <joint name="trailer_1/wheel_left" class="trailer_1/" type="hinge" axis="0 1 0" damping="0.02"/>
+            <geom name="trailer_1/wheel_left_tyre" class="trailer_1/wheel" type="sphere" size="0.075" mass="0.5"/>
+            <geom name="trailer_1/wheel_left_visual" class="trailer_1/visual" type="cylinder" size="0.075 0.015" mass="0" zaxis="0 1 0"/>
+          </body>
+          <body name="trailer_1/wheel_right" pos="-0.52 -0.2 -0.045">
+            <joint name="trailer_1/wheel_right" class="trailer_1/" type="hinge" axis="0 1 0" damping="0.02"/>
+            <geom name="trailer_1/wheel_right_tyre" class="trailer_1/wheel" type="sphere" size="0.075" mass="0.5"/>
+            <geom name="trailer_1/wheel_right_visual" class="trailer_1/visual" type="cylinder" size="0.075 0.015" mass="0" zaxis="0 1 0"/>
+          </body>
+          <geom name="trailer_1/caster_1" class="trailer_1/ball_caster" type="sphere" size="0.03" pos="-0.32 0 -0.09"/>
+          <geom name="trailer_1/caster_2" class="trailer_1/ball_caster" type="sphere" size="0.03" pos="-0.72 0 -0.09"/>
+          <site name="trailer_1/axle" class="trailer_1/" pos="-0.52 0 0" size="0.02"/>
+          <site name="trailer_1/rear_hitch" class="trailer_1/" pos="-1.04 0 0" size="0.015"/>
+        </body>
+      </body>
+      <camera name="track" class="/" fovy="50" pos="2.2 -3.2 3" xyaxes="0.82 0.57 0 -0.3 0.43 0.85" mode="trackcom"/>
+    </body>
+  </worldbody>
+  <actuator>
+    <velocity name="wheel_left_motor" class="/" forcelimited="true" forcerange="-25 25" joint="wheel_left" kv="60"/>
+    <velocity name="wheel_right_motor" class="/" forcelimited="true" forcerange="-25 25" joint="wheel_right" kv="60"/>
+  </actuator>
+  <sensor>
+    <framepos name="robot_pos" objtype="site" objname="axle"/>
+    <framequat name="robot_quat" objtype="site" objname="axle"/>
+    <jointvel name="wheel_left_vel" joint="wheel_left"/>
+    <jointvel name="wheel_right_vel" joint="wheel_right"/>
+    <velocimeter name="wheel_left_centre_vel" site="wheel_left_centre"/>
+    <velocimeter name="wheel_right_centre_vel" site="wheel_right_centre"/>
+    <velocimeter name="axle_vel" site="axle"/>
+    <jointpos name="trailer_1/hitch_pot" joint="trailer_1/hitch"/>
+    <velocimeter name="trailer_1/axle_vel" site="trailer_1/axle"/>
+  </sensor>
+</mujoco>

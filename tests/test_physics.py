@@ -1,0 +1,146 @@
+"""The physics engine closes the same loop around MuJoCo: agreement, slip, determinism, divergence."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from trailersim.controller import Command, Controller
+from trailersim.experiment import initial_configuration, run_engine, run_scenario
+from trailersim.physics import PhysicsPlant
+from trailersim.scenario import load_scenario
+from trailersim.simulation import run_closed_loop
+
+from .test_scenarios import assert_within_limits
+
+
+def test_circle_in_physics_settles_like_the_closed_form_and_the_kinematic_run():
+    sc = load_scenario("scenarios/circle_r2.toml")
+    result = run_scenario(sc, ["kinematic", "physics"])
+    phys = result.runs["physics"]
+    assert phys.summary["status"] == "ok"
+    expected = 2 * math.atan(0.52 / math.sqrt(2.0**2 - 0.52**2))
+    t = phys.trace.column("t")
+    settled = phys.trace.columns_like("phi_")[t >= sc.metrics.settle_after_s].mean(axis=0)
+    assert settled == pytest.approx([expected] * 3, abs=0.01)  # contact creep: 10 × the kinematic tolerance
+    assert phys.summary["tracking"]["settled_rms_m"] < 5e-3
+    assert result.summary["comparison"]["hinge_rms_diff_m"] < 0.02
+    slip = phys.summary["slip"]
+    assert len(slip["axle_lateral_rms_mps"]) == 4 and len(slip["wheel_slip_rms_mps"]) == 2
+
+
+# [m] RMS hinge difference physics vs kinematic: the line starts 0.2 m off and saturates the
+# inputs while it converges, where a little slip shifts the transient; the rectangle starts on the path.
+HINGE_DIFF_BOUND_M = {"line_offset": 0.05, "rectangle": 0.02}
+
+
+@pytest.mark.parametrize("name", sorted(HINGE_DIFF_BOUND_M))
+def test_line_and_rectangle_in_physics_are_ok_within_limits(name):
+    sc = load_scenario(f"scenarios/{name}.toml")
+    result = run_scenario(sc, ["kinematic", "physics"])
+    phys = result.runs["physics"]
+    assert phys.summary["status"] == "ok", phys.summary["reason"]
+    assert_within_limits(phys.trace, sc.limits, sc.controller.period_s)
+    # same controller, same commands' limits, a real body: close to the kinematic run, never equal
+    assert 0.0 < result.summary["comparison"]["hinge_rms_diff_m"] < HINGE_DIFF_BOUND_M[name]
+    assert result.runs["physics"].summary["tracking"]["settled_rms_m"] < 5e-3
+
+
+def test_every_scenario_runs_in_both_engines(scenario_file):
+    sc = load_scenario(scenario_file, {"duration_s": 20.0})
+    result = run_scenario(sc, ["kinematic", "physics"])
+    for engine, run in result.runs.items():
+        assert run.summary["status"] in ("ok", "jackknife"), (engine, run.summary["reason"])
+        assert np.all(np.isfinite(run.trace.data))
+    assert "comparison" in result.summary
+
+
+def test_slip_grows_as_floor_friction_falls():
+    """At 0.05 m/s on a 2 m circle the friction demand is about 0.01: the levels straddle it."""
+    figures = []
+    for mu in (0.03, 0.01, 0.005):
+        sc = load_scenario("scenarios/circle_r2.toml", {"duration_s": 40.0, "physics.floor_friction": mu})
+        slip = run_engine(sc, "physics").summary["slip"]
+        figures.append((np.mean(slip["axle_lateral_rms_mps"]), np.mean(slip["wheel_slip_rms_mps"])))
+    lateral, wheel = zip(*figures, strict=True)
+    assert lateral[0] < lateral[1] < lateral[2], lateral
+    assert wheel[0] < wheel[1] < wheel[2], wheel
+
+
+def test_same_seed_same_physics_bytes(tmp_path):
+    sc = load_scenario("scenarios/circle_pot_error.toml", {"duration_s": 10.0})
+    for out in ("a", "b"):
+        run_scenario(sc, ["physics"], out_dir=tmp_path / out)
+    assert (tmp_path / "a" / "physics.csv").read_bytes() == (tmp_path / "b" / "physics.csv").read_bytes()
+
+
+class _NaNAfter(Controller):
+    """The real controller, until it starts answering NaN."""
+
+    def __init__(self, *args, after: int, **kw):
+        super().__init__(*args, **kw)
+        self.calls, self.after = 0, after
+
+    def step(self, pose, phi):
+        cmd = super().step(pose, phi)
+        self.calls += 1
+        if self.calls > self.after:
+            return Command(
+                math.nan, 0.0, cmd.ref_x, cmd.ref_y, cmd.ref_speed, cmd.point_x, cmd.point_y, False
+            )
+        return cmd
+
+
+def _closed_loop(sc, controller, plant=None):
+    from trailersim.experiment import sensor_models
+
+    pots, loc = sensor_models(sc)
+    plant = plant or PhysicsPlant(sc, initial_configuration(sc))
+    return run_closed_loop(
+        plant,
+        controller,
+        pots,
+        loc,
+        vehicle=sc.vehicle,
+        duration_s=sc.duration_s,
+        hitch_max_rad=sc.limits.hitch_max_rad,
+        lost_track_m=sc.metrics.lost_track_m,
+    )
+
+
+def test_nan_command_ends_as_diverged_not_as_a_silent_zero():
+    from trailersim.experiment import plan
+
+    sc = load_scenario("scenarios/circle_r2.toml", {"duration_s": 5.0})
+    ctl = _NaNAfter(sc.vehicle, sc.controller, sc.limits, sc.path, plan(sc), after=100)
+    trace = _closed_loop(sc, ctl)
+    assert trace.status == "diverged" and "non-finite command" in trace.reason
+    assert trace.control_steps == 100
+
+
+class _Exploding(PhysicsPlant):
+    """The real plant, until a wild velocity is injected into MuJoCo's state."""
+
+    def __init__(self, *args, after: int, **kw):
+        self.calls, self.after = -1, after  # the settling call in __init__ is number 0
+        super().__init__(*args, **kw)
+
+    def advance(self, v0, w0, dt, steps=None):
+        self.calls += 1
+        if self.calls == self.after:
+            self.data.qvel[:] = 1e30
+        return super().advance(v0, w0, dt, steps)
+
+
+def test_a_mujoco_divergence_ends_as_diverged_with_the_warning():
+    from trailersim.experiment import plan
+
+    sc = load_scenario("scenarios/circle_r2.toml", {"duration_s": 5.0})
+    ctl = Controller(sc.vehicle, sc.controller, sc.limits, sc.path, plan(sc))
+    trace = _closed_loop(sc, ctl, _Exploding(sc, initial_configuration(sc), after=50))
+    assert trace.status == "diverged"
+    assert "MuJoCo warning" in trace.reason and "BADQVEL" in trace.reason
+    assert trace.control_steps == 50 and len(trace.data) == 50  # the diverged state is not logged
+    assert np.all(np.isfinite(trace.data))
