@@ -45,6 +45,7 @@
   </default>
   <asset>
     <texture name="grid" class="/" type="2d" builtin="checker" rgb1="0.82 0.82 0.8" rgb2="0.72 0.72 0.7" width="512" height="512"/>
+    <texture name="sky" class="/" type="skybox" builtin="gradient" rgb1="0.55 0.7 0.9" rgb2="0.95 0.95 0.97" width="256" height="256"/>
     <material name="floor" class="/" texture="grid" texrepeat="1 1" texuniform="true"/>
   </asset>
   <worldbody>
@@ -91,7 +92,7 @@
           <site name="trailer_1/rear_hitch" class="trailer_1/" pos="-1.04 0 0" size="0.015"/>
         </body>
       </body>
-      <camera name="track" class="/" fovy="50" pos="2.2 -3.2 3" xyaxes="0.82 0.57 0 -0.3 0.43 0.85" mode="trackcom"/>
+      <camera name="track" class="/" fovy="45" pos="-2.404 -3.904 2.936" xyaxes="0.92330067 -0.38407794 0 0.21906008 0.52660747 0.82139957" mode="trackcom"/>
     </body>
   </worldbody>
   <actuator>

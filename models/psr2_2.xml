@@ -62,6 +62,7 @@
   </default>
   <asset>
     <texture name="grid" class="/" type="2d" builtin="checker" rgb1="0.82 0.82 0.8" rgb2="0.72 0.72 0.7" width="512" height="512"/>
+    <texture name="sky" class="/" type="skybox" builtin="gradient" rgb1="0.55 0.7 0.9" rgb2="0.95 0.95 0.97" width="256" height="256"/>
     <material name="floor" class="/" texture="grid" texrepeat="1 1" texuniform="true"/>
   </asset>
   <worldbody>
@@ -129,7 +130,7 @@
           </body>
         </body>
       </body>
-      <camera name="track" class="/" fovy="50" pos="2.2 -3.2 3" xyaxes="0.82 0.57 0 -0.3 0.43 0.85" mode="trackcom"/>
+      <camera name="track" class="/" fovy="45" pos="-3.34 -4.84 3.56" xyaxes="0.92149196 -0.38839744 0 0.21791401 0.51701167 0.82777558" mode="trackcom"/>
     </body>
   </worldbody>
   <actuator>

@@ -79,6 +79,7 @@
   </default>
   <asset>
     <texture name="grid" class="/" type="2d" builtin="checker" rgb1="0.82 0.82 0.8" rgb2="0.72 0.72 0.7" width="512" height="512"/>
+    <texture name="sky" class="/" type="skybox" builtin="gradient" rgb1="0.55 0.7 0.9" rgb2="0.95 0.95 0.97" width="256" height="256"/>
     <material name="floor" class="/" texture="grid" texrepeat="1 1" texuniform="true"/>
   </asset>
   <worldbody>
@@ -167,7 +168,7 @@
           </body>
         </body>
       </body>
-      <camera name="track" class="/" fovy="50" pos="2.2 -3.2 3" xyaxes="0.82 0.57 0 -0.3 0.43 0.85" mode="trackcom"/>
+      <camera name="track" class="/" fovy="45" pos="-4.276 -5.776 4.184" xyaxes="0.92026208 -0.39130257 0 0.21704429 0.51044293 0.83206958" mode="trackcom"/>
     </body>
   </worldbody>
   <actuator>

@@ -26,7 +26,8 @@ series. Scenario files (TOML) define the experiments: see scenarios/.
 EPILOG = """\
 examples:
   trailersim check scenarios/circle_r2.toml
-  trailersim run scenarios/circle_r2.toml --out out/circle_r2
+  trailersim run scenarios/circle_r2.toml --out out/circle_r2 --video --plots
+  trailersim run scenarios/rectangle.toml --video --camera top --speedup 20
   trailersim run scenarios/line_offset.toml --engine kinematic --duration 60
   trailersim model --trailers 3 --out psr2_3.xml
 """
@@ -64,6 +65,21 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--seed", type=int, metavar="N", help="override the scenario's seed")
     run.add_argument("--duration", type=float, metavar="S", help="override duration_s [s]")
     run.add_argument("--quiet", action="store_true", help="no progress bar and no table")
+    media = run.add_argument_group("pictures")
+    media.add_argument(
+        "--video", action="store_true", help="write DIR/video.mp4 (H.264, rendered off-screen)"
+    )
+    media.add_argument("--plots", action="store_true", help="write paper-style figures to DIR/plots/*.png")
+    media.add_argument(
+        "--camera", choices=("track", "top"), default="track", help="video camera (default: track)"
+    )
+    media.add_argument(
+        "--size", default="640x480", metavar="WxH", help="video size, even, <= 1280x720 (default: 640x480)"
+    )
+    media.add_argument("--fps", type=int, default=30, help="video frames per second (default: 30)")
+    media.add_argument(
+        "--speedup", type=float, default=20.0, help="simulated seconds per video second (default: 20)"
+    )
 
     check = sub.add_parser("check", help="validate a scenario file without running it")
     check.add_argument("scenario", metavar="SCENARIO.toml")
@@ -110,11 +126,24 @@ def _cmd_run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else Path("out") / sc.name
     if out.exists() and not out.is_dir():
         raise BadInput(f"{out}: exists and is not a folder")
-    result = run_scenario(sc, engines, out_dir=out, progress=not args.quiet)
+    video = _video_options(args) if args.video else None
+    result = run_scenario(sc, engines, out_dir=out, progress=not args.quiet, video=video, plots=args.plots)
     if not args.quiet:
         print(format_table(result))
         print(f"wrote {out}/")
     return EXIT_OK
+
+
+def _video_options(args: argparse.Namespace):
+    from trailersim.render import VideoOptions
+
+    try:
+        width, height = (int(x) for x in args.size.lower().split("x"))
+        return VideoOptions(
+            width=width, height=height, fps=args.fps, speedup=args.speedup, camera=args.camera
+        )
+    except ValueError as err:
+        raise BadInput(f"--size/--fps/--speedup: {err}") from None
 
 
 def _cmd_model(args: argparse.Namespace) -> int:

@@ -158,6 +158,8 @@ def run_scenario(
     *,
     out_dir: str | Path | None = None,
     progress: bool = False,
+    video: Any = None,
+    plots: bool = False,
 ) -> ScenarioResult:
     """Run ``engines`` on one scenario; compare them when both ran; write the outputs.
 
@@ -165,6 +167,9 @@ def run_scenario(
         out_dir: where to write ``summary.json`` and ``ENGINE.csv`` (nothing
             is written when None).
         progress: show a progress bar per engine (on a terminal).
+        video: :class:`trailersim.render.VideoOptions` to write ``video.mp4``
+            into ``out_dir`` (None: no video).
+        plots: write the paper-style figures into ``out_dir/plots``.
     """
     from tqdm import tqdm
 
@@ -190,7 +195,23 @@ def run_scenario(
     if "kinematic" in runs and "physics" in runs:
         summary["comparison"] = metrics.compare(runs["kinematic"].trace, runs["physics"].trace)
     if out_dir is not None:
-        output.write_run(out_dir, summary, {e: r.trace for e, r in runs.items()})
+        traces = {e: r.trace for e, r in runs.items()}
+        output.write_run(out_dir, summary, traces)
+        if plots:
+            from trailersim.plots import write_plots
+
+            write_plots(Path(out_dir) / "plots", sc, traces)
+        if video is not None:
+            from trailersim.render import frame_rows, write_video
+
+            main = traces["physics"] if "physics" in traces else next(iter(traces.values()))
+            total = len(frame_rows(main, sc.controller.rate_hz, video))
+            with tqdm(
+                total=total, desc=f"{sc.name} [video]", unit="frame", disable=None if progress else True
+            ) as bar:
+                write_video(
+                    Path(out_dir) / "video.mp4", sc, traces, video, progress=lambda k: bar.update(k - bar.n)
+                )
     return ScenarioResult(scenario=sc, runs=runs, summary=summary)
 
 

@@ -30,6 +30,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
+import numpy as np
 from dm_control import mjcf
 
 from trailersim.geometry import Vehicle
@@ -288,6 +289,15 @@ def _trailer(i: int, p: ModelParams, parent_site) -> dict:
 GROUND_EXTENT_M = 100.0  # [m] half-size of the collision floor when it is tiled
 
 
+def _look_at_xyaxes(eye: np.ndarray, target: np.ndarray) -> list[float]:
+    """Camera ``xyaxes`` (right, up) for a camera at ``eye`` looking at ``target`` (MuJoCo looks along −z)."""
+    forward = (target - eye) / np.linalg.norm(target - eye)
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    return [*right.tolist(), *up.tolist()]
+
+
 def _ground(wb, p: ModelParams) -> None:
     """The floor: one plane, or flush tiles when friction patches are present.
 
@@ -369,6 +379,16 @@ def build_model(p: ModelParams) -> VehicleModel:
         rgb1=[0.82, 0.82, 0.8],
         rgb2=[0.72, 0.72, 0.7],
     )
+    root.asset.add(
+        "texture",
+        name="sky",
+        type="skybox",
+        builtin="gradient",
+        width=256,
+        height=256,
+        rgb1=[0.55, 0.7, 0.9],
+        rgb2=[0.95, 0.95, 0.97],
+    )
     root.asset.add("material", name="floor", texture="grid", texrepeat=[1, 1], texuniform=True)
 
     _add_defaults(root)
@@ -395,14 +415,11 @@ def build_model(p: ModelParams) -> VehicleModel:
         for side, y in (("left", bp.track_m / 2), ("right", -bp.track_m / 2))
     ]
     rear = robot.add("site", name="rear_hitch", pos=[-v.hitch_rear_m[0], 0, 0], size=[0.015])
-    robot.add(
-        "camera",
-        name="track",
-        mode="trackcom",
-        pos=[2.2, -3.2, 3.0],
-        xyaxes=[0.82, 0.57, 0, -0.3, 0.43, 0.85],
-        fovy=50,
-    )
+    # Tracking camera: keeps its offset from the whole train's centre of mass, seen from the right side.
+    length = sum(v.hitch_rear_m) + sum(v.hitch_front_m)
+    target = np.array([-0.5 * length, 0.0, 0.0])
+    eye = target + np.array([-0.4 * length - 1.0, -0.9 * length - 2.5, 0.6 * length + 2.0])
+    robot.add("camera", name="track", mode="trackcom", pos=eye, xyaxes=_look_at_xyaxes(eye, target), fovy=45)
 
     actuators = tuple(
         root.actuator.add(

@@ -1,0 +1,48 @@
+"""Off-screen render speed: frames per second of the video pipeline at a given size.
+
+Renders the first minute of the 3-trailer circle (physics solid, kinematic
+ghost, path and trace overlays) and reports frames per second, both for
+rendering alone and with H.264 encoding.
+
+    python benchmarks/render_speed.py [--size 640x480] [--frames 120]
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from pathlib import Path
+
+from trailersim.experiment import run_scenario
+from trailersim.render import VideoOptions, frame_rows, render_frames, write_video
+from trailersim.scenario import load_scenario
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--size", default="640x480")
+    ap.add_argument("--frames", type=int, default=120)
+    args = ap.parse_args()
+    width, height = (int(v) for v in args.size.split("x"))
+    sc = load_scenario("scenarios/circle_r2.toml", {"duration_s": 60.0})
+    traces = {e: r.trace for e, r in run_scenario(sc, ["kinematic", "physics"]).runs.items()}
+    speedup = 60.0 * 30 / args.frames  # spread the frames over the whole minute
+    options = VideoOptions(width=width, height=height, fps=30, speedup=speedup)
+    frames = len(frame_rows(traces["physics"], sc.controller.rate_hz, options))
+
+    start = time.perf_counter()
+    for _ in render_frames(sc, traces, options):
+        pass
+    render_s = time.perf_counter() - start
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        write_video(Path(tmp) / "v.mp4", sc, traces, options)
+        video_s = time.perf_counter() - start
+    print(f"{frames} frames at {width}x{height}")
+    print(f"render only:         {frames / render_s:6.1f} frames/s")
+    print(f"render + H.264 file: {frames / video_s:6.1f} frames/s")
+
+
+if __name__ == "__main__":
+    main()
