@@ -28,7 +28,8 @@ def test_circle_in_physics_settles_like_the_closed_form_and_the_kinematic_run():
     assert phys.summary["tracking"]["settled_rms_m"] < 5e-3
     assert result.summary["comparison"]["hinge_rms_diff_m"] < 0.02
     slip = phys.summary["slip"]
-    assert len(slip["axle_lateral_rms_mps"]) == 4 and len(slip["wheel_slip_rms_mps"]) == 2
+    assert list(slip["axle_lateral_rms_mps"]) == ["body_0", "body_1", "body_2", "body_3"]
+    assert list(slip["wheel_slip_rms_mps"]) == ["left", "right"]
 
 
 # [m] RMS hinge difference physics vs kinematic: the line starts 0.2 m off and saturates the
@@ -63,7 +64,12 @@ def test_slip_grows_as_floor_friction_falls():
     for mu in (0.03, 0.01, 0.005):
         sc = load_scenario("scenarios/circle_r2.toml", {"duration_s": 40.0, "physics.floor_friction": mu})
         slip = run_engine(sc, "physics").summary["slip"]
-        figures.append((np.mean(slip["axle_lateral_rms_mps"]), np.mean(slip["wheel_slip_rms_mps"])))
+        figures.append(
+            (
+                np.mean(list(slip["axle_lateral_rms_mps"].values())),
+                np.mean(list(slip["wheel_slip_rms_mps"].values())),
+            )
+        )
     lateral, wheel = zip(*figures, strict=True)
     assert lateral[0] < lateral[1] < lateral[2], lateral
     assert wheel[0] < wheel[1] < wheel[2], wheel

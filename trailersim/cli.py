@@ -1,4 +1,4 @@
-"""Command line: ``trailersim run | check | model`` (also ``python -m trailersim``).
+"""Command line: ``trailersim run | batch | check | model`` (also ``python -m trailersim``).
 
 Exit status: 0 on success (a run that ends in a jackknife is a result), 2 on
 bad input (one line on stderr naming the file and the problem), 1 on an
@@ -29,6 +29,8 @@ examples:
   trailersim run scenarios/circle_r2.toml --out out/circle_r2 --video --plots
   trailersim run scenarios/rectangle.toml --video --camera top --speedup 20
   trailersim run scenarios/line_offset.toml --engine kinematic --duration 60
+  trailersim batch scenarios/ --workers 2 --out out/all
+  trailersim batch sweeps/noise_vs_trailers.toml --out out/noise
   trailersim model --trailers 3 --out psr2_3.xml
 """
 
@@ -80,6 +82,31 @@ def _parser() -> argparse.ArgumentParser:
     media.add_argument(
         "--speedup", type=float, default=20.0, help="simulated seconds per video second (default: 20)"
     )
+
+    batch = sub.add_parser(
+        "batch",
+        help="run many scenarios or sweeps; write one table (Parquet and CSV)",
+        description=(
+            "Run scenario files, folders of them and sweep files (a base scenario, a grid over scenario "
+            "keys, a number of seeds) on a local process pool or a Ray cluster. Writes DIR/results.parquet "
+            "and DIR/results.csv, one row per run and engine; DIR/runs/ keeps each finished run, so running "
+            "again with the same --out skips what is done."
+        ),
+    )
+    batch.add_argument("inputs", nargs="+", metavar="SCENARIO_OR_DIR_OR_SWEEP")
+    batch.add_argument("--out", metavar="DIR", default="out/batch", help="output folder (default: out/batch)")
+    batch.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: all cores)")
+    batch.add_argument("--backend", choices=("process", "ray"), default="process", help="default: process")
+    batch.add_argument("--address", help="Ray cluster address (default: start a local Ray instance)")
+    batch.add_argument("--engine", choices=("kinematic", "physics", "both"), help="override the engines")
+    batch.add_argument("--timeout", type=float, metavar="S", help="per-run wall-clock limit [s]")
+    batch.add_argument("--per-run", action="store_true", help="also write each run's summary and CSVs")
+    batch.add_argument(
+        "--plot",
+        metavar="METRIC:KEY",
+        help="plot a metric column against a swept key (default: tracking.settled_rms_m against the first)",
+    )
+    batch.add_argument("--quiet", action="store_true", help="no progress bar and no table")
 
     check = sub.add_parser("check", help="validate a scenario file without running it")
     check.add_argument("scenario", metavar="SCENARIO.toml")
@@ -146,6 +173,51 @@ def _video_options(args: argparse.Namespace):
         raise BadInput(f"--size/--fps/--speedup: {err}") from None
 
 
+def _cmd_batch(args: argparse.Namespace) -> int:
+    from trailersim.batch import collect_runs, format_batch_table, plot_metric, run_batch
+
+    if args.workers is not None and args.workers < 1:
+        raise BadInput(f"--workers: expected an integer >= 1, got {args.workers}")
+    if args.timeout is not None and not args.timeout > 0:
+        raise BadInput(f"--timeout: expected a number of seconds > 0, got {args.timeout}")
+    engines = (
+        None
+        if args.engine is None
+        else (("kinematic", "physics") if args.engine == "both" else (args.engine,))
+    )
+    specs = collect_runs(args.inputs, engines)
+    plot = None
+    if args.plot:
+        metric, sep, key = args.plot.partition(":")
+        if not sep or not metric or not key:
+            raise BadInput(
+                f"--plot: expected METRIC:KEY (e.g. tracking.rms_m:vehicle.trailers), got {args.plot!r}"
+            )
+        if not any(key in s.swept for s in specs):
+            raise BadInput(f"--plot: {key!r} is not a swept key of this batch")
+        plot = (metric, key)
+    elif any(s.swept for s in specs):
+        plot = ("tracking.settled_rms_m", next(iter(next(s for s in specs if s.swept).swept)))
+    out = Path(args.out)
+    result = run_batch(
+        specs,
+        out,
+        workers=args.workers,
+        backend=args.backend,
+        address=args.address,
+        timeout_s=args.timeout,
+        per_run=args.per_run,
+        progress=not args.quiet,
+    )
+    if plot:
+        plot_metric(out, result.rows, *plot)
+    if not args.quiet:
+        print(format_batch_table(result.rows))
+        done = f" ({result.skipped} already done)" if result.skipped else ""
+        print(f"{len(specs)} runs{done}; wrote {out}/results.parquet and {out}/results.csv")
+    return EXIT_OK
+
+
 def _cmd_model(args: argparse.Namespace) -> int:
     if not 0 <= args.trailers <= 20:
         raise BadInput(f"--trailers: expected an integer from 0 to 20, got {args.trailers}")
@@ -164,7 +236,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from trailersim.scenario import ScenarioError
 
     args = _parser().parse_args(argv)
-    handler = {"run": _cmd_run, "check": _cmd_check, "model": _cmd_model}[args.command]
+    handler = {"run": _cmd_run, "batch": _cmd_batch, "check": _cmd_check, "model": _cmd_model}[args.command]
     try:
         return handler(args)
     except (ScenarioError, BadInput) as err:

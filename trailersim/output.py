@@ -52,6 +52,11 @@ def _write_atomic(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
+def write_json_atomic(path: Path, value: Any) -> None:
+    """``value`` as JSON (NaN as null) at ``path``, renamed into place."""
+    _write_atomic(Path(path), json.dumps(_jsonable(value), indent=1, allow_nan=False) + "\n")
+
+
 def csv_text(trace: Trace) -> str:
     """The trace as CSV text: a header row, then one row per control step."""
     buf = io.StringIO()

@@ -145,14 +145,17 @@ class PhysicsPlant:
         return [*vals[:k].tolist(), r * vals[k] - vals[k + 2], r * vals[k + 1] - vals[k + 3]]
 
     def summary(self, trace: Trace) -> dict[str, Any]:
-        """Slip figures of a trace: RMS sideways axle speed and RMS driven-wheel slip."""
+        """Slip figures of a trace: RMS (and max) sideways axle speed per body, RMS driven-wheel slip."""
         lat = trace.columns_like("lat_vel_")
         slip = np.column_stack([trace.column("wheel_slip_left"), trace.column("wheel_slip_right")])
-        rms = lambda a: np.sqrt(np.mean(np.square(a), axis=0)).tolist()  # noqa: E731
+        lat_rms = np.sqrt(np.mean(np.square(lat), axis=0))
+        lat_max = np.max(np.abs(lat), axis=0)
+        slip_rms = np.sqrt(np.mean(np.square(slip), axis=0))
+        bodies = [f"body_{i}" for i in range(lat.shape[1])]  # 0: the robot, i: trailer i
         return {
             "slip": {
-                "axle_lateral_rms_mps": rms(lat),
-                "axle_lateral_max_mps": np.max(np.abs(lat), axis=0).tolist(),
-                "wheel_slip_rms_mps": rms(slip),
+                "axle_lateral_rms_mps": dict(zip(bodies, lat_rms.tolist(), strict=True)),
+                "axle_lateral_max_mps": dict(zip(bodies, lat_max.tolist(), strict=True)),
+                "wheel_slip_rms_mps": {"left": float(slip_rms[0]), "right": float(slip_rms[1])},
             }
         }
