@@ -97,3 +97,22 @@ def test_too_tight_a_circle_ends_in_a_jackknife_not_a_crash():
     assert not r.summary["reference"]["feasible"]
     assert r.summary["status"] == "jackknife"
     assert "hitch_max_rad" in r.summary["reason"]
+
+
+@pytest.mark.parametrize("n", [0, 1, 2, 4])
+def test_circle_steady_state_for_every_train_length(n):
+    """R = F on any n: settled φ_i = 2 atan(R / r) for all i, hinge error below 1 mm."""
+    sc = load_scenario(
+        "scenarios/circle_r2.toml",
+        {
+            "vehicle.trailers": n,
+            "initial.hitch_rad": [0.0] * n,
+            "duration_s": 240.0,
+            "metrics.settle_after_s": 160.0,
+        },
+    )
+    r = run_engine(sc, "kinematic")
+    assert r.summary["status"] == "ok"
+    assert r.summary["tracking"]["settled_rms_m"] < 1e-3
+    expected = 2 * math.atan(0.52 / math.sqrt(2.0**2 - 0.52**2))
+    assert _settled_phi(r.trace, 160.0) == pytest.approx([expected] * n, abs=1e-3)
