@@ -30,6 +30,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from trailersim.geometry import (
     Vehicle,
@@ -68,9 +69,8 @@ class ControllerParams:
         return 1.0 / self.rate_hz
 
 
-@dataclass(frozen=True, slots=True)
-class Command:
-    """One control step's output and what it was computed from.
+class Command(NamedTuple):
+    """One control step's output and what it was computed from (a tuple: cheap to make every step).
 
     Attributes:
         v0, w0: robot speed [m/s] and yaw rate [rad/s] to apply.
@@ -135,10 +135,8 @@ class Controller:
             return self._phi
         _, w = chain_velocities(self.vehicle, self._prev[0], self._prev[1], self._phi)
         a, dt = self._alpha, self._dt
-        self._phi = [
-            p + (w[i] - w[i + 1]) * dt + a * (m - p - (w[i] - w[i + 1]) * dt)
-            for i, (p, m) in enumerate(zip(self._phi, phi_meas, strict=True))
-        ]
+        predicted = [p + (w[i] - w[i + 1]) * dt for i, p in enumerate(self._phi)]
+        self._phi = [p + a * (m - p) for p, m in zip(predicted, phi_meas, strict=True)]
         return self._phi
 
     def _velocity_map(self, thetas: Sequence[float], phi: Sequence[float]) -> tuple[float, ...]:

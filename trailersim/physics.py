@@ -131,11 +131,12 @@ class PhysicsPlant:
         ctrl[self._act[0]] = (v0 - w0 * b) / r
         ctrl[self._act[1]] = (v0 + w0 * b) / r
         mujoco.mj_step(self.model, self.data, nstep=steps or self.nstep)
-        if self._warnings.any():  # every warning is fatal: the first one ends the run
+        # Every warning is fatal: the first one ends the run. MuJoCo checks qpos, qvel and qacc
+        # for NaN and huge values at each step, so a non-finite state shows up here too (and the
+        # loop also checks the state it reads).
+        if self._warnings.any():
             names = [mujoco.mjtWarning(i).name for i, c in enumerate(self._warnings) if c]
             return "MuJoCo warning " + ", ".join(names)
-        if not np.isfinite(self.data.qpos).all():
-            return "non-finite MuJoCo state"
         return None
 
     def extra(self) -> list[float]:
