@@ -33,6 +33,19 @@ from trailersim.simulation import Trace
 SETTLE_S = 0.5  # [s] at rest on the floor before t = 0, so the contacts have settled
 
 
+def scenario_model_params(sc: Scenario):
+    """The generator's parameters for a scenario: its links, payloads, casters, timestep and floor."""
+    ph = sc.physics
+    return model_params_for(
+        sc.vehicle,
+        payload_kg=ph.payload_kg,
+        caster=ph.caster,
+        timestep_s=ph.timestep_s,
+        floor_friction=ph.floor_friction,
+        patches=[(p.center_m, p.size_m, p.friction) for p in ph.patches],
+    )
+
+
 class PhysicsPlant:
     """MuJoCo plant of a scenario's vehicle, placed at ``q0 = (x0, y0, θ0..θn)``.
 
@@ -44,14 +57,7 @@ class PhysicsPlant:
 
     def __init__(self, sc: Scenario, q0: Sequence[float]) -> None:
         ph = sc.physics
-        params = model_params_for(
-            sc.vehicle,
-            payload_kg=ph.payload_kg,
-            caster=ph.caster,
-            timestep_s=ph.timestep_s,
-            floor_friction=ph.floor_friction,
-            patches=[(p.center_m, p.size_m, p.friction) for p in ph.patches],
-        )
+        params = scenario_model_params(sc)
         self.vehicle_model = vm = build_model(params)
         self.physics = mjcf.Physics.from_mjcf_model(vm.root)
         self.model, self.data = self.physics.model.ptr, self.physics.data.ptr

@@ -26,7 +26,8 @@ import mujoco
 import numpy as np
 from dm_control import mjcf
 
-from trailersim.mjcf_model import HITCH_SIGN, build_model, model_params_for, yaw_quat
+from trailersim.mjcf_model import HITCH_SIGN, build_model, yaw_quat
+from trailersim.physics import scenario_model_params
 from trailersim.scenario import Scenario
 from trailersim.simulation import Trace
 
@@ -77,15 +78,7 @@ class TracePoser:
     """
 
     def __init__(self, sc: Scenario) -> None:
-        ph = sc.physics
-        params = model_params_for(
-            sc.vehicle,
-            payload_kg=ph.payload_kg,
-            caster=ph.caster,
-            timestep_s=ph.timestep_s,
-            floor_friction=ph.floor_friction,
-            patches=[(p.center_m, p.size_m, p.friction) for p in ph.patches],
-        )
+        params = scenario_model_params(sc)
         vm = build_model(params)
         physics = mjcf.Physics.from_mjcf_model(vm.root)
         self.model = physics.model.ptr
