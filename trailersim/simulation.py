@@ -128,11 +128,11 @@ def run_closed_loop(
     steps = round(duration_s * params.rate_hz)
     n = vehicle.trailers
     columns = trace_columns(n, plant.extra_columns)
-    data = np.empty((steps + 1, len(columns)))
+    rows: list[tuple[float, ...]] = []  # appending tuples is the cheapest per-step log
     link, backward = params.virtual_link_m, params.backward
     status, reason = "ok", ""
     last_cmd = (0.0, 0.0)
-    rows = applied = 0
+    applied = 0
     start = time.perf_counter()
     for k in range(steps + 1):
         t = k * dt
@@ -143,28 +143,29 @@ def run_closed_loop(
         cmd = controller.step(est, phi_meas)
         hx, hy = controlled_point(vehicle, x0, y0, headings_from_hitch(th0, phi), link, backward)
         err = math.hypot(cmd.ref_x - hx, cmd.ref_y - hy)
-        data[k] = (
-            t,
-            cmd.ref_x,
-            cmd.ref_y,
-            cmd.ref_speed,
-            hx,
-            hy,
-            err,
-            x0,
-            y0,
-            th0,
-            *phi,
-            *phi_meas,
-            *est,
-            cmd.v0,
-            cmd.w0,
-            float(cmd.saturated),
-            *plant.extra(),
+        rows.append(
+            (
+                t,
+                cmd.ref_x,
+                cmd.ref_y,
+                cmd.ref_speed,
+                hx,
+                hy,
+                err,
+                x0,
+                y0,
+                th0,
+                *phi,
+                *phi_meas,
+                *est,
+                cmd.v0,
+                cmd.w0,
+                float(cmd.saturated),
+                *plant.extra(),
+            )
         )
-        rows = k + 1
-        worst = max(range(n), key=lambda i: abs(phi[i])) if n else None
-        if worst is not None and abs(phi[worst]) > hitch_max_rad:
+        if n and max(map(abs, phi)) > hitch_max_rad:
+            worst = max(range(n), key=lambda i: abs(phi[i]))
             status = "jackknife"
             reason = (
                 f"|phi_{worst + 1}| = {abs(phi[worst]):.3f} rad exceeded hitch_max_rad "
@@ -191,11 +192,13 @@ def run_closed_loop(
             break
         if progress is not None and applied % 500 == 0:
             progress(applied)
+    data = np.array(rows, dtype=float).reshape(len(rows), len(columns))
+    wall = time.perf_counter() - start  # the log's conversion included
     return Trace(
         columns=columns,
-        data=data[:rows],
+        data=data,
         status=status,
         reason=reason,
         control_steps=applied,
-        wall_time_s=time.perf_counter() - start,
+        wall_time_s=wall,
     )
