@@ -175,3 +175,12 @@ def test_cli_batch_over_a_folder_with_table_and_plot(tmp_path, sweep, capsys):
     text = capsys.readouterr().out
     assert "status: ok 10" in text
     assert (out / "plot_tracking_settled_rms_m_vs_vehicle_trailers.png").stat().st_size > 10_000
+
+
+def test_per_run_outputs_are_the_run_command_outputs(tmp_path, sweep):
+    spec = load_sweep(sweep)[0]
+    run_batch([spec], tmp_path / "out", workers=1, per_run=True)
+    folder = tmp_path / "out" / "runs" / spec.run_id
+    summary = json.loads((folder / "summary.json").read_text())
+    assert summary["seed"] == spec.overrides["seed"]
+    assert (folder / "kinematic.csv").read_text().count("\n") == 301  # 3 s at 100 Hz plus the final row
