@@ -183,4 +183,6 @@ def test_per_run_outputs_are_the_run_command_outputs(tmp_path, sweep):
     folder = tmp_path / "out" / "runs" / spec.run_id
     summary = json.loads((folder / "summary.json").read_text())
     assert summary["seed"] == spec.overrides["seed"]
-    assert (folder / "kinematic.csv").read_text().count("\n") == 1 + 301  # header; 3 s at 100 Hz and the final row
+    assert (folder / "kinematic.csv").read_text().count(
+        "\n"
+    ) == 1 + 301  # header; 3 s at 100 Hz and the final row
