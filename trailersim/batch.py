@@ -36,7 +36,7 @@ import math
 import os
 import signal
 import traceback
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -259,9 +259,6 @@ def execute_run(spec: RunSpec, timeout_s: float | None = None, per_run_dir: str 
         }
         for e in spec.engines
     ]
-
-
-Progress = Callable[[int, int], None]
 
 
 def _run_local(todo, workers, timeout_s, per_run_dir, on_done) -> None:
