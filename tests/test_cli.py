@@ -125,3 +125,9 @@ def test_module_entry_point_and_help():
         [sys.executable, "-m", "trailersim", "check", "/nonexistent.toml"], capture_output=True, text=True
     )
     assert res.returncode == 2 and "Traceback" not in res.stderr
+
+
+def test_a_sweep_file_given_to_run_points_to_batch(capsys):
+    assert main(["run", "sweeps/friction.toml", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "sweeps/friction.toml" in err and "trailersim batch" in err

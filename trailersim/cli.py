@@ -129,11 +129,21 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
     return out
 
 
+def _load_single(path: str, overrides: dict[str, Any] | None = None):
+    """A scenario file for ``run``/``check``; a sweep file is pointed to ``batch``."""
+    from trailersim.batch import is_sweep
+    from trailersim.scenario import load_scenario, read_scenario_file
+
+    raw = read_scenario_file(path)
+    if is_sweep(raw):
+        raise BadInput(f"{path}: is a sweep file (it has base/grid): run it with `trailersim batch {path}`")
+    return load_scenario(path, overrides, raw=raw)
+
+
 def _cmd_check(args: argparse.Namespace) -> int:
     from trailersim.experiment import plan
-    from trailersim.scenario import load_scenario
 
-    sc = load_scenario(args.scenario)
+    sc = _load_single(args.scenario)
     profile = plan(sc)
     direction = "backward" if sc.controller.backward else "forward"
     note = "feasible" if profile.feasible else f"INFEASIBLE: {profile.reason}"
@@ -146,9 +156,8 @@ def _cmd_check(args: argparse.Namespace) -> int:
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from trailersim.experiment import format_table, run_scenario
-    from trailersim.scenario import load_scenario
 
-    sc = load_scenario(args.scenario, _overrides(args))
+    sc = _load_single(args.scenario, _overrides(args))
     engines = ("kinematic", "physics") if args.engine == "both" else (args.engine,)
     out = Path(args.out) if args.out else Path("out") / sc.name
     if out.exists() and not out.is_dir():
