@@ -116,3 +116,16 @@ def test_circle_steady_state_for_every_train_length(n):
     assert r.summary["tracking"]["settled_rms_m"] < 1e-3
     expected = 2 * math.atan(0.52 / math.sqrt(2.0**2 - 0.52**2))
     assert _settled_phi(r.trace, 160.0) == pytest.approx([expected] * n, abs=1e-3)
+
+
+def test_biased_potentiometers_lose_the_track_as_a_result_not_a_crash():
+    """8° pot biases put the estimated hinge far from the true one: the true error passes the bound."""
+    sc = load_scenario(
+        "scenarios/circle_r2.toml",
+        {"duration_s": 60.0, "sensors.pot_bias_deg": [8.0, -8.0, 8.0], "metrics.lost_track_m": 0.1},
+    )
+    r = run_engine(sc, "kinematic")
+    assert r.summary["status"] == "lost_track" and "lost_track_m" in r.summary["reason"]
+    err = r.trace.column("err_m")
+    assert err[-1] > 0.1 and np.all(err[:-1] <= 0.1)  # stopped at the first row past the bound
+    assert r.trace.control_steps == len(err) - 1
