@@ -37,7 +37,7 @@ import os
 import signal
 import traceback
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -168,9 +168,7 @@ def collect_runs(inputs: Sequence[str | Path], engines: Sequence[str] | None = N
             if is_sweep(raw):
                 found = load_sweep(f)
                 if engines is not None:
-                    found = [
-                        RunSpec(s.run_id, s.scenario, s.overrides, s.swept, tuple(engines)) for s in found
-                    ]
+                    found = [replace(s, engines=tuple(engines)) for s in found]
                 specs.extend(found)
             else:
                 load_scenario(f, raw=raw)  # validate now, not in a worker

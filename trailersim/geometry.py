@@ -72,28 +72,12 @@ class Vehicle:
                 )
 
 
-def heading_vectors(theta: float) -> tuple[Point, Point]:
-    """Unit heading ``e(θ) = (cos θ, sin θ)`` and its left normal ``n(θ)``."""
-    c, s = math.cos(theta), math.sin(theta)
-    return (c, s), (-s, c)
-
-
 def headings_from_hitch(theta0: float, phi: Sequence[float]) -> list[float]:
     """Absolute headings ``θ_0..θ_n`` from the robot heading and ``φ_1..φ_n``."""
     thetas = [theta0]
     for p in phi:
         thetas.append(thetas[-1] - p)
     return thetas
-
-
-def hitch_from_headings(thetas: Sequence[float]) -> list[float]:
-    """Hitch angles ``φ_i = θ_{i-1} − θ_i``, wrapped to ``(−π, π]``, shape ``(n,)``."""
-    return [wrap_angle(thetas[i - 1] - thetas[i]) for i in range(1, len(thetas))]
-
-
-def wrap_angle(a: float) -> float:
-    """Wrap an angle to ``(−π, π]`` [rad]."""
-    return a - 2.0 * math.pi * math.floor((a + math.pi) / (2.0 * math.pi))
 
 
 def chain_velocities(
@@ -162,14 +146,6 @@ def axle_positions(vehicle: Vehicle, x0: float, y0: float, thetas: Sequence[floa
             )
         )
     return pts
-
-
-def hitch_positions(vehicle: Vehicle, axles: Sequence[Point], thetas: Sequence[float]) -> list[Point]:
-    """Rear hitch points of bodies 0..n [m]; the last one is the rear hinge ``h``."""
-    return [
-        (x - r * math.cos(th), y - r * math.sin(th))
-        for (x, y), th, r in zip(axles, thetas, vehicle.hitch_rear_m, strict=True)
-    ]
 
 
 def controlled_point(

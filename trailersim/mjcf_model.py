@@ -27,8 +27,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 from dm_control import mjcf
@@ -467,26 +466,6 @@ def to_xml(model: VehicleModel | mjcf.RootElement) -> str:
     """The MJCF text of a generated model (what ``models/`` holds)."""
     root = model.root if isinstance(model, VehicleModel) else model
     return root.to_xml_string(precision=XML_PRECISION)
-
-
-def model_params_for(
-    vehicle: Vehicle,
-    *,
-    payload_kg: Sequence[float] = (),
-    caster: str = "ball",
-    timestep_s: float = 0.002,
-    floor_friction: float = 1.0,
-    patches: Sequence = (),
-) -> ModelParams:
-    """ModelParams of the PSR2 body with a scenario's geometry and physics settings."""
-    return replace(
-        ModelParams(vehicle=vehicle),
-        payload_kg=tuple(payload_kg),
-        caster=caster,
-        timestep_s=timestep_s,
-        floor_friction=floor_friction,
-        patches=tuple(patches),
-    )
 
 
 def yaw_quat(theta: float) -> list[float]:

@@ -26,24 +26,29 @@ import mujoco
 import numpy as np
 from dm_control import mjcf
 
-from trailersim.mjcf_model import HITCH_SIGN, build_model, model_params_for, yaw_quat
+from trailersim.mjcf_model import HITCH_SIGN, ModelParams, build_model, yaw_quat
 from trailersim.scenario import Scenario
 from trailersim.simulation import Trace
 
 SETTLE_S = 0.5  # [s] at rest on the floor before t = 0, so the contacts have settled
 
 
-def scenario_model_params(sc: Scenario):
+def scenario_model_params(sc: Scenario) -> ModelParams:
     """The generator's parameters for a scenario: its links, payloads, casters, timestep and floor."""
     ph = sc.physics
-    return model_params_for(
-        sc.vehicle,
-        payload_kg=ph.payload_kg,
+    return ModelParams(
+        vehicle=sc.vehicle,
+        payload_kg=tuple(ph.payload_kg),
         caster=ph.caster,
         timestep_s=ph.timestep_s,
         floor_friction=ph.floor_friction,
-        patches=[(p.center_m, p.size_m, p.friction) for p in ph.patches],
+        patches=tuple((p.center_m, p.size_m, p.friction) for p in ph.patches),
     )
+
+
+def _yaw(w: float, x: float, y: float, z: float) -> float:
+    """Heading [rad] of a unit quaternion ``(w, x, y, z)``."""
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
 class PhysicsPlant:
@@ -103,10 +108,8 @@ class PhysicsPlant:
         """True pose from the free joint (the robot frame is its axle midpoint)."""
         q = self.data.qpos
         a = self._root_qpos
-        w, x, y, z = q[a + 3], q[a + 4], q[a + 5], q[a + 6]
-        yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
         # keep θ0 continuous across ±π, like the kinematic engine's
-        self._theta0 += math.remainder(yaw - self._theta0, 2.0 * math.pi)
+        self._theta0 = self._continued(_yaw(q[a + 3], q[a + 4], q[a + 5], q[a + 6]))
         return float(q[a]), float(q[a + 1]), self._theta0
 
     def hitch(self) -> list[float]:
@@ -122,13 +125,11 @@ class PhysicsPlant:
         """The pose sensors' reading ``(x0, y0, θ0)`` (θ0 continued from the true heading)."""
         sd = self.data.sensordata
         p, q = self._pos_adr, self._quat_adr
-        w, x, y, z = sd[q], sd[q + 1], sd[q + 2], sd[q + 3]
-        yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-        return (
-            float(sd[p]),
-            float(sd[p + 1]),
-            self._theta0 + math.remainder(yaw - self._theta0, 2.0 * math.pi),
-        )
+        return float(sd[p]), float(sd[p + 1]), self._continued(_yaw(sd[q], sd[q + 1], sd[q + 2], sd[q + 3]))
+
+    def _continued(self, yaw: float) -> float:
+        """``yaw`` shifted by whole turns to lie within π of the last true heading."""
+        return self._theta0 + math.remainder(yaw - self._theta0, 2.0 * math.pi)
 
     def advance(self, v0: float, w0: float, dt: float, steps: int | None = None) -> str | None:
         """Drive the wheels at the speeds of ``(v0, ω0)`` for one control period."""

@@ -116,21 +116,6 @@ def top_camera(points: np.ndarray, aspect: float, fovy_deg: float, margin_m: flo
     return cam
 
 
-def project(scene: mujoco.MjvScene, point, width: int, height: int) -> tuple[float, float]:
-    """Pixel ``(column, row)`` of a world point in the last rendered view (perspective camera)."""
-    cam = scene.camera[0]
-    fwd, up = np.asarray(cam.forward), np.asarray(cam.up)
-    right = np.cross(fwd, up)
-    rel = np.asarray(point, dtype=float) - np.asarray(cam.pos)
-    depth = rel @ fwd
-    x, y = (rel @ right) * cam.frustum_near / depth, (rel @ up) * cam.frustum_near / depth
-    half_h = 0.5 * (cam.frustum_top - cam.frustum_bottom)
-    half_w = half_h * width / height
-    col = (x - cam.frustum_center + half_w) / (2 * half_w) * width
-    row = (cam.frustum_top - y) / (cam.frustum_top - cam.frustum_bottom) * height
-    return col, row
-
-
 def _add_line(scene: mujoco.MjvScene, points: np.ndarray, rgba: np.ndarray, z: float) -> None:
     """Append a polyline (points shape ``(m, 2)``) as line geoms, as many as the scene has room for."""
     room = scene.maxgeom - scene.ngeom
