@@ -12,7 +12,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from trailersim.batch import RunSpec, run_batch
+from trailersim.runs.batch import run_batch
+from trailersim.runs.sweep import RunSpec
 
 ROOT = Path(__file__).resolve().parents[1]
 

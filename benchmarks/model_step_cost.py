@@ -14,8 +14,8 @@ import time
 import mujoco
 import numpy as np
 
-from trailersim.experiment import initial_configuration, run_engine
-from trailersim.physics import PhysicsPlant
+from trailersim.engines.physics import PhysicsPlant
+from trailersim.runs.single import initial_configuration, run_engine
 from trailersim.scenario import load_scenario
 
 
@@ -28,14 +28,13 @@ def main() -> None:
             "scenarios/circle_r2.toml", {"duration_s": args.duration, "physics.caster": caster}
         )
         trace = run_engine(sc, "physics").trace
-        plant = PhysicsPlant(sc, initial_configuration(sc))
+        plant = PhysicsPlant(sc.physics, initial_configuration(sc), sc.controller.period_s)
         m, d = plant.model, plant.data
-        r, b = plant._wheel_radius, plant._half_track
         v, w = trace.column("v0_cmd"), trace.column("w0_cmd")
-        ctrl = np.column_stack([(v - w * b) / r, (v + w * b) / r])
+        ctrl = np.column_stack(plant.wheel_speeds(v, w))  # elementwise: works on arrays
         steps, contacts, elapsed = 0, 0, 0.0
         for k in range(trace.control_steps):
-            d.ctrl[plant._act] = ctrl[k]
+            d.ctrl[list(plant.actuators)] = ctrl[k]
             start = time.perf_counter()
             mujoco.mj_step(m, d, nstep=plant.nstep)
             elapsed += time.perf_counter() - start

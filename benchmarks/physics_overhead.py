@@ -17,8 +17,8 @@ import time
 import mujoco
 import numpy as np
 
-from trailersim.experiment import initial_configuration, run_engine
-from trailersim.physics import PhysicsPlant
+from trailersim.engines.physics import PhysicsPlant
+from trailersim.runs.single import initial_configuration, run_engine
 from trailersim.scenario import load_scenario
 
 
@@ -38,12 +38,11 @@ def main() -> None:
         closed.append(run.trace.wall_time_s / (steps * nstep))
 
         # Raw MuJoCo: the same model, the same initial state, the same wheel commands, no Python loop work.
-        plant = PhysicsPlant(sc, initial_configuration(sc))
+        plant = PhysicsPlant(sc.physics, initial_configuration(sc), sc.controller.period_s)
         m, d = plant.model, plant.data
-        r, b = plant._wheel_radius, plant._half_track
         v, w = run.trace.column("v0_cmd")[:steps], run.trace.column("w0_cmd")[:steps]
-        ctrl = np.column_stack([(v - w * b) / r, (v + w * b) / r])
-        act = plant._act
+        ctrl = np.column_stack(plant.wheel_speeds(v, w))  # elementwise: works on arrays
+        act = list(plant.actuators)
         start = time.perf_counter()
         for k in range(steps):
             d.ctrl[act] = ctrl[k]

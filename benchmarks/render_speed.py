@@ -14,8 +14,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from trailersim.experiment import run_scenario
-from trailersim.render import VideoOptions, frame_rows, render_frames, write_video
+from trailersim.outputs.video import VideoOptions, frame_rows, render_frames, write_video
+from trailersim.runs.single import run_scenario
 from trailersim.scenario import load_scenario
 
 

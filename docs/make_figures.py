@@ -14,9 +14,9 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from trailersim.experiment import run_scenario
-from trailersim.plots import write_plots
-from trailersim.render import VideoOptions, write_still
+from trailersim.outputs.plots import write_plots
+from trailersim.outputs.video import VideoOptions, write_still
+from trailersim.runs.single import run_scenario
 from trailersim.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -3,10 +3,6 @@
   <option timestep="0.002" impratio="10" integrator="implicitfast" cone="elliptic">
     <flag autoreset="disable"/>
   </option>
-  <visual>
-    <global offwidth="1280" offheight="720"/>
-    <quality shadowsize="2048"/>
-  </visual>
   <default>
     <default class="/">
       <default class="body">
@@ -20,9 +16,6 @@
       </default>
       <default class="ball_caster">
         <geom condim="1" priority="2" friction="0 0 0" mass="0.1" rgba="0.6 0.6 0.6 1"/>
-      </default>
-      <default class="ground">
-        <geom condim="3" priority="1" solref="0.008 1"/>
       </default>
     </default>
     <default class="trailer_1/">
@@ -38,9 +31,6 @@
       <default class="trailer_1/ball_caster">
         <geom condim="1" priority="2" friction="0 0 0" mass="0.1" rgba="0.6 0.6 0.6 1"/>
       </default>
-      <default class="trailer_1/ground">
-        <geom condim="3" priority="1" solref="0.008 1"/>
-      </default>
     </default>
     <default class="trailer_1/trailer_2/">
       <default class="trailer_1/trailer_2/body">
@@ -54,9 +44,6 @@
       </default>
       <default class="trailer_1/trailer_2/ball_caster">
         <geom condim="1" priority="2" friction="0 0 0" mass="0.1" rgba="0.6 0.6 0.6 1"/>
-      </default>
-      <default class="trailer_1/trailer_2/ground">
-        <geom condim="3" priority="1" solref="0.008 1"/>
       </default>
     </default>
     <default class="trailer_1/trailer_2/trailer_3/">
@@ -72,20 +59,9 @@
       <default class="trailer_1/trailer_2/trailer_3/ball_caster">
         <geom condim="1" priority="2" friction="0 0 0" mass="0.1" rgba="0.6 0.6 0.6 1"/>
       </default>
-      <default class="trailer_1/trailer_2/trailer_3/ground">
-        <geom condim="3" priority="1" solref="0.008 1"/>
-      </default>
     </default>
   </default>
-  <asset>
-    <texture name="grid" class="/" type="2d" builtin="checker" rgb1="0.82 0.82 0.8" rgb2="0.72 0.72 0.7" width="512" height="512"/>
-    <texture name="sky" class="/" type="skybox" builtin="gradient" rgb1="0.55 0.7 0.9" rgb2="0.95 0.95 0.97" width="256" height="256"/>
-    <material name="floor" class="/" texture="grid" texrepeat="1 1" texuniform="true"/>
-  </asset>
   <worldbody>
-    <light name="sun" class="/" directional="true" pos="0 0 6" dir="0 0 -1" diffuse="0.7 0.7 0.7"/>
-    <geom name="floor" class="ground" type="plane" size="0 0 0.05" material="floor" friction="1 0.005 0.0001"/>
-    <camera name="top" class="/" fovy="45" pos="0 0 14" xyaxes="1 0 0 0 1 0"/>
     <body name="robot" pos="0 0 0.12">
       <freejoint name="root"/>
       <geom name="chassis" class="body" type="box" size="0.3 0.225 0.175" mass="60" pos="0 0 0.175" rgba="0.85 0.3 0.25 1"/>

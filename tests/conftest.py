@@ -6,6 +6,8 @@ from pathlib import Path
 
 import pytest
 
+from trailersim.scenario import Scenario, scenario_from_dict
+
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
 
@@ -18,3 +20,12 @@ def scenario_ids(paths):
 def scenario_file(request) -> Path:
     """Every file in scenarios/."""
     return request.param
+
+
+def defaults(**overrides) -> Scenario:
+    """The default scenario (the PSR2 on the 2 m circle), with dotted keys overridden.
+
+    Tests take parameter objects from here (``defaults().limits``), so the
+    schema stays the one place that holds the defaults.
+    """
+    return scenario_from_dict({}, overrides={k.replace("__", "."): v for k, v in overrides.items()})

@@ -9,9 +9,10 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from trailersim.batch import RunSpec, collect_runs, load_sweep, run_batch
 from trailersim.cli import main
-from trailersim.experiment import run_engine
+from trailersim.runs.batch import run_batch
+from trailersim.runs.single import run_engine
+from trailersim.runs.sweep import RunSpec, collect_runs, load_sweep
 from trailersim.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -61,11 +62,7 @@ def test_sweep_rows_are_the_grid_times_the_seeds_and_match_direct_runs(tmp_path,
         )
         direct = run_engine(sc, "kinematic").summary
         assert r["status"] == direct["status"] == "ok"
-        assert (
-            r["tracking.rms_m"] == direct["tracking.rms_m"]
-            if False
-            else r["tracking.rms_m"] == direct["tracking"]["rms_m"]
-        )
+        assert r["tracking.rms_m"] == direct["tracking"]["rms_m"]
         assert r["hitch.final_rad.1"] == direct["hitch"]["final_rad"][0]
     table = pq.read_table(tmp_path / "out" / "results.parquet")
     assert table.num_rows == 8 and "tracking.settled_rms_m" in table.column_names

@@ -6,10 +6,10 @@ import math
 
 import pytest
 
-from trailersim.experiment import run_scenario
-from trailersim.geometry import Vehicle, headings_from_hitch, state_derivative
-from trailersim.kinematic import integrate
-from trailersim.output import read_trace_csv
+from trailersim.engines.kinematic import integrate
+from trailersim.kinematics.chain import Vehicle, headings_from_hitch, state_derivative
+from trailersim.outputs.files import read_trace_csv
+from trailersim.runs.single import run_scenario
 from trailersim.scenario import load_scenario
 
 

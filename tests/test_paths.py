@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from trailersim import paths
+from trailersim.kinematics import paths
 
 RECT = [[0.0, 0.0], [6.0, 0.0], [6.0, -4.0], [0.0, -4.0]]
 

@@ -7,11 +7,13 @@ import math
 import numpy as np
 import pytest
 
-from trailersim.controller import Command, Controller
-from trailersim.experiment import initial_configuration, run_engine, run_scenario
-from trailersim.physics import PhysicsPlant
+from trailersim.control.observer import HitchObserver
+from trailersim.control.safety import SafetyLayer
+from trailersim.control.vltm import VLTMController
+from trailersim.engines.loop import run_closed_loop
+from trailersim.engines.physics import PhysicsPlant
+from trailersim.runs.single import initial_configuration, plan, run_engine, run_scenario, sensor_models
 from trailersim.scenario import load_scenario
-from trailersim.simulation import run_closed_loop
 
 from .test_scenarios import assert_within_limits
 
@@ -82,7 +84,7 @@ def test_same_seed_same_physics_bytes(tmp_path):
     assert (tmp_path / "a" / "physics.csv").read_bytes() == (tmp_path / "b" / "physics.csv").read_bytes()
 
 
-class _NaNAfter(Controller):
+class _NaNAfter(VLTMController):
     """The real controller, until it starts answering NaN."""
 
     def __init__(self, *args, after: int, **kw):
@@ -93,22 +95,24 @@ class _NaNAfter(Controller):
         cmd = super().step(pose, phi)
         self.calls += 1
         if self.calls > self.after:
-            return Command(
-                math.nan, 0.0, cmd.ref_x, cmd.ref_y, cmd.ref_speed, cmd.point_x, cmd.point_y, False
-            )
+            return cmd._replace(v0=math.nan)
         return cmd
 
 
-def _closed_loop(sc, controller, plant=None):
-    from trailersim.experiment import sensor_models
+def _plant(sc):
+    return PhysicsPlant(sc.physics, initial_configuration(sc), sc.controller.period_s)
 
+
+def _closed_loop(sc, controller, plant=None):
     pots, loc = sensor_models(sc)
-    plant = plant or PhysicsPlant(sc, initial_configuration(sc))
+    c = sc.controller
     return run_closed_loop(
-        plant,
+        plant or _plant(sc),
         controller,
         pots,
         loc,
+        observer=HitchObserver(sc.vehicle, c.period_s, c.hitch_filter_s),
+        safety=SafetyLayer(sc.limits, c.period_s),
         vehicle=sc.vehicle,
         duration_s=sc.duration_s,
         hitch_max_rad=sc.limits.hitch_max_rad,
@@ -117,8 +121,6 @@ def _closed_loop(sc, controller, plant=None):
 
 
 def test_nan_command_ends_as_diverged_not_as_a_silent_zero():
-    from trailersim.experiment import plan
-
     sc = load_scenario("scenarios/circle_r2.toml", {"duration_s": 5.0})
     ctl = _NaNAfter(sc.vehicle, sc.controller, sc.limits, sc.path, plan(sc), after=100)
     trace = _closed_loop(sc, ctl)
@@ -141,11 +143,10 @@ class _Exploding(PhysicsPlant):
 
 
 def test_a_mujoco_divergence_ends_as_diverged_with_the_warning():
-    from trailersim.experiment import plan
-
     sc = load_scenario("scenarios/circle_r2.toml", {"duration_s": 5.0})
-    ctl = Controller(sc.vehicle, sc.controller, sc.limits, sc.path, plan(sc))
-    trace = _closed_loop(sc, ctl, _Exploding(sc, initial_configuration(sc), after=50))
+    ctl = VLTMController(sc.vehicle, sc.controller, sc.limits, sc.path, plan(sc))
+    plant = _Exploding(sc.physics, initial_configuration(sc), sc.controller.period_s, after=50)
+    trace = _closed_loop(sc, ctl, plant)
     assert trace.status == "diverged"
     assert "MuJoCo warning" in trace.reason and "BADQVEL" in trace.reason
     assert trace.control_steps == 50 and len(trace.data) == 50  # the diverged state is not logged

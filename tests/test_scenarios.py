@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from trailersim.experiment import run_engine, run_scenario
+from trailersim.runs.single import run_engine, run_scenario
 from trailersim.scenario import load_scenario
 
 TOL = 1e-9  # [SI] float slack on limits enforced by clamping

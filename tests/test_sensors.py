@@ -3,11 +3,23 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
-from trailersim.sensors import Localisation, Potentiometers, SensorParams, unicycle_step
+from trailersim.kinematics.drive import unicycle_step
+from trailersim.sensors.localisation import Localisation
+from trailersim.sensors.potentiometers import Potentiometers
+
+from .conftest import defaults
+
+IDEAL = defaults(**{"vehicle.trailers": 2}).sensors
+
+
+def SensorParams(**kw):
+    """The ideal sensors of a 2-trailer scenario with some settings changed."""
+    return replace(IDEAL, **kw)
 
 
 def _pots(**kw):

@@ -39,6 +39,9 @@ class BadInput(Exception):
     """Bad user input detected by the command line itself."""
 
 
+ENGINE_CHOICES = ("kinematic", "physics", "both")
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="trailersim",
@@ -59,7 +62,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("scenario", metavar="SCENARIO.toml", help="the scenario file")
     run.add_argument(
         "--engine",
-        choices=("kinematic", "physics", "both"),
+        choices=ENGINE_CHOICES,
         default="both",
         help="which simulation to run; 'both' also compares them (default: both)",
     )
@@ -98,7 +101,7 @@ def _parser() -> argparse.ArgumentParser:
     batch.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: all cores)")
     batch.add_argument("--backend", choices=("process", "ray"), default="process", help="default: process")
     batch.add_argument("--address", help="Ray cluster address (default: start a local Ray instance)")
-    batch.add_argument("--engine", choices=("kinematic", "physics", "both"), help="override the engines")
+    batch.add_argument("--engine", choices=ENGINE_CHOICES, help="override the engines")
     batch.add_argument("--timeout", type=float, metavar="S", help="per-run wall-clock limit [s]")
     batch.add_argument("--per-run", action="store_true", help="also write each run's summary and CSVs")
     batch.add_argument(
@@ -111,12 +114,21 @@ def _parser() -> argparse.ArgumentParser:
     check = sub.add_parser("check", help="validate a scenario file without running it")
     check.add_argument("scenario", metavar="SCENARIO.toml")
 
-    model = sub.add_parser("model", help="write the generated MJCF model of a PSR2 with n trailers")
+    model = sub.add_parser(
+        "model",
+        help="write the generated MJCF model of a PSR2 with n trailers",
+        description=(
+            "Write the vehicle's MJCF (the robot and its n trailers, no floor). With --out FILE and "
+            "--scene, also write scene_FILE beside it: floor, light and cameras around an <include> of "
+            "FILE, for `python -m mujoco.viewer --mjcf scene_FILE`."
+        ),
+    )
     model.add_argument("--trailers", type=int, required=True, metavar="N", help="number of trailers")
     model.add_argument(
         "--caster", choices=("ball", "swivel"), default="ball", help="caster type (default: ball)"
     )
     model.add_argument("--out", metavar="FILE", help="output file (default: standard output)")
+    model.add_argument("--scene", action="store_true", help="also write scene_FILE beside --out FILE")
     return parser
 
 
@@ -131,17 +143,17 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
 
 def _load_single(path: str, overrides: dict[str, Any] | None = None):
     """A scenario file for ``run``/``check``; a sweep file is pointed to ``batch``."""
-    from trailersim.batch import is_sweep
-    from trailersim.scenario import load_scenario, read_scenario_file
+    from trailersim.runs.sweep import is_sweep
+    from trailersim.scenario import load_scenario, read_toml_file
 
-    raw = read_scenario_file(path)
+    raw = read_toml_file(path)
     if is_sweep(raw):
         raise BadInput(f"{path}: is a sweep file (it has base/grid): run it with `trailersim batch {path}`")
     return load_scenario(path, overrides, raw=raw)
 
 
 def _cmd_check(args: argparse.Namespace) -> int:
-    from trailersim.experiment import plan
+    from trailersim.runs.single import plan
 
     sc = _load_single(args.scenario)
     profile = plan(sc)
@@ -155,10 +167,11 @@ def _cmd_check(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from trailersim.experiment import format_table, run_scenario
+    from trailersim.engines import engines_of
+    from trailersim.runs.single import format_table, run_scenario
 
     sc = _load_single(args.scenario, _overrides(args))
-    engines = ("kinematic", "physics") if args.engine == "both" else (args.engine,)
+    engines = engines_of(args.engine)
     out = Path(args.out) if args.out else Path("out") / sc.name
     if out.exists() and not out.is_dir():
         raise BadInput(f"{out}: exists and is not a folder")
@@ -171,7 +184,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _video_options(args: argparse.Namespace):
-    from trailersim.render import VideoOptions
+    from trailersim.outputs.video import VideoOptions
 
     try:
         width, height = (int(x) for x in args.size.lower().split("x"))
@@ -183,17 +196,17 @@ def _video_options(args: argparse.Namespace):
 
 
 def _cmd_batch(args: argparse.Namespace) -> int:
-    from trailersim.batch import collect_runs, format_batch_table, plot_metric, run_batch
+    from trailersim.engines import engines_of
+    from trailersim.outputs.plots import plot_metric
+    from trailersim.outputs.tables import format_batch_table
+    from trailersim.runs.batch import run_batch
+    from trailersim.runs.sweep import collect_runs
 
     if args.workers is not None and args.workers < 1:
         raise BadInput(f"--workers: expected an integer >= 1, got {args.workers}")
     if args.timeout is not None and not args.timeout > 0:
         raise BadInput(f"--timeout: expected a number of seconds > 0, got {args.timeout}")
-    engines = (
-        None
-        if args.engine is None
-        else (("kinematic", "physics") if args.engine == "both" else (args.engine,))
-    )
+    engines = None if args.engine is None else engines_of(args.engine)
     specs = collect_runs(args.inputs, engines)
     plot = None
     if args.plot:
@@ -230,25 +243,38 @@ def _cmd_batch(args: argparse.Namespace) -> int:
 def _cmd_model(args: argparse.Namespace) -> int:
     if not 0 <= args.trailers <= 20:
         raise BadInput(f"--trailers: expected an integer from 0 to 20, got {args.trailers}")
-    from trailersim.mjcf_model import ModelParams, build_model, to_xml
+    if args.scene and not args.out:
+        raise BadInput("--scene: needs --out FILE (the scene includes that file)")
+    from trailersim.mjcf.scene import scene_xml
+    from trailersim.mjcf.vehicle import build_vehicle, to_xml
+    from trailersim.scenario import scenario_from_dict
 
-    xml = to_xml(build_model(ModelParams.psr2(args.trailers, caster=args.caster)))
-    if args.out:
-        Path(args.out).write_text(xml, encoding="utf-8")
-    else:
+    # The standard vehicle: the scenario defaults (PSR2 links, floor, timestep) with n trailers.
+    params = scenario_from_dict(
+        {"vehicle": {"trailers": args.trailers}, "physics": {"caster": args.caster}}
+    ).physics
+    xml = to_xml(build_vehicle(params).root)
+    if not args.out:
         sys.stdout.write(xml)
+        return EXIT_OK
+    out = Path(args.out)
+    out.write_text(xml, encoding="utf-8")
+    if args.scene:
+        scene = out.with_name(f"scene_{out.name}")
+        scene.write_text(scene_xml(out.name, params), encoding="utf-8")
     return EXIT_OK
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit status."""
+    from trailersim.runs.backends import BackendError
     from trailersim.scenario import ScenarioError
 
     args = _parser().parse_args(argv)
     handler = {"run": _cmd_run, "batch": _cmd_batch, "check": _cmd_check, "model": _cmd_model}[args.command]
     try:
         return handler(args)
-    except (ScenarioError, BadInput) as err:
+    except (ScenarioError, BadInput, BackendError) as err:
         print(f"trailersim: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:

@@ -1,0 +1,212 @@
+"""The generated MJCF: structure, names, measured geometry, warning-free stepping, physics vs kinematics."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+from dm_control import mjcf
+
+from trailersim.engines.kinematic import KinematicPlant
+from trailersim.kinematics.chain import Vehicle, axle_positions, headings_from_hitch
+from trailersim.kinematics.drive import wheel_speeds
+from trailersim.mjcf.params import ModelParams
+from trailersim.mjcf.pose import HITCH_SIGN
+from trailersim.mjcf.scene import build_model, scene_xml
+from trailersim.mjcf.vehicle import build_vehicle, to_xml, trailer_prefix
+
+from .conftest import defaults
+
+ROOT = Path(__file__).resolve().parents[1]
+MODEL_FILES = sorted((ROOT / "models").glob("*.xml"))
+UNEQUAL = Vehicle(hitch_rear_m=(0.4, 0.6, 0.3, 0.5), hitch_front_m=(0.7, 0.35, 0.5))
+NAMED_TYPES = [
+    mujoco.mjtObj.mjOBJ_BODY,
+    mujoco.mjtObj.mjOBJ_JOINT,
+    mujoco.mjtObj.mjOBJ_GEOM,
+    mujoco.mjtObj.mjOBJ_SITE,
+    mujoco.mjtObj.mjOBJ_ACTUATOR,
+    mujoco.mjtObj.mjOBJ_SENSOR,
+    mujoco.mjtObj.mjOBJ_CAMERA,
+    mujoco.mjtObj.mjOBJ_LIGHT,
+]
+COUNT = {
+    mujoco.mjtObj.mjOBJ_BODY: "nbody",
+    mujoco.mjtObj.mjOBJ_JOINT: "njnt",
+    mujoco.mjtObj.mjOBJ_GEOM: "ngeom",
+    mujoco.mjtObj.mjOBJ_SITE: "nsite",
+    mujoco.mjtObj.mjOBJ_ACTUATOR: "nu",
+    mujoco.mjtObj.mjOBJ_SENSOR: "nsensor",
+    mujoco.mjtObj.mjOBJ_CAMERA: "ncam",
+    mujoco.mjtObj.mjOBJ_LIGHT: "nlight",
+}
+
+
+def psr2(n: int, **physics) -> ModelParams:
+    """The generator's parameters of the default scenario with ``n`` trailers (and ``[physics]`` keys)."""
+    return defaults(**{"vehicle.trailers": n, **{f"physics.{k}": v for k, v in physics.items()}}).physics
+
+
+def links(vehicle: Vehicle, **physics) -> ModelParams:
+    """The default scenario's generator parameters with other links."""
+    sc = defaults(
+        **{
+            "vehicle.trailers": vehicle.trailers,
+            "vehicle.hitch_rear_m": list(vehicle.hitch_rear_m),
+            "vehicle.hitch_front_m": list(vehicle.hitch_front_m),
+            **{f"physics.{k}": v for k, v in physics.items()},
+        }
+    )
+    return sc.physics
+
+
+def compiled(params: ModelParams) -> mujoco.MjModel:
+    return mujoco.MjModel.from_xml_string(to_xml(build_model(params).root))
+
+
+@pytest.mark.parametrize("n", range(11))
+@pytest.mark.parametrize("caster", ["ball", "swivel"])
+def test_model_compiles_with_counts_as_a_function_of_n(n, caster):
+    m = compiled(psr2(n, caster=caster))
+    swivel = caster == "swivel"
+    # world, robot, 2 wheels; per trailer an attachment frame, a chassis, 2 wheels; a swivel caster adds 2 bodies
+    assert m.nbody == 4 + 4 * n + (2 * 2 * (n + 1) if swivel else 0)
+    # free joint, 2 wheel hinges; per trailer a hitch and 2 wheel hinges; a swivel caster adds 2 hinges
+    assert m.njnt == 3 + 3 * n + (2 * 2 * (n + 1) if swivel else 0)
+    assert m.nu == 2
+    # pose pos/quat, 2 wheel speeds, 2 wheel-centre velocimeters, robot axle; per trailer a pot and an axle
+    assert m.nsensor == 7 + 2 * n
+    assert [m.sensor(i).type for i in range(m.nsensor)].count(mujoco.mjtSensor.mjSENS_JOINTPOS) == n
+
+
+@pytest.mark.parametrize(
+    "params",
+    [psr2(4, caster="swivel"), links(UNEQUAL, payload_kg=[5.0, 0.0, 20.0])],
+    ids=["swivel4", "unequal"],
+)
+def test_every_element_is_named_once(params):
+    m = compiled(params)
+    for obj in NAMED_TYPES:
+        names = [mujoco.mj_id2name(m, obj, i) for i in range(getattr(m, COUNT[obj]))]
+        if obj == mujoco.mjtObj.mjOBJ_BODY:
+            names = names[1:]  # the world body
+        assert all(names), (obj, names)
+        assert len(set(names)) == len(names)
+
+
+@pytest.mark.parametrize("vehicle", [Vehicle.uniform(3), UNEQUAL], ids=["psr2", "unequal"])
+def test_measured_distances_are_the_link_lengths(vehicle):
+    m = compiled(links(vehicle))
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+
+    def site(name):
+        return d.site(name).xpos
+
+    n = vehicle.trailers
+    assert np.linalg.norm(site("axle") - site("rear_hitch")) == pytest.approx(
+        vehicle.hitch_rear_m[0], abs=1e-9
+    )
+    for i in range(1, n + 1):
+        parent_rear = site(f"{trailer_prefix(i - 1)}rear_hitch")
+        axle = site(f"{trailer_prefix(i)}axle")
+        rear = site(f"{trailer_prefix(i)}rear_hitch")
+        anchor = d.joint(f"{trailer_prefix(i)}hitch").xanchor
+        assert np.linalg.norm(anchor - parent_rear) == pytest.approx(
+            0.0, abs=1e-9
+        )  # the hinge is at the hitch
+        assert np.linalg.norm(axle - parent_rear) == pytest.approx(vehicle.hitch_front_m[i - 1], abs=1e-9)
+        assert np.linalg.norm(rear - axle) == pytest.approx(vehicle.hitch_rear_m[i], abs=1e-9)
+        wheels = [d.body(f"{trailer_prefix(i)}wheel_{s}").xpos for s in ("left", "right")]
+        assert np.linalg.norm(0.5 * (wheels[0] + wheels[1])[:2] - axle[:2]) == pytest.approx(0.0, abs=1e-9)
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_models_folder_is_what_the_generator_writes(n):
+    vehicle, scene = ROOT / "models" / f"psr2_{n}.xml", ROOT / "models" / f"scene_psr2_{n}.xml"
+    hint = f"regenerate with: trailersim model --trailers {n} --out {vehicle.relative_to(ROOT)} --scene"
+    assert vehicle.read_text() == to_xml(build_vehicle(psr2(n)).root), hint
+    assert scene.read_text() == scene_xml(vehicle.name, psr2(n)), hint
+
+
+@pytest.mark.parametrize("n", [1, 3])
+def test_a_scene_file_compiles_to_the_model_a_run_generates(n):
+    """scene_psr2_N.xml includes psr2_N.xml: together they are the model of a default scenario's run."""
+    from_files = mujoco.MjModel.from_xml_path(str(ROOT / "models" / f"scene_psr2_{n}.xml"))
+    generated = compiled(psr2(n))
+    for count in ("nbody", "njnt", "ngeom", "nsite", "nu", "nsensor", "ncam", "nlight", "nmat", "ntex"):
+        assert getattr(from_files, count) == getattr(generated, count), count
+    # same bodies, masses and contact properties, in the run's own order or not
+    for attr in ("body_mass", "geom_friction", "geom_priority", "geom_solref"):
+        assert sorted(map(tuple, np.atleast_2d(getattr(from_files, attr).T).T.tolist())) == sorted(
+            map(tuple, np.atleast_2d(getattr(generated, attr).T).T.tolist())
+        ), attr
+    vehicle_alone = mujoco.MjModel.from_xml_path(str(ROOT / "models" / f"psr2_{n}.xml"))
+    assert vehicle_alone.ngeom == generated.ngeom - 1  # the scene adds only the floor ...
+    assert vehicle_alone.nlight == 0 and vehicle_alone.ncam == generated.ncam - 1  # ... light, top camera
+
+
+@pytest.mark.parametrize("path", MODEL_FILES, ids=[p.name for p in MODEL_FILES])
+def test_model_file_loads_and_steps_without_warnings(path):
+    """What `python -m mujoco.viewer --mjcf FILE` loads, stepped 2 s under pseudo-random wheel speeds."""
+    m = mujoco.MjModel.from_xml_path(str(path))
+    d = mujoco.MjData(m)
+    rng = np.random.default_rng(0)
+    for _ in range(20):  # new commands every 0.1 s
+        d.ctrl[:] = rng.uniform(-1.5, 1.5, m.nu)  # [rad/s] up to 0.15 m/s rim speed
+        mujoco.mj_step(m, d, nstep=round(0.1 / m.opt.timestep))
+    assert [w.number for w in d.warning] == [0] * len(d.warning)
+    assert np.isfinite(d.qpos).all()
+
+
+def _drive(params: ModelParams, v0: float, w0: float, seconds: float):
+    """Open loop from a straight train at rest: physics vs kinematic (same commands)."""
+    vm = build_model(params)
+    physics = mjcf.Physics.from_mjcf_model(vm.root)
+    m, d = physics.model.ptr, physics.data.ptr
+    mujoco.mj_step(m, d, nstep=250)  # settle on the floor
+    hinge = [physics.bind(j) for j in vm.hitch_joints]
+
+    def state():
+        x, y = d.qpos[0], d.qpos[1]
+        w, _, _, z = d.qpos[3:7]
+        th0 = 2 * np.arctan2(z, w)
+        return x, y, headings_from_hitch(th0, [HITCH_SIGN * float(h.qpos[0]) for h in hinge])
+
+    x, y, th = state()
+    kin = KinematicPlant(params.vehicle, [x, y, *th])
+    robot = params.robot
+    lat = []
+    axle_vel = [physics.bind(s) for s in vm.axle_sensors]
+    for _ in range(round(seconds / 0.01)):
+        d.ctrl[:] = wheel_speeds(v0, w0, robot.wheel_radius_m, robot.track_m)
+        mujoco.mj_step(m, d, nstep=5)
+        kin.advance(v0, w0, 0.01)
+        lat.append([float(s.sensordata[1]) for s in axle_vel])
+    x, y, th = state()
+    phys_axles = axle_positions(params.vehicle, x, y, th)
+    kin_axles = axle_positions(params.vehicle, kin.q[0], kin.q[1], kin.q[2:])
+    axle_gap = max(np.hypot(a[0] - k[0], a[1] - k[1]) for a, k in zip(phys_axles, kin_axles, strict=True))
+    phi_gap = (
+        np.abs(np.diff(-np.array(th)) - np.diff(-np.array(kin.q[2:]))).max()
+        if params.vehicle.trailers
+        else 0.0
+    )
+    return axle_gap, phi_gap, float(np.sqrt(np.mean(np.square(lat))))
+
+
+@pytest.mark.parametrize(
+    "v0,w0", [(0.1, 0.0), (0.1, 0.1), (0.05, -0.05)], ids=["straight", "left_turn", "right_turn"]
+)
+def test_open_loop_driving_at_high_friction_matches_the_kinematic_model(v0, w0):
+    axle_gap, phi_gap, _ = _drive(psr2(3), v0, w0, 20.0)
+    # 20 s, up to 2 m driven: contacts creep a little; 3 cm (1.5 % of the distance) and 0.01 rad bound it
+    assert axle_gap < 0.03
+    assert phi_gap < 0.01
+
+
+def test_lower_friction_means_more_axle_sideslip():
+    slip = [_drive(psr2(3, floor_friction=mu), 0.1, 0.1, 10.0)[2] for mu in (1.0, 0.3, 0.1)]
+    assert slip[0] < slip[1] < slip[2], slip

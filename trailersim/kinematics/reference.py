@@ -1,0 +1,176 @@
+"""Reference generation under limits: the paper's "saturation as trajectory generation".
+
+The reference point moves along the path at a speed ``ṡ`` chosen so that the
+robot never has to exceed its limits:
+
+1. **Planning** (once, :func:`plan_speed_profile`): on a grid along the path,
+   the nominal robot inputs per unit ``ṡ`` follow from the steady state of the
+   train on the local curvature (:func:`trailersim.kinematics.chain.steady_circle`).
+   That caps ``ṡ`` by the speed and yaw-rate limits, caps it again where the
+   curvature jumps (so the transition does not ask for more than the rate
+   limits), and a backward pass makes every cap reachable under the planned
+   longitudinal acceleration (the reference stops at the end of an open path).
+   Speed does not change the kinematic hitch angles (the chain is geometric in
+   arc length), so a path whose steady-state hitch angle exceeds the limit is
+   reported as infeasible instead of slowed.
+2. **Online** (every control step, :class:`Reference`): the controller picks
+   the fastest ``ṡ`` within the planned cap and acceleration whose commands stay
+   inside the limits (see :mod:`trailersim.control.vltm`).
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from trailersim.kinematics.chain import InfeasibleCircleError, Vehicle, steady_circle
+from trailersim.kinematics.limits import Limits
+from trailersim.kinematics.paths import Path
+
+PLAN_MARGIN = 0.8  # fraction of each limit the nominal plan may use; the rest is feedback headroom
+GRID_STEP_M = 0.01  # [m] planning grid (the paper samples its trajectories every 0.01 m)
+
+
+@dataclass(frozen=True, kw_only=True)
+class SpeedProfile:
+    """Planned cap on the reference speed along the path.
+
+    Attributes:
+        s_m: grid of arc lengths [m], shape ``(m,)``, from 0 to the path length.
+        speed_mps: cap on ``ṡ`` at each grid point [m/s], shape ``(m,)``.
+        accel_mps2: cap on ``|s̈|`` [m/s²].
+        closed: whether the grid wraps.
+        max_nominal_hitch_rad: largest steady-state ``|φ_i|`` along the path.
+        feasible: False when the path asks for more than the hitch limit (or
+            is tighter than the links allow at all).
+        reason: why it is infeasible ("" when feasible).
+    """
+
+    s_m: np.ndarray
+    speed_mps: np.ndarray
+    accel_mps2: float
+    closed: bool
+    max_nominal_hitch_rad: float
+    feasible: bool
+    reason: str
+
+    def __post_init__(self) -> None:
+        # plain lists for the per-step look-up (np.interp on a scalar costs microseconds)
+        object.__setattr__(self, "_s", self.s_m.tolist())
+        object.__setattr__(self, "_v", self.speed_mps.tolist())
+
+    def cap(self, s: float) -> float:
+        """Planned speed cap at arc length ``s`` [m/s] (linear interpolation)."""
+        grid, speed = self._s, self._v
+        s = s % grid[-1] if self.closed else min(max(s, 0.0), grid[-1])
+        j = min(bisect.bisect_right(grid, s), len(grid) - 1)
+        s0, s1 = grid[j - 1], grid[j]
+        return speed[j - 1] + (speed[j] - speed[j - 1]) * (s - s0) / (s1 - s0)
+
+    @property
+    def planned_duration_s(self) -> float:
+        """Time to run the whole path once at the cap [s]."""
+        v = np.maximum(0.5 * (self.speed_mps[1:] + self.speed_mps[:-1]), 1e-9)
+        return float(np.sum(np.diff(self.s_m) / v))
+
+
+def plan_speed_profile(
+    path: Path,
+    vehicle: Vehicle,
+    limits: Limits,
+    *,
+    nominal_speed_mps: float,
+    link_m: float,
+    backward: bool,
+) -> SpeedProfile:
+    """Plan the cap on the reference speed ``ṡ(s)`` for ``path`` (see the module docstring)."""
+    m = max(math.ceil(path.length / GRID_STEP_M), 2) + 1
+    s = np.linspace(0.0, path.length, m)
+    kappa = path.sample(s)[:, 3]
+    speed_ratio = np.ones(m)  # |v0| / ṡ
+    rate_ratio = np.abs(kappa)  # |ω0| / ṡ
+    max_hitch = 0.0
+    reason = ""
+    for j, k in enumerate(kappa):
+        if k == 0.0:
+            continue
+        # The body frame faces against the travel direction when reversing.
+        radius = (-1.0 if backward else 1.0) / k
+        try:
+            ss = steady_circle(vehicle, radius, link_m, backward=backward)
+        except InfeasibleCircleError as err:
+            reason = reason or f"at s = {s[j]:.2f} m: {err}"
+            max_hitch = max(max_hitch, math.pi)
+            continue
+        speed_ratio[j] = ss.robot_speed_ratio
+        max_hitch = max(max_hitch, max((abs(p) for p in ss.hitch_rad), default=0.0))
+    if not reason and max_hitch > limits.hitch_max_rad:
+        reason = (
+            f"the path's steady-state hitch angle {max_hitch:.3f} rad exceeds "
+            f"hitch_max_rad {limits.hitch_max_rad} (slowing down does not change it)"
+        )
+
+    cap = np.full(m, float(nominal_speed_mps))
+    cap = np.minimum(cap, PLAN_MARGIN * limits.v_max_mps / speed_ratio)
+    with np.errstate(divide="ignore"):
+        cap = np.minimum(cap, np.where(rate_ratio > 0, PLAN_MARGIN * limits.w_max_radps / rate_ratio, np.inf))
+
+    # A curvature jump Δκ is taken over roughly the shortest link ℓ of arc
+    # length, so |dω0/dt| ≈ ṡ² Δκ / ℓ; cap ṡ there, over a train's length on either side.
+    shortest = min((link_m, *vehicle.hitch_front_m))
+    train = sum(vehicle.hitch_rear_m) + sum(vehicle.hitch_front_m) + link_m
+    for s_break, jump in path.curvature_breaks():
+        limit = math.sqrt(PLAN_MARGIN * limits.dw_max_radps2 * shortest / jump)
+        d = np.abs(s - s_break)
+        if path.closed:
+            d = np.minimum(d, path.length - d)
+        cap = np.where(d <= train, np.minimum(cap, limit), cap)
+
+    accel = PLAN_MARGIN * limits.dv_max_mps2 / float(speed_ratio.max())
+    ds = np.diff(s)
+    if not path.closed:
+        cap[-1] = 0.0
+    for _ in range(2 if path.closed else 1):
+        if path.closed:
+            cap[-1] = cap[0] = min(cap[0], cap[-1])
+        for j in range(m - 2, -1, -1):
+            cap[j] = min(cap[j], math.sqrt(cap[j + 1] ** 2 + 2.0 * accel * ds[j]))
+    return SpeedProfile(
+        s_m=s,
+        speed_mps=cap,
+        accel_mps2=accel,
+        closed=path.closed,
+        max_nominal_hitch_rad=max_hitch,
+        feasible=not reason,
+        reason=reason,
+    )
+
+
+class Reference:
+    """The moving reference point ``p_d(t)``: arc length ``s`` and speed ``ṡ`` along the path."""
+
+    def __init__(self, path: Path, profile: SpeedProfile) -> None:
+        self.path = path
+        self.profile = profile
+        self.s = 0.0  # [m], unbounded on closed paths (laps = s / length)
+        self.speed = 0.0  # [m/s] the reference starts at rest, like the robot
+
+    def point(self) -> tuple[float, float, float, float]:
+        """``(x, y, ψ, κ)`` of the reference now."""
+        return self.path.evaluate(self.s)
+
+    def speed_bounds(self, dt: float) -> tuple[float, float]:
+        """Admissible ``ṡ`` for the next period: any braking, acceleration up to the plan's."""
+        if not self.path.closed and self.s >= self.path.length:
+            return 0.0, 0.0
+        return 0.0, min(self.profile.cap(self.s), self.speed + self.profile.accel_mps2 * dt)
+
+    def advance(self, speed: float, dt: float) -> None:
+        """Move on at ``speed`` [m/s] for ``dt`` [s]."""
+        self.speed = speed
+        self.s += speed * dt
+        if not self.path.closed:
+            self.s = min(self.s, self.path.length)

@@ -1,0 +1,107 @@
+"""Parameters of the MJCF generator.
+
+The scenario loader builds a :class:`ModelParams` from a scenario's
+``[vehicle]`` and ``[physics]`` tables; the body dimensions and masses below
+are the generator's own (PSR2-like: the paper gives no masses) and are not
+scenario keys.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from trailersim.kinematics.chain import Vehicle
+
+
+@dataclass(frozen=True, kw_only=True)
+class BodyParams:
+    """Mass properties and wheel geometry of one body.
+
+    Attributes:
+        mass_kg: chassis mass, wheels excluded [kg].
+        size_m: chassis box full size (length, width, height) [m].
+        wheel_radius_m: radius of the body's wheels [m].
+        wheel_width_m: width of the body's wheels [m].
+        track_m: distance between the wheel centres [m].
+        wheel_mass_kg: mass of one wheel [kg].
+        caster_offset_m: casters this far ahead of and behind the axle [m].
+    """
+
+    mass_kg: float
+    size_m: tuple[float, float, float]
+    wheel_radius_m: float
+    wheel_width_m: float
+    track_m: float
+    wheel_mass_kg: float
+    caster_offset_m: float
+
+
+PSR2_ROBOT = BodyParams(
+    mass_kg=60.0,
+    size_m=(0.6, 0.45, 0.35),
+    wheel_radius_m=0.1,
+    wheel_width_m=0.04,
+    track_m=0.5,
+    wheel_mass_kg=1.5,
+    caster_offset_m=0.22,
+)
+PSR2_TRAILER = BodyParams(
+    mass_kg=12.0,
+    size_m=(0.5, 0.36, 0.12),
+    wheel_radius_m=0.075,
+    wheel_width_m=0.03,
+    track_m=0.4,
+    wheel_mass_kg=0.5,
+    caster_offset_m=0.2,
+)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Patch:
+    """A rectangle of the floor with its own friction.
+
+    Attributes:
+        center_m: centre ``(x, y)`` [m].
+        size_m: full side lengths ``(sx, sy)`` [m].
+        friction: sliding friction coefficient.
+    """
+
+    center_m: tuple[float, float]
+    size_m: tuple[float, float]
+    friction: float
+
+
+@dataclass(frozen=True, kw_only=True)
+class ModelParams:
+    """Everything the generator needs.
+
+    The first six fields come from the scenario; the rest are the PSR2-like
+    body: a 60 kg robot with 0.1 m driven wheels on a 0.5 m track, 12 kg
+    trailers with 0.075 m wheels on a 0.4 m track, all hitches 0.12 m above the
+    floor.
+
+    Attributes:
+        vehicle: link geometry.
+        payload_kg: payload per trailer [kg], shape ``(n,)``.
+        caster: ``"ball"`` (fast, frictionless) or ``"swivel"``.
+        timestep_s: MuJoCo timestep [s].
+        floor_friction: sliding friction of the floor.
+        patches: floor rectangles with their own friction.
+    """
+
+    vehicle: Vehicle
+    payload_kg: tuple[float, ...]
+    caster: str
+    timestep_s: float
+    floor_friction: float
+    patches: tuple[Patch, ...]
+    robot: BodyParams = field(default=PSR2_ROBOT)
+    trailer: BodyParams = field(default=PSR2_TRAILER)
+    hitch_height_m: float = 0.12  # [m] of every body frame
+    caster_radius_m: float = 0.03  # [m] ball radius / swivel wheel radius
+    swivel_trail_m: float = 0.03  # [m] swivel wheel centre behind its pivot
+    wheel_kv: float = 60.0  # [N·m·s/rad] velocity servo gain of a driven wheel
+    wheel_torque_max_nm: float = 25.0  # [N·m] torque bound of a driven wheel
+    wheel_damping: float = 0.02  # [N·m·s/rad] bearing damping of passive wheels
+    hitch_damping: float = 0.05  # [N·m·s/rad] kingpin damping
+    impratio: float = 10.0  # elliptic-cone friction-to-normal impedance ratio: stiff rolling

@@ -1,0 +1,304 @@
+"""The vehicle's MJCF: the PSR2 with n passive trailers, built with dm_control's PyMJCF.
+
+The robot is the root model; trailer i is a component (its own
+``mjcf.RootElement`` named ``trailer_i``) attached at the rear-hitch site of
+body i−1. Attachment nests the namespaces along the hitch chain, so the
+elements of trailer i are named ``trailer_1/trailer_2/.../trailer_i/<part>``
+(:func:`trailer_prefix`), the robot's are unprefixed. Parts are named the same
+way in every trailer: ``chassis``, ``hitch`` (the hinge to the body ahead),
+``hitch_pot`` (its potentiometer), ``axle`` (site at the axle midpoint),
+``axle_vel`` (velocimeter there), ``wheel_left`` / ``wheel_right``,
+``caster_1`` (front) / ``caster_2`` (rear), ``rear_hitch`` (site), ``payload``.
+
+Body frames sit at hitch height above the floor projection of their
+reference point: the robot's at its axle midpoint, a trailer's at its hitch,
+with the axle ``F_i`` behind and the rear hitch a further ``R_i`` behind.
+
+Hitch sensors: MuJoCo's hinge angle is child minus parent, ``q_i = θ_i −
+θ_{i−1}``, so the paper's ``φ_i = −q_i`` (:data:`trailersim.mjcf.pose.HITCH_SIGN`).
+
+Contact priorities: driven and trailer wheels 0, floor and friction patches
+1 (their friction is used, not the element-wise maximum with the wheel's; see
+:mod:`trailersim.mjcf.scene`), ball casters 2 (frictionless, ``condim = 1``,
+so the floor's friction does not leak in).
+
+The vehicle holds no floor, light or world camera: :mod:`trailersim.mjcf.scene`
+adds those (Menagerie's robot / scene split).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from dm_control import mjcf
+
+from trailersim.mjcf.params import BodyParams, ModelParams
+
+XML_PRECISION = 8  # significant digits written to MJCF files
+
+
+def trailer_prefix(i: int) -> str:
+    """Name prefix of trailer ``i`` (1-based): ``trailer_1/.../trailer_i/``; ``""`` for the robot."""
+    return "".join(f"trailer_{k}/" for k in range(1, i + 1))
+
+
+@dataclass(frozen=True)
+class VehicleModel:
+    """The generated model and handles to the elements the engines read and drive.
+
+    Lists are indexed by body (0 = robot) or by trailer (index i − 1 for
+    trailer i), in chain order.
+    """
+
+    root: mjcf.RootElement
+    root_joint: object  # the robot's free joint
+    hitch_joints: list  # hinge of trailers 1..n
+    hitch_sensors: list  # jointpos of trailers 1..n
+    axle_sensors: list  # velocimeter at the axle of bodies 0..n
+    wheel_actuators: tuple  # driven (left, right)
+    wheel_sensors: tuple  # driven wheel jointvel (left, right)
+    wheel_centre_sensors: tuple  # velocimeter at the driven wheel centres (left, right)
+    pose_pos: object  # framepos of the robot's axle site
+    pose_quat: object  # framequat of the robot's axle site
+
+
+def _wheel(body, name: str, pos, radius: float, width: float, mass: float, passive_damping: float | None):
+    """A wheel body on a hinge about its axle (y).
+
+    It touches the floor through a sphere of the wheel's radius: one contact
+    point, like a crowned tyre. A flat cylinder would touch at both rim edges,
+    and those two points scrub against each other whenever the body turns.
+    The cylinder is only seen.
+    """
+    wheel = body.add("body", name=name, pos=pos)
+    joint = wheel.add("joint", name=name, type="hinge", axis=[0, 1, 0], damping=passive_damping or 0.0)
+    wheel.add("geom", name=f"{name}_tyre", type="sphere", size=[radius], mass=mass, dclass="wheel")
+    wheel.add(
+        "geom",
+        name=f"{name}_visual",
+        type="cylinder",
+        size=[radius, width / 2],
+        zaxis=[0, 1, 0],
+        mass=0.0,
+        dclass="visual",
+    )
+    return joint
+
+
+def _casters(body, p: ModelParams, bp: BodyParams, axle_x: float) -> None:
+    z = p.caster_radius_m - p.hitch_height_m
+    for k, dx in ((1, bp.caster_offset_m), (2, -bp.caster_offset_m)):
+        name = f"caster_{k}"
+        pos = [axle_x + dx, 0.0, z]
+        if p.caster == "ball":
+            body.add(
+                "geom", name=name, type="sphere", size=[p.caster_radius_m], pos=pos, dclass="ball_caster"
+            )
+            continue
+        # Swivel caster: a vertical pivot above the wheel, the wheel trailing it.
+        pivot = body.add("body", name=name, pos=[pos[0], 0.0, 0.0])
+        pivot.add("joint", name=f"{name}_swivel", type="hinge", axis=[0, 0, 1], damping=0.002)
+        pivot.add(
+            "geom", name=f"{name}_fork", type="box", size=[0.01, 0.02, 0.04], pos=[0, 0, z / 2], mass=0.05
+        )
+        wheel = pivot.add("body", name=f"{name}_wheel", pos=[-p.swivel_trail_m, 0.0, z])
+        wheel.add("joint", name=f"{name}_roll", type="hinge", axis=[0, 1, 0], damping=0.001)
+        wheel.add(
+            "geom", name=f"{name}_tyre", type="sphere", size=[p.caster_radius_m], mass=0.05, dclass="wheel"
+        )
+        wheel.add(
+            "geom",
+            name=f"{name}_visual",
+            type="cylinder",
+            size=[p.caster_radius_m, 0.01],
+            zaxis=[0, 1, 0],
+            mass=0.0,
+            dclass="visual",
+        )
+
+
+def _chassis_geoms(body, bp: BodyParams, axle_x: float, colour) -> None:
+    length, width, height = bp.size_m
+    body.add(
+        "geom",
+        name="chassis",
+        type="box",
+        size=[length / 2, width / 2, height / 2],
+        pos=[axle_x, 0.0, height / 2],
+        mass=bp.mass_kg,
+        rgba=colour,
+        dclass="body",
+    )
+
+
+def _add_defaults(model: mjcf.RootElement) -> None:
+    """Default classes of a model or component (each component carries its own)."""
+    d_body = model.default.add("default", dclass="body")
+    d_body.geom.contype = 0  # chassis, tongues and payloads never touch anything
+    d_body.geom.conaffinity = 0
+    d_wheel = model.default.add("default", dclass="wheel")
+    d_wheel.geom.friction = [1.0, 0.005, 0.0001]
+    d_wheel.geom.condim = 3
+    d_wheel.geom.priority = 0
+    d_wheel.geom.group = 3  # collision only: hidden in the viewer's default groups
+    d_wheel.geom.rgba = [0.1, 0.1, 0.1, 0.3]
+    d_visual = model.default.add("default", dclass="visual")
+    d_visual.geom.contype = 0
+    d_visual.geom.conaffinity = 0
+    d_visual.geom.group = 1
+    d_visual.geom.rgba = [0.1, 0.1, 0.1, 1]
+    d_ball = model.default.add("default", dclass="ball_caster")
+    d_ball.geom.condim = 1
+    d_ball.geom.priority = 2
+    d_ball.geom.friction = [0.0, 0.0, 0.0]
+    d_ball.geom.mass = 0.1
+    d_ball.geom.rgba = [0.6, 0.6, 0.6, 1]
+
+
+def _trailer(i: int, p: ModelParams, parent_site) -> dict:
+    """Build trailer ``i`` as a component and attach it at ``parent_site``."""
+    v, bp = p.vehicle, p.trailer
+    f, r = v.hitch_front_m[i - 1], v.hitch_rear_m[i]
+    model = mjcf.RootElement(model=f"trailer_{i}")
+    _add_defaults(model)
+    chassis = model.worldbody.add("body", name="chassis")
+    hitch = chassis.add("joint", name="hitch", type="hinge", axis=[0, 0, 1], damping=p.hitch_damping)
+    chassis.add(
+        "geom",
+        name="tongue",
+        type="capsule",
+        fromto=[0.0, 0.0, 0.0, -f, 0.0, 0.0],
+        size=[0.015],
+        mass=0.5,
+        dclass="body",
+    )
+    _chassis_geoms(chassis, bp, -f, [0.2, 0.45, 0.8, 1])
+    payload = p.payload_kg[i - 1]
+    if payload > 0:
+        chassis.add(
+            "geom",
+            name="payload",
+            type="box",
+            size=[0.15, 0.12, 0.06],
+            pos=[-f, 0.0, bp.size_m[2] + 0.06],
+            mass=payload,
+            rgba=[0.8, 0.6, 0.2, 1],
+            dclass="body",
+        )
+    zw = bp.wheel_radius_m - p.hitch_height_m
+    for side, y in (("left", bp.track_m / 2), ("right", -bp.track_m / 2)):
+        _wheel(
+            chassis,
+            f"wheel_{side}",
+            [-f, y, zw],
+            bp.wheel_radius_m,
+            bp.wheel_width_m,
+            bp.wheel_mass_kg,
+            p.wheel_damping,
+        )
+    _casters(chassis, p, bp, -f)
+    axle = chassis.add("site", name="axle", pos=[-f, 0.0, 0.0], size=[0.02])
+    rear = chassis.add("site", name="rear_hitch", pos=[-f - r, 0.0, 0.0], size=[0.015])
+    pot = model.sensor.add("jointpos", name="hitch_pot", joint=hitch)
+    axle_vel = model.sensor.add("velocimeter", name="axle_vel", site=axle)
+    parent_site.attach(model)
+    return {"hitch": hitch, "pot": pot, "axle_vel": axle_vel, "rear": rear}
+
+
+def _look_at_xyaxes(eye: np.ndarray, target: np.ndarray) -> list[float]:
+    """Camera ``xyaxes`` (right, up) for a camera at ``eye`` looking at ``target`` (MuJoCo looks along −z)."""
+    forward = (target - eye) / np.linalg.norm(target - eye)
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    return [*right.tolist(), *up.tolist()]
+
+
+def new_root(p: ModelParams, model_name: str | None = None) -> mjcf.RootElement:
+    """An empty model with the compiler and simulation options the vehicle needs."""
+    root = mjcf.RootElement(model=model_name or f"psr2_{p.vehicle.trailers}_trailers")
+    root.compiler.angle = "radian"
+    root.option.timestep = p.timestep_s
+    root.option.integrator = "implicitfast"
+    root.option.cone = "elliptic"
+    root.option.impratio = p.impratio
+    root.option.flag.autoreset = "disable"  # a divergence must be seen, not silently reset
+    return root
+
+
+def add_vehicle(root: mjcf.RootElement, p: ModelParams) -> VehicleModel:
+    """Add the robot with ``p.vehicle.trailers`` trailers, its actuators and sensors to ``root``."""
+    v, bp = p.vehicle, p.robot
+    n = v.trailers
+    _add_defaults(root)
+    robot = root.worldbody.add("body", name="robot", pos=[0, 0, p.hitch_height_m])
+    root_joint = robot.add("freejoint", name="root")
+    _chassis_geoms(robot, bp, 0.0, [0.85, 0.3, 0.25, 1])
+    zw = bp.wheel_radius_m - p.hitch_height_m
+    wheel_joints = tuple(
+        _wheel(
+            robot, f"wheel_{side}", [0.0, y, zw], bp.wheel_radius_m, bp.wheel_width_m, bp.wheel_mass_kg, None
+        )
+        for side, y in (("left", bp.track_m / 2), ("right", -bp.track_m / 2))
+    )
+    _casters(robot, p, bp, 0.0)
+    axle = robot.add("site", name="axle", pos=[0, 0, 0], size=[0.02])
+    centres = [
+        robot.add("site", name=f"wheel_{side}_centre", pos=[0.0, y, zw], size=[0.01])
+        for side, y in (("left", bp.track_m / 2), ("right", -bp.track_m / 2))
+    ]
+    rear = robot.add("site", name="rear_hitch", pos=[-v.hitch_rear_m[0], 0, 0], size=[0.015])
+    # Tracking camera: keeps its offset from the whole train's centre of mass, seen from the right side.
+    length = sum(v.hitch_rear_m) + sum(v.hitch_front_m)
+    target = np.array([-0.5 * length, 0.0, 0.0])
+    eye = target + np.array([-0.4 * length - 1.0, -0.9 * length - 2.5, 0.6 * length + 2.0])
+    robot.add("camera", name="track", mode="trackcom", pos=eye, xyaxes=_look_at_xyaxes(eye, target), fovy=45)
+
+    actuators = tuple(
+        root.actuator.add(
+            "velocity",
+            name=f"{j.name}_motor",
+            joint=j,
+            kv=p.wheel_kv,
+            forcelimited=True,
+            forcerange=[-p.wheel_torque_max_nm, p.wheel_torque_max_nm],
+        )
+        for j in wheel_joints
+    )
+    pose_pos = root.sensor.add("framepos", name="robot_pos", objtype="site", objname=axle)
+    pose_quat = root.sensor.add("framequat", name="robot_quat", objtype="site", objname=axle)
+    wheel_sensors = tuple(root.sensor.add("jointvel", name=f"{j.name}_vel", joint=j) for j in wheel_joints)
+    centre_sensors = tuple(root.sensor.add("velocimeter", name=f"{s.name}_vel", site=s) for s in centres)
+    axle_sensors = [root.sensor.add("velocimeter", name="axle_vel", site=axle)]
+
+    hitches, pots = [], []
+    site = rear
+    for i in range(1, n + 1):
+        t = _trailer(i, p, site)
+        hitches.append(t["hitch"])
+        pots.append(t["pot"])
+        axle_sensors.append(t["axle_vel"])
+        site = t["rear"]
+    return VehicleModel(
+        root=root,
+        root_joint=root_joint,
+        hitch_joints=hitches,
+        hitch_sensors=pots,
+        axle_sensors=axle_sensors,
+        wheel_actuators=actuators,
+        wheel_sensors=wheel_sensors,
+        wheel_centre_sensors=centre_sensors,
+        pose_pos=pose_pos,
+        pose_quat=pose_quat,
+    )
+
+
+def build_vehicle(p: ModelParams) -> VehicleModel:
+    """The vehicle alone (what ``models/psr2_N.xml`` holds): no floor, light or world camera."""
+    return add_vehicle(new_root(p), p)
+
+
+def to_xml(root: mjcf.RootElement) -> str:
+    """The MJCF text of a generated model."""
+    return root.to_xml_string(precision=XML_PRECISION)

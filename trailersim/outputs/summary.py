@@ -1,0 +1,180 @@
+"""The one place a run's summary is assembled: tracking, hitch, inputs, reference, slip, comparison.
+
+:func:`engine_summary` is the ``SUMMARY`` of one engine (``summary.json``'s
+``engines.ENGINE``); :func:`compare` is the ``comparison`` of two engines.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+import trailersim
+from trailersim.engines import Engine
+from trailersim.engines.loop import Trace
+from trailersim.kinematics.reference import SpeedProfile
+
+
+def versions() -> dict[str, str]:
+    """Versions of trailersim, mujoco and numpy (mujoco's without importing it)."""
+    from importlib import metadata
+
+    try:
+        mujoco_version = metadata.version("mujoco")
+    except metadata.PackageNotFoundError:  # pragma: no cover - mujoco is a dependency
+        mujoco_version = "missing"
+    return {"trailersim": trailersim.__version__, "mujoco": mujoco_version, "numpy": np.__version__}
+
+
+def run_summary(
+    *,
+    scenario: str,
+    scenario_file: str,
+    seed: int,
+    engines: Mapping[Engine, dict[str, Any]],
+    traces: Mapping[Engine, Trace],
+) -> dict[str, Any]:
+    """The contents of ``summary.json``: identity, versions, each engine's SUMMARY, and the comparison.
+
+    ``comparison`` (:func:`compare`) is there only when both engines ran.
+    """
+    summary: dict[str, Any] = {
+        "scenario": scenario,
+        "scenario_file": scenario_file,
+        "seed": seed,
+        "versions": versions(),
+        "engines": {e.value: s for e, s in engines.items()},
+    }
+    if Engine.KINEMATIC in traces and Engine.PHYSICS in traces:
+        summary["comparison"] = compare(traces[Engine.KINEMATIC], traces[Engine.PHYSICS])
+    return summary
+
+
+def _rms(x: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.square(x)))) if x.size else float("nan")
+
+
+def _max(x: np.ndarray) -> float:
+    return float(np.max(x)) if x.size else float("nan")
+
+
+def engine_summary(
+    trace: Trace,
+    engine: Engine,
+    *,
+    settle_after_s: float,
+    period_s: float,
+    reference: dict[str, Any],
+) -> dict[str, Any]:
+    """The SUMMARY dict of one engine run.
+
+    Blocks: ``status``, ``reason``, times and counts; ``tracking``, ``hitch``,
+    ``inputs`` (:func:`summarize`); ``reference`` (given, see
+    :func:`reference_figures`); for physics ``slip`` (:func:`slip`).
+    """
+    summary = summarize(trace, settle_after_s=settle_after_s, period_s=period_s)
+    summary["reference"] = reference
+    if engine is Engine.PHYSICS:
+        summary["slip"] = slip(trace)
+    return summary
+
+
+def reference_figures(
+    profile: SpeedProfile, *, path_kind: str, path_length_m: float, distance_m: float
+) -> dict[str, Any]:
+    """The ``reference`` block: the path, how far the reference went, and the plan's figures."""
+    return {
+        "path_kind": path_kind,
+        "path_length_m": path_length_m,
+        "distance_m": distance_m,
+        "planned_lap_s": profile.planned_duration_s,
+        "max_nominal_hitch_rad": profile.max_nominal_hitch_rad,
+        "feasible": profile.feasible,
+        "infeasible_reason": profile.reason,
+    }
+
+
+def slip(trace: Trace) -> dict[str, Any]:
+    """The ``slip`` block of a physics trace: sideways axle speed per body, driven-wheel slip.
+
+    ``axle_lateral_rms_mps`` / ``_max_mps``: RMS and max of ``|lat_vel_i|`` (the
+    violated non-holonomic constraint) for ``body_0`` (the robot) to ``body_n``;
+    ``wheel_slip_rms_mps``: RMS rim speed minus ground speed of each driven wheel.
+    """
+    lat = trace.columns_like("lat_vel_")
+    wheels = np.column_stack([trace.column("wheel_slip_left"), trace.column("wheel_slip_right")])
+    lat_rms = np.sqrt(np.mean(np.square(lat), axis=0))
+    lat_max = np.max(np.abs(lat), axis=0)
+    slip_rms = np.sqrt(np.mean(np.square(wheels), axis=0))
+    bodies = [f"body_{i}" for i in range(lat.shape[1])]
+    return {
+        "axle_lateral_rms_mps": dict(zip(bodies, lat_rms.tolist(), strict=True)),
+        "axle_lateral_max_mps": dict(zip(bodies, lat_max.tolist(), strict=True)),
+        "wheel_slip_rms_mps": {"left": float(slip_rms[0]), "right": float(slip_rms[1])},
+    }
+
+
+def summarize(trace: Trace, *, settle_after_s: float, period_s: float) -> dict[str, Any]:
+    """The engine-independent blocks of a SUMMARY.
+
+    ``err = |p_d − h|`` per row; "settled" rows have ``t ≥ settle_after_s``
+    (empty when the run stopped earlier: those figures are then NaN, written
+    as null). ``dv``/``dw`` are changes between consecutive logged commands
+    over the control period, starting from rest.
+    """
+    t = trace.column("t")
+    err = trace.column("err_m")
+    settled = err[t >= settle_after_s - 1e-9]
+    phi = trace.columns_like("phi_")
+    v, w = trace.column("v0_cmd"), trace.column("w0_cmd")
+    dv = np.diff(v, prepend=0.0) / period_s
+    dw = np.diff(w, prepend=0.0) / period_s
+    return {
+        "status": trace.status.value,
+        "reason": trace.reason,
+        "sim_time_s": float(t[-1]) if t.size else 0.0,
+        "wall_time_s": trace.wall_time_s,
+        "control_steps": trace.control_steps,
+        "tracking": {
+            "rms_m": _rms(err),
+            "max_m": _max(err),
+            "final_m": float(err[-1]),
+            "settled_rms_m": _rms(settled),
+            "settled_max_m": _max(settled),
+        },
+        "hitch": {
+            "final_rad": phi[-1].tolist(),
+            "max_abs_rad": np.max(np.abs(phi), axis=0).tolist() if phi.shape[1] else [],
+        },
+        "inputs": {
+            "v_abs_max": _max(np.abs(v)),
+            "w_abs_max": _max(np.abs(w)),
+            "dv_abs_max": _max(np.abs(dv)),
+            "dw_abs_max": _max(np.abs(dw)),
+            "saturated_fraction": float(np.mean(trace.column("saturated"))),
+        },
+    }
+
+
+def compare(kinematic: Trace, physics: Trace) -> dict[str, Any]:
+    """Physics against kinematic over their common rows (same control clock).
+
+    Returns:
+        ``hinge_rms_diff_m``: RMS over time of ``|h_physics − h_kinematic|``;
+        ``hitch_rms_diff_rad``: RMS over time and joints of ``φ`` differences;
+        ``hinge_max_diff_m`` and the number of rows compared.
+    """
+    rows = min(len(kinematic.data), len(physics.data))
+    dh = np.hypot(
+        physics.column("hinge_x")[:rows] - kinematic.column("hinge_x")[:rows],
+        physics.column("hinge_y")[:rows] - kinematic.column("hinge_y")[:rows],
+    )
+    dphi = physics.columns_like("phi_")[:rows] - kinematic.columns_like("phi_")[:rows]
+    return {
+        "rows_compared": rows,
+        "hinge_rms_diff_m": _rms(dh),
+        "hinge_max_diff_m": _max(dh),
+        "hitch_rms_diff_rad": _rms(dphi) if dphi.size else 0.0,
+    }

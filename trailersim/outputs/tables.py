@@ -1,0 +1,85 @@
+"""The tables of a batch: ``results.parquet`` and ``results.csv`` (pyarrow), and the printed summary."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+
+def json_text(v: Any) -> str:
+    """A value as table text: lists and tables as compact JSON, the rest as ``str``."""
+    return json.dumps(v, separators=(",", ":")) if isinstance(v, list | dict) else str(v)
+
+
+def table_columns(rows: Iterable[Mapping[str, Any]]) -> list[str]:
+    """Column order: identity first, then everything else in order of first appearance."""
+    first = ["run_id", "scenario", "scenario_file", "seed", "engine", "status", "reason"]
+    seen: dict[str, None] = {}
+    for r in rows:
+        for k in r:
+            seen.setdefault(k, None)
+    swept = sorted(k for k in seen if k.startswith("swept."))
+    return [c for c in first if c in seen] + swept + [c for c in seen if c not in first and c not in swept]
+
+
+def write_tables(out: Path, rows: list[dict]) -> list[Path]:
+    """``results.parquet`` and ``results.csv`` of the rows (missing values are null)."""
+    import pyarrow as pa
+    import pyarrow.csv as pa_csv
+    import pyarrow.parquet as pq
+
+    cols = table_columns(rows)
+    data = {}
+    for c in cols:
+        values = [r.get(c) for r in rows]
+        values = [None if isinstance(v, float) and not math.isfinite(v) else v for v in values]
+        kinds = {type(v) for v in values if v is not None}
+        if kinds == {int, float}:  # a metric that is sometimes integral
+            values = [None if v is None else float(v) for v in values]
+        elif len(kinds) > 1 or kinds & {list, dict}:  # swept lists, or mixed: as JSON text
+            values = [None if v is None else json_text(v) for v in values]
+        data[c] = values
+    table = pa.table(data)
+    parquet, csv = out / "results.parquet", out / "results.csv"
+    tmp = out / "results.parquet.tmp"
+    pq.write_table(table, tmp)
+    os.replace(tmp, parquet)
+    tmp = out / "results.csv.tmp"
+    pa_csv.write_csv(table, tmp)
+    os.replace(tmp, csv)
+    return [parquet, csv]
+
+
+def format_batch_table(rows: Sequence[Mapping[str, Any]], limit: int = 40) -> str:
+    """End-of-batch table: one line per run and engine (the first ``limit``), then status counts."""
+    swept = sorted({k for r in rows for k in r if k.startswith("swept.")})
+    head = ["run", "engine", "status", "settled rms [mm]", "max|phi| [rad]"]
+    lines = []
+    for r in rows[:limit]:
+        rms = r.get("tracking.settled_rms_m")
+        phis = [v for k, v in r.items() if k.startswith("hitch.max_abs_rad.") and v is not None]
+        lines.append(
+            [
+                r.get("run_id", "?"),
+                r.get("engine", "?"),
+                r.get("status", "?"),
+                "-" if rms is None else f"{1e3 * rms:.2f}",
+                "-" if not phis else f"{max(phis):.3f}",
+            ]
+        )
+    widths = [max(len(h), *(len(x[i]) for x in lines)) if lines else len(h) for i, h in enumerate(head)]
+    text = ["  ".join(h.ljust(w) for h, w in zip(head, widths, strict=True))]
+    text += ["  ".join(x.ljust(w) for x, w in zip(line, widths, strict=True)) for line in lines]
+    if len(rows) > limit:
+        text.append(f"... {len(rows) - limit} more rows in results.csv")
+    counts: dict[str, int] = {}
+    for r in rows:
+        counts[r.get("status", "?")] = counts.get(r.get("status", "?"), 0) + 1
+    text.append("status: " + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())))
+    if swept:
+        text.append("swept: " + ", ".join(k.removeprefix("swept.") for k in swept))
+    return "\n".join(text)

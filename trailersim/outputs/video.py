@@ -1,0 +1,214 @@
+"""Off-screen videos and stills of runs: the generated model posed from a trace, the path drawn in.
+
+MuJoCo renders off-screen (``MUJOCO_GL``, set to ``egl`` by default when
+trailersim is imported) and mediapy writes H.264 with the ffmpeg binary that
+``imageio-ffmpeg`` ships, so no system ffmpeg is needed. This is the only module
+that imports mediapy.
+
+Both engines are rendered from their traces by posing the same model (free
+joint from ``x0, y0, θ0``, hitch joints from ``φ_i``): a kinematic run needs no
+physics at all. With both engines the physics train is drawn solid and the
+kinematic one as a translucent ghost on top of it, so slip shows as the gap
+between them. The reference path is a green line, the hinge's trace a magenta
+one.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterator, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import imageio_ffmpeg
+import mediapy
+import mujoco
+import numpy as np
+from dm_control import mjcf
+
+from trailersim.engines import Engine, primary_engine
+from trailersim.engines.loop import Trace
+from trailersim.mjcf.pose import Poser
+from trailersim.mjcf.scene import OFFSCREEN_SIZE_PX, build_model
+from trailersim.scenario import Scenario
+
+PATH_RGBA = np.array([0.1, 0.65, 0.2, 1.0], dtype=np.float32)  # reference path
+TRACE_RGBA = np.array([0.85, 0.1, 0.6, 1.0], dtype=np.float32)  # hinge trace
+GHOST_ALPHA = 0.35  # opacity of the kinematic train over the physics one
+LINE_WIDTH_PX = 3.0
+PATH_SAMPLES = 400  # line segments of the drawn reference path
+TRACE_STEP_S = 0.5  # [s] between points of the drawn hinge trace
+
+mediapy.set_ffmpeg(imageio_ffmpeg.get_ffmpeg_exe())
+
+
+@dataclass(frozen=True, kw_only=True)
+class VideoOptions:
+    """How a video looks.
+
+    Attributes:
+        width, height: frame size [px]; even, at most 1280 × 720 (the model's
+            off-screen buffer).
+        fps: frames per second of the video.
+        speedup: simulated seconds per video second.
+        camera: "track" (follows the train) or "top" (the whole path from above).
+    """
+
+    width: int = 640
+    height: int = 480
+    fps: int = 30
+    speedup: float = 20.0
+    camera: str = "track"
+
+    def __post_init__(self) -> None:
+        max_w, max_h = OFFSCREEN_SIZE_PX
+        if not (2 <= self.width <= max_w and 2 <= self.height <= max_h):
+            raise ValueError(f"video size must be within {max_w} x {max_h} (the model's off-screen buffer)")
+        if self.width % 2 or self.height % 2:
+            raise ValueError("H.264 needs an even video width and height")
+        if self.camera not in ("track", "top"):
+            raise ValueError('camera must be "track" or "top"')
+        if self.fps <= 0 or self.speedup <= 0:
+            raise ValueError("fps and speedup must be > 0")
+
+
+class TracePoser:
+    """Poses a MuJoCo model of the scenario's vehicle from trace rows.
+
+    Args:
+        sc: the scenario (its vehicle, payloads, casters and floor).
+    """
+
+    def __init__(self, sc: Scenario) -> None:
+        vm = build_model(sc.physics)
+        physics = mjcf.Physics.from_mjcf_model(vm.root)
+        self.model = physics.model.ptr
+        self._poser = Poser(physics, vm, sc.physics.hitch_height_m)
+
+    def new_data(self) -> mujoco.MjData:
+        return mujoco.MjData(self.model)
+
+    def pose(self, data: mujoco.MjData, trace: Trace, row: int) -> None:
+        """Set ``data`` to the configuration of ``trace`` row ``row`` (kinematics only)."""
+        c = trace.columns
+        r = trace.data[row]
+        phi = [r[c.index(f"phi_{i}")] for i in range(1, len(self._poser.hitch_qpos) + 1)]
+        self._poser.set(data.qpos, r[c.index("x0")], r[c.index("y0")], r[c.index("theta0")], phi)
+        mujoco.mj_kinematics(self.model, data)
+        mujoco.mj_comPos(self.model, data)  # the tracking camera follows the subtree's centre of mass
+        mujoco.mj_camlight(self.model, data)
+
+
+def top_camera(points: np.ndarray, aspect: float, fovy_deg: float, margin_m: float = 1.0) -> mujoco.MjvCamera:
+    """A free camera looking straight down on ``points`` (shape ``(m, 2)``), +x right, +y up."""
+    lo, hi = points.min(axis=0) - margin_m, points.max(axis=0) + margin_m
+    half_y = max(0.5 * (hi[1] - lo[1]), 0.5 * (hi[0] - lo[0]) / aspect)
+    cam = mujoco.MjvCamera()
+    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+    cam.lookat[:] = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.0]
+    cam.distance = half_y / math.tan(math.radians(fovy_deg) / 2)
+    cam.azimuth = 90.0
+    cam.elevation = -90.0
+    return cam
+
+
+def _add_line(scene: mujoco.MjvScene, points: np.ndarray, rgba: np.ndarray, z: float) -> None:
+    """Append a polyline (points shape ``(m, 2)``) as line geoms, as many as the scene has room for."""
+    room = scene.maxgeom - scene.ngeom
+    for a, b in zip(points[:-1][:room], points[1:][:room], strict=True):
+        g = scene.geoms[scene.ngeom]
+        mujoco.mjv_initGeom(g, mujoco.mjtGeom.mjGEOM_LINE, np.zeros(3), np.zeros(3), np.eye(3).ravel(), rgba)
+        mujoco.mjv_connector(
+            g, mujoco.mjtGeom.mjGEOM_LINE, LINE_WIDTH_PX, np.array([a[0], a[1], z]), np.array([b[0], b[1], z])
+        )
+        scene.ngeom += 1
+
+
+def frame_rows(trace: Trace, rate_hz: float, options: VideoOptions) -> list[int]:
+    """Trace rows shown by each frame: one every ``speedup / fps`` simulated seconds."""
+    t_end = trace.data[-1, 0]
+    frames = math.floor(t_end * options.fps / options.speedup + 1e-9) + 1
+    return [
+        min(round(i * options.speedup / options.fps * rate_hz), len(trace.data) - 1) for i in range(frames)
+    ]
+
+
+def render_frames(
+    sc: Scenario, traces: Mapping[Engine, Trace], options: VideoOptions, rows: list[int] | None = None
+) -> Iterator[np.ndarray]:
+    """Frames ``(height, width, 3)`` uint8 of a run: the physics train solid, the kinematic a ghost.
+
+    With one engine, that engine's train is drawn solid.
+
+    Args:
+        rows: the trace rows to show (default: :func:`frame_rows`).
+    """
+    main_engine = primary_engine(traces)
+    main = traces[main_engine]
+    ghost = traces.get(Engine.KINEMATIC) if main_engine is not Engine.KINEMATIC else None
+    poser = TracePoser(sc)
+    model = poser.model
+    data, ghost_data = poser.new_data(), poser.new_data()
+    renderer = mujoco.Renderer(model, options.height, options.width, max_geom=4000)
+    path_xy = sc.path.sample(np.linspace(0.0, sc.path.length, PATH_SAMPLES + 1))[:, :2]
+    hinge = main.data[:, [main.columns.index("hinge_x"), main.columns.index("hinge_y")]]
+    if options.camera == "top":
+        camera: int | mujoco.MjvCamera = top_camera(
+            np.vstack([path_xy, hinge]), options.width / options.height, float(model.vis.global_.fovy)
+        )
+    else:
+        camera = "track"
+    trace_every = max(1, round(TRACE_STEP_S * sc.controller.rate_hz))
+    opt, pert = mujoco.MjvOption(), mujoco.MjvPerturb()
+    try:
+        for row in frame_rows(main, sc.controller.rate_hz, options) if rows is None else rows:
+            poser.pose(data, main, row)
+            renderer.update_scene(data, camera=camera)
+            scene = renderer.scene
+            if ghost is not None:
+                first = scene.ngeom
+                poser.pose(ghost_data, ghost, min(row, len(ghost.data) - 1))
+                mujoco.mjv_addGeoms(model, ghost_data, opt, pert, mujoco.mjtCatBit.mjCAT_DYNAMIC, scene)
+                for g in range(first, scene.ngeom):
+                    scene.geoms[g].rgba[3] *= GHOST_ALPHA
+            _add_line(scene, path_xy, PATH_RGBA, 0.003)
+            _add_line(scene, np.vstack([hinge[: row + 1 : trace_every], hinge[row]]), TRACE_RGBA, 0.005)
+            yield renderer.render()
+    finally:
+        renderer.close()
+
+
+def write_video(
+    path: str | Path,
+    sc: Scenario,
+    traces: Mapping[Engine, Trace],
+    options: VideoOptions,
+    progress: Callable[[int], None] | None = None,
+) -> int:
+    """Render a run to an H.264 MP4 at ``path``; returns the number of frames written.
+
+    Args:
+        progress: called after every frame with the count so far.
+    """
+    path = Path(path)
+    tmp = path.with_name(path.stem + ".part" + path.suffix)
+    count = 0
+    with mediapy.VideoWriter(
+        tmp, shape=(options.height, options.width), fps=options.fps, codec="h264"
+    ) as writer:
+        for frame in render_frames(sc, traces, options):
+            writer.add_image(frame)
+            count += 1
+            if progress is not None:
+                progress(count)
+    tmp.replace(path)
+    return count
+
+
+def write_still(
+    path: str | Path, sc: Scenario, traces: Mapping[Engine, Trace], options: VideoOptions, t_s: float
+) -> None:
+    """One frame at simulated time ``t_s`` as a PNG (for documentation)."""
+    main = traces[primary_engine(traces)]
+    row = min(round(t_s * sc.controller.rate_hz), len(main.data) - 1)
+    mediapy.write_image(path, next(render_frames(sc, traces, options, rows=[row])))

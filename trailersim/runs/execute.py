@@ -1,0 +1,102 @@
+"""One run of a batch, in a worker: a :class:`~trailersim.runs.sweep.RunSpec` in, table rows out.
+
+Every run becomes one row per engine: the scenario, every swept value, the
+seed, the engine, status and reason, every summary metric flattened to a
+column (``tracking.settled_rms_m``, ``hitch.final_rad.2``, ...), the
+comparison, and versions. A run that raises or times out is a row per engine
+with status ``error`` and its message (:func:`error_rows`): the batch goes on.
+"""
+
+from __future__ import annotations
+
+import signal
+import traceback
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from trailersim.engines import Status
+from trailersim.runs.sweep import RunSpec
+
+
+def _flatten(prefix: str, value: Any, out: dict[str, Any]) -> None:
+    if isinstance(value, Mapping):
+        for k, v in value.items():
+            _flatten(f"{prefix}.{k}" if prefix else str(k), v, out)
+    elif isinstance(value, list | tuple) and all(isinstance(v, int | float) or v is None for v in value):
+        for i, v in enumerate(value, start=1):
+            out[f"{prefix}.{i}"] = v
+    else:
+        out[prefix] = value
+
+
+def _identity(spec: RunSpec) -> dict[str, Any]:
+    return {
+        "run_id": spec.run_id,
+        "scenario_file": spec.scenario,
+        **{f"swept.{k}": v for k, v in spec.swept.items()},
+    }
+
+
+def error_rows(spec: RunSpec, message: str) -> list[dict[str, Any]]:
+    """The rows of a run that did not finish: one per engine, status ``error``, with ``message``.
+
+    They carry the run's identity, scenario and seed like a finished run's rows.
+    """
+    return [
+        {
+            **_identity(spec),
+            "scenario": Path(spec.scenario).stem,
+            "seed": spec.overrides.get("seed"),
+            "engine": e.value,
+            "status": Status.ERROR.value,
+            "reason": message,
+        }
+        for e in spec.engines
+    ]
+
+
+class RunTimeout(Exception):
+    """A run took longer than the batch's per-run time limit."""
+
+
+def _alarm(signum, frame):  # pragma: no cover - called by the OS
+    raise RunTimeout()
+
+
+def execute_run(spec: RunSpec, timeout_s: float | None = None, per_run_dir: str | None = None) -> list[dict]:
+    """Run one spec and return its table rows (one per engine). Never raises.
+
+    Runs in a worker process (or Ray worker); the model is built there.
+    """
+    from trailersim.runs.single import run_scenario
+    from trailersim.scenario import load_scenario
+
+    use_alarm = timeout_s is not None and timeout_s > 0
+    if use_alarm:
+        try:
+            signal.signal(signal.SIGALRM, _alarm)
+            signal.setitimer(signal.ITIMER_REAL, timeout_s)
+        except ValueError:  # not the main thread of the worker: no per-run time limit
+            use_alarm = False
+    try:
+        sc = load_scenario(spec.scenario, spec.overrides)
+        out_dir = Path(per_run_dir) / spec.run_id if per_run_dir else None
+        result = run_scenario(sc, spec.engines, out_dir=out_dir)
+        rows = []
+        for engine, run in result.runs.items():
+            row = {**_identity(spec), "scenario": sc.name, "seed": sc.seed, "engine": engine.value}
+            _flatten("", run.summary, row)
+            _flatten("comparison", result.summary.get("comparison", {}), row)
+            _flatten("versions", result.summary["versions"], row)
+            rows.append(row)
+        return rows
+    except RunTimeout:
+        message = f"timed out after {timeout_s:g} s"
+    except Exception as err:  # a run that raises is a row, the batch goes on
+        message = f"{type(err).__name__}: {err}".strip()
+        message += " | " + traceback.format_exc(limit=-1).strip().splitlines()[-2].strip()
+    finally:
+        if use_alarm:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+    return error_rows(spec, message)

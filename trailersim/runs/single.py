@@ -1,0 +1,207 @@
+"""One scenario, one or both engines: from a validated scenario to traces, summaries and files.
+
+Both engines get identical controller settings, the same initial
+configuration and the same sensor noise streams (common random numbers, so
+their difference is the body's, not the dice's).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from trailersim.control.observer import HitchObserver
+from trailersim.control.safety import SafetyLayer
+from trailersim.control.vltm import VLTMController
+from trailersim.engines import ENGINES, Engine, primary_engine
+from trailersim.engines.kinematic import KinematicPlant
+from trailersim.engines.loop import Plant, Trace, run_closed_loop
+from trailersim.kinematics.chain import train_from_point
+from trailersim.kinematics.reference import SpeedProfile, plan_speed_profile
+from trailersim.outputs import files, summary
+from trailersim.scenario import Scenario
+from trailersim.sensors.localisation import Localisation
+from trailersim.sensors.potentiometers import Potentiometers
+
+
+@dataclass(frozen=True, kw_only=True)
+class EngineRun:
+    """One engine's trace and summary."""
+
+    engine: Engine
+    trace: Trace
+    summary: dict[str, Any]
+
+
+def plan(sc: Scenario) -> SpeedProfile:
+    """The reference speed profile of a scenario."""
+    return plan_speed_profile(
+        sc.path,
+        sc.vehicle,
+        sc.limits,
+        nominal_speed_mps=sc.speed_mps,
+        link_m=sc.controller.virtual_link_m,
+        backward=sc.controller.backward,
+    )
+
+
+def initial_configuration(sc: Scenario) -> list[float]:
+    """``q0 = (x0, y0, θ0..θn)``: the controlled point at the path start (plus the offset).
+
+    The leading body (backward: the last trailer, whose rear faces the travel
+    direction; forward: the robot) is aligned with the path tangent plus
+    ``heading_offset_rad``; the others follow through ``hitch_rad``.
+    """
+    ini, c = sc.initial, sc.controller
+    x, y, psi, _ = sc.path.evaluate(0.0)
+    point = (x - ini.lateral_offset_m * math.sin(psi), y + ini.lateral_offset_m * math.cos(psi))
+    heading = psi + (math.pi if c.backward else 0.0) + ini.heading_offset_rad
+    return train_from_point(sc.vehicle, point, heading, ini.hitch_rad, c.virtual_link_m, c.backward)
+
+
+def sensor_models(sc: Scenario) -> tuple[Potentiometers, Localisation]:
+    """Sensor models seeded from the scenario seed (one independent stream each)."""
+    pot_seq, loc_seq = np.random.SeedSequence(sc.seed).spawn(2)
+    return (
+        Potentiometers(sc.sensors, sc.vehicle.trailers, np.random.default_rng(pot_seq)),
+        Localisation(sc.sensors, np.random.default_rng(loc_seq)),
+    )
+
+
+def make_plant(sc: Scenario, engine: Engine, q0: Sequence[float]) -> Plant:
+    """The plant of ``engine`` placed at ``q0``."""
+    if engine is Engine.KINEMATIC:
+        return KinematicPlant(sc.vehicle, q0)
+    from trailersim.engines.physics import PhysicsPlant  # imports mujoco only when needed
+
+    return PhysicsPlant(sc.physics, q0, sc.controller.period_s)
+
+
+def run_engine(
+    sc: Scenario,
+    engine: Engine | str,
+    *,
+    profile: SpeedProfile | None = None,
+    progress: Callable[[int], None] | None = None,
+) -> EngineRun:
+    """Run one engine on a scenario and summarise it."""
+    engine = Engine(engine)
+    profile = profile or plan(sc)
+    c = sc.controller
+    controller = VLTMController(sc.vehicle, c, sc.limits, sc.path, profile)
+    pots, loc = sensor_models(sc)
+    plant = make_plant(sc, engine, initial_configuration(sc))
+    trace = run_closed_loop(
+        plant,
+        controller,
+        pots,
+        loc,
+        observer=HitchObserver(sc.vehicle, c.period_s, c.hitch_filter_s),
+        safety=SafetyLayer(sc.limits, c.period_s),
+        vehicle=sc.vehicle,
+        duration_s=sc.duration_s,
+        hitch_max_rad=sc.limits.hitch_max_rad,
+        lost_track_m=sc.metrics.lost_track_m,
+        progress=progress,
+    )
+    reference = summary.reference_figures(
+        profile, path_kind=sc.path_kind, path_length_m=sc.path.length, distance_m=controller.reference.s
+    )
+    figures = summary.engine_summary(
+        trace, engine, settle_after_s=sc.metrics.settle_after_s, period_s=c.period_s, reference=reference
+    )
+    return EngineRun(engine=engine, trace=trace, summary=figures)
+
+
+@dataclass(frozen=True, kw_only=True)
+class ScenarioResult:
+    """Every engine's run of one scenario, and the ``summary.json`` contents."""
+
+    scenario: Scenario
+    runs: dict[Engine, EngineRun]
+    summary: dict[str, Any]
+
+
+def run_scenario(
+    sc: Scenario,
+    engines: Sequence[Engine | str] = ENGINES,
+    *,
+    out_dir: str | Path | None = None,
+    progress: bool = False,
+    video: Any = None,
+    plots: bool = False,
+) -> ScenarioResult:
+    """Run ``engines`` on one scenario; compare them when both ran; write the outputs.
+
+    Args:
+        out_dir: where to write ``summary.json`` and ``ENGINE.csv`` (nothing
+            is written when None).
+        progress: show a progress bar per engine (on a terminal).
+        video: :class:`trailersim.outputs.video.VideoOptions` to write ``video.mp4``
+            into ``out_dir`` (None: no video).
+        plots: write the paper-style figures into ``out_dir/plots``.
+    """
+    from tqdm import tqdm
+
+    profile = plan(sc)
+    runs: dict[Engine, EngineRun] = {}
+    for engine in map(Engine, engines):
+        with tqdm(
+            total=sc.control_steps,
+            desc=f"{sc.name} [{engine}]",
+            unit="step",
+            disable=None if progress else True,
+            leave=False,
+        ) as bar:
+            runs[engine] = run_engine(sc, engine, profile=profile, progress=lambda k: bar.update(k - bar.n))
+    traces = {e: r.trace for e, r in runs.items()}
+    result = summary.run_summary(
+        scenario=sc.name,
+        scenario_file=sc.source,
+        seed=sc.seed,
+        engines={e: r.summary for e, r in runs.items()},
+        traces=traces,
+    )
+    if out_dir is not None:
+        files.write_run(out_dir, result, traces)
+        if plots:
+            from trailersim.outputs.plots import write_plots
+
+            write_plots(Path(out_dir) / "plots", sc, traces)
+        if video is not None:
+            from trailersim.outputs.video import frame_rows, write_video
+
+            total = len(frame_rows(traces[primary_engine(traces)], sc.controller.rate_hz, video))
+            with tqdm(
+                total=total, desc=f"{sc.name} [video]", unit="frame", disable=None if progress else True
+            ) as bar:
+                write_video(
+                    Path(out_dir) / "video.mp4", sc, traces, video, progress=lambda k: bar.update(k - bar.n)
+                )
+    return ScenarioResult(scenario=sc, runs=runs, summary=result)
+
+
+def format_table(result: ScenarioResult) -> str:
+    """A short human-readable table of a scenario's engine summaries."""
+    lines = [f"{'engine':<10} {'status':<11} {'rms [mm]':>9} {'settled rms [mm]':>17} {'max|phi| [rad]':>15}"]
+    for engine, r in result.runs.items():
+        s = r.summary
+        worst = max(s["hitch"]["max_abs_rad"], default=0.0)
+        lines.append(
+            f"{engine:<10} {s['status']:<11} {1e3 * s['tracking']['rms_m']:>9.2f} "
+            f"{1e3 * s['tracking']['settled_rms_m']:>17.2f} {worst:>15.3f}"
+        )
+        if s["reason"]:
+            lines.append(f"  {s['reason']}")
+    comp = result.summary.get("comparison")
+    if comp:
+        lines.append(
+            f"physics vs kinematic: hinge RMS diff {1e3 * comp['hinge_rms_diff_m']:.2f} mm, "
+            f"hitch RMS diff {comp['hitch_rms_diff_rad']:.4f} rad"
+        )
+    return "\n".join(lines)

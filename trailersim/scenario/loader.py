@@ -1,0 +1,222 @@
+"""Scenario files (TOML): strict loading into frozen parameter objects.
+
+One file is one experiment. :func:`trailersim.scenario.schema.read_values`
+checks every key once, here at the boundary, against the schema; this module
+turns the values into the parameter objects each layer takes (the vehicle,
+limits, controller, path, sensors, the generator's :class:`ModelParams`,
+metrics). The rest of the package trusts them.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path as FsPath
+from typing import Any
+
+from trailersim.control.params import ControllerParams
+from trailersim.kinematics import paths
+from trailersim.kinematics.chain import Vehicle
+from trailersim.kinematics.limits import Limits
+from trailersim.mjcf.params import ModelParams, Patch
+from trailersim.scenario.reader import ScenarioError, apply_overrides, read_toml_file
+from trailersim.scenario.schema import Values, read_values
+from trailersim.sensors.params import SensorParams
+
+DEG = math.pi / 180.0  # [rad/deg]
+
+
+@dataclass(frozen=True, kw_only=True)
+class InitialParams:
+    """Initial configuration relative to the path start (train straight by default).
+
+    Attributes:
+        lateral_offset_m: the controlled point starts this far left of the path start [m].
+        heading_offset_rad: heading of the leading body from the path tangent [rad].
+        hitch_rad: ``φ_1..φ_n`` [rad], shape ``(n,)``.
+    """
+
+    lateral_offset_m: float
+    heading_offset_rad: float
+    hitch_rad: tuple[float, ...]
+
+
+@dataclass(frozen=True, kw_only=True)
+class MetricsParams:
+    """What the metrics count as settled, and when the track counts as lost.
+
+    Attributes:
+        settle_after_s: rows with ``t ≥`` this count as settled [s].
+        lost_track_m: hinge error beyond which the run stops as ``lost_track`` [m].
+    """
+
+    settle_after_s: float
+    lost_track_m: float
+
+
+@dataclass(frozen=True, kw_only=True)
+class Scenario:
+    """A validated experiment.
+
+    Attributes:
+        source: the file it came from (errors and summaries name it).
+        name: the scenario's name.
+        duration_s: simulated time [s].
+        seed: seed of every random stream.
+        vehicle: link geometry.
+        limits: input limits and the jackknife threshold.
+        controller: the control stack's settings.
+        path: the controlled point's path.
+        path_kind: ``"line"``, ``"circle"``, ``"polyline"`` or ``"segments"``.
+        speed_mps: nominal reference speed [m/s].
+        initial: the start relative to the path.
+        sensors: sensor error settings.
+        physics: the MJCF generator's parameters (vehicle, payloads, casters, floor, timestep).
+        metrics: settled window and the lost-track bound.
+    """
+
+    source: str
+    name: str
+    duration_s: float
+    seed: int
+    vehicle: Vehicle
+    limits: Limits
+    controller: ControllerParams
+    path: paths.Path
+    path_kind: str
+    speed_mps: float
+    initial: InitialParams
+    sensors: SensorParams
+    physics: ModelParams
+    metrics: MetricsParams
+
+    @property
+    def control_steps(self) -> int:
+        """Control periods in ``duration_s``."""
+        return round(self.duration_s * self.controller.rate_hz)
+
+
+def load_scenario(
+    path: str | FsPath, overrides: Mapping[str, Any] | None = None, *, raw: Mapping[str, Any] | None = None
+) -> Scenario:
+    """Load and validate a scenario file.
+
+    Args:
+        path: the TOML file (also names the scenario and its errors).
+        overrides: dotted keys to set before validation (``{"seed": 3}``).
+        raw: already parsed contents of ``path`` (skips reading it).
+
+    Raises:
+        ScenarioError: on any bad input.
+    """
+    data = read_toml_file(path) if raw is None else dict(raw)
+    return scenario_from_dict(data, source=str(path), stem=FsPath(path).stem, overrides=overrides)
+
+
+def scenario_from_dict(
+    data: Mapping[str, Any],
+    *,
+    source: str = "<scenario>",
+    stem: str = "scenario",
+    overrides: Mapping[str, Any] | None = None,
+) -> Scenario:
+    """Validate parsed scenario contents (``{}``: the PSR2 defaults).
+
+    Args:
+        data: the file's contents as nested tables.
+        source: what error messages call the input.
+        stem: the default name.
+        overrides: dotted keys to set before validation.
+    """
+    data = apply_overrides(data, overrides or {}, source)
+    return _build(source, read_values(source, stem, data))
+
+
+def _build(source: str, v: Values) -> Scenario:
+    vehicle = Vehicle(hitch_rear_m=v["vehicle.hitch_rear_m"], hitch_front_m=v["vehicle.hitch_front_m"])
+    return Scenario(
+        source=source,
+        name=v["name"],
+        duration_s=v["duration_s"],
+        seed=v["seed"],
+        vehicle=vehicle,
+        limits=Limits(
+            v_max_mps=v["limits.v_max_mps"],
+            w_max_radps=v["limits.w_max_radps"],
+            dv_max_mps2=v["limits.dv_max_mps2"],
+            dw_max_radps2=v["limits.dw_max_radps2"],
+            hitch_max_rad=v["limits.hitch_max_rad"],
+        ),
+        controller=ControllerParams(
+            backward=v["controller.direction"] == "backward",
+            gain=v["controller.gain"],
+            feedforward=v["controller.feedforward"],
+            virtual_link_m=v["controller.virtual_link_m"],
+            rate_hz=v["controller.rate_hz"],
+            hitch_filter_s=v["controller.hitch_filter_s"],
+        ),
+        path=_build_path(source, v),
+        path_kind=v["path.kind"],
+        speed_mps=v["path.speed_mps"],
+        initial=InitialParams(
+            lateral_offset_m=v["initial.lateral_offset_m"],
+            heading_offset_rad=v["initial.heading_offset_rad"],
+            hitch_rad=v["initial.hitch_rad"],
+        ),
+        sensors=SensorParams(
+            pot_noise_rad=v["sensors.pot_noise_deg"] * DEG,
+            pot_bias_rad=tuple(b * DEG for b in v["sensors.pot_bias_deg"]),
+            pot_backlash_rad=v["sensors.pot_backlash_deg"] * DEG,
+            adc_bits=v["sensors.adc_bits"],
+            pot_range_rad=v["sensors.pot_range_deg"] * DEG,
+            loc_noise_m=v["sensors.loc_noise_m"],
+            loc_heading_noise_rad=v["sensors.loc_heading_noise_deg"] * DEG,
+            loc_rate_hz=v["sensors.loc_rate_hz"],
+            loc_dead_reckoning=v["sensors.loc_mode"] == "dead_reckoning",
+        ),
+        physics=ModelParams(
+            vehicle=vehicle,
+            payload_kg=v["physics.payload_kg"],
+            caster=v["physics.caster"],
+            timestep_s=v["physics.timestep_s"],
+            floor_friction=v["physics.floor_friction"],
+            patches=tuple(
+                Patch(center_m=p["center"], size_m=p["size"], friction=p["friction"])
+                for p in v["physics.patches"]
+            ),
+        ),
+        metrics=MetricsParams(
+            settle_after_s=v["metrics.settle_after_s"], lost_track_m=v["metrics.lost_track_m"]
+        ),
+    )
+
+
+def _segment_spec(source: str, index: int, seg: Mapping[str, float | None]) -> tuple[float, float]:
+    """``(length, curvature)`` of one ``path.segments`` table."""
+    where = f"{source}: path.segments[{index}]"
+    line, radius, angle = seg["line_m"], seg["arc_radius_m"], seg["arc_angle_rad"]
+    if line is not None and radius is None and angle is None:
+        return line, 0.0
+    if line is None and radius is not None and angle is not None:
+        if angle == 0.0:
+            raise ScenarioError(f"{where}.arc_angle_rad: expected a non-zero angle, got {angle!r}")
+        return radius * abs(angle), math.copysign(1.0 / radius, angle)
+    raise ScenarioError(f"{where}: expected line_m, or arc_radius_m and arc_angle_rad")
+
+
+def _build_path(source: str, v: Values) -> paths.Path:
+    kind = v["path.kind"]
+    try:
+        if kind == "line":
+            return paths.line(v["path.start"], v["path.heading_rad"], v["path.length_m"])
+        if kind == "circle":
+            return paths.circle(
+                v["path.center"], v["path.radius_m"], v["path.clockwise"], v["path.start_angle_rad"]
+            )
+        if kind == "polyline":
+            return paths.polyline(v["path.points"], v["path.corner_radius_m"], v["path.closed"])
+        specs = [_segment_spec(source, i, seg) for i, seg in enumerate(v["path.segments"])]
+        return paths.segments(v["path.start"], v["path.heading_rad"], specs)
+    except paths.PathError as err:
+        raise ScenarioError(f"{source}: path.{err.key}: {err}") from None

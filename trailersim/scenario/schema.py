@@ -1,0 +1,716 @@
+"""The scenario schema: every key once, with its type, default, unit, range and meaning.
+
+This table is the single source of truth for scenario files. It drives the
+loader (:func:`read_values` reads and checks a parsed file against it, and
+every error message comes from it) and generates ``docs/scenario.md``
+(:mod:`trailersim.scenario.docs`). Defaults are the PSR2's.
+
+A default is a value, or a :class:`Derived` computed from keys read before it
+(the schema is read in order). A bound is a number, or a :class:`Derived`.
+Path keys belong to the path kinds named in :attr:`Key.kinds`; a key of
+another kind is unknown. :data:`RULES` are the checks that span keys.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from typing import Any
+
+from trailersim.scenario.reader import MISSING, ScenarioError, Table
+
+REQUIRED = MISSING  # the key has no default
+OPTIONAL = None  # the key may be absent (its value is then None)
+
+PATH_KINDS = ("line", "circle", "polyline", "segments")
+TWO_PI = 2 * math.pi
+
+
+class Values(dict):
+    """The values read so far, by dotted key (``values["vehicle.trailers"]``).
+
+    Attributes:
+        stem: the scenario file's stem (the default name).
+    """
+
+    def __init__(self, stem: str) -> None:
+        super().__init__()
+        self.stem = stem
+
+
+@dataclass(frozen=True)
+class Derived:
+    """A default or bound computed from the keys read before it.
+
+    Attributes:
+        doc: how it is computed, for the docs (``"R_n (backward) / R_0 (forward)"``).
+        fn: ``fn(values)`` gives the value; it may raise :class:`Unmet` with what is expected.
+    """
+
+    doc: str
+    fn: Callable[[Values], Any]
+
+
+class Unmet(Exception):
+    """Raised by a :class:`Derived` default that cannot be honoured; the message says what is expected."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class Key:
+    """One scenario key.
+
+    Attributes:
+        name: dotted name (``"vehicle.trailers"``); ``"section.list[].key"`` for a key of
+            the tables in a list.
+        type: ``number``, ``integer``, ``boolean``, ``string``, ``choice``, ``numbers`` (a number
+            or a list of :attr:`count`), ``point`` (``[x, y]``), ``points`` (a list of them),
+            ``tables`` (a list of tables with the keys :attr:`items`).
+        doc: one line: what the key means.
+        default: the value when absent: a value, a :class:`Derived`, :data:`REQUIRED` or
+            :data:`OPTIONAL`.
+        unit: unit of the value (``"m"``, ``"deg"``), or ``""``.
+        gt, ge, lt, le: bounds of a number (each coordinate of a point or list).
+        choices: the values of a ``choice``.
+        count: length of a ``numbers`` list: ``"n"`` (one per trailer) or ``"n+1"`` (one per body).
+        kinds: the path kinds the key belongs to (path keys only).
+        items: the keys of each table of a ``tables`` key.
+        check: extra test ``check(value, values)`` returning what was expected, or None.
+    """
+
+    name: str
+    type: str
+    doc: str
+    default: Any = REQUIRED
+    unit: str = ""
+    gt: float | Derived | None = None
+    ge: float | Derived | None = None
+    lt: float | Derived | None = None
+    le: float | Derived | None = None
+    choices: tuple[str, ...] = ()
+    count: str = ""
+    kinds: tuple[str, ...] = ()
+    items: tuple[Key, ...] = ()
+    check: Callable[[Any, Values], str | None] | None = None
+
+    @property
+    def section(self) -> str:
+        return self.name.rpartition(".")[0]
+
+    @property
+    def leaf(self) -> str:
+        return self.name.rpartition(".")[2]
+
+    def bounds(self, values: Values) -> dict[str, float]:
+        out = {}
+        for b in ("gt", "ge", "lt", "le"):
+            v = getattr(self, b)
+            if v is not None:
+                out[b] = v.fn(values) if isinstance(v, Derived) else v
+        return out
+
+
+@dataclass(frozen=True)
+class Rule:
+    """A check that spans keys, run once every key is read.
+
+    Attributes:
+        key: the key an error names.
+        doc: one line for the docs.
+        test: ``test(values)`` returns ``(expected, got)`` when the rule is broken, else None.
+    """
+
+    key: str
+    doc: str
+    test: Callable[[Values], tuple[str, Any] | None]
+
+
+def _n(values: Values) -> int:
+    return values["vehicle.trailers"]
+
+
+def _backward(values: Values) -> bool:
+    return values["controller.direction"] == "backward"
+
+
+def _virtual_link(values: Values) -> float:
+    rear = values["vehicle.hitch_rear_m"]
+    backward = _backward(values)
+    link = rear[-1] if backward else rear[0]
+    if link <= 0.0:
+        raise Unmet(f"a length > 0 (the default, R_{_n(values) if backward else 0}, is 0)")
+    return link
+
+
+def _divides_period(timestep: float, values: Values) -> str | None:
+    period = 1.0 / values["controller.rate_hz"]
+    ratio = period / timestep
+    if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-6 * ratio:
+        return f"a divisor of the control period {period:g} s (controller.rate_hz)"
+    return None
+
+
+def _non_empty_segments(segments: list, values: Values) -> str | None:
+    return None if segments else "a non-empty list of {line_m = ...} or {arc_radius_m, arc_angle_rad}"
+
+
+def _hitch_bound(sign: float) -> Derived:
+    return Derived(
+        f"{'' if sign > 0 else '−'}limits.hitch_max_rad", lambda values: sign * values["limits.hitch_max_rad"]
+    )
+
+
+def _direct_hooked(values: Values) -> tuple[str, Any] | None:
+    n, rear = _n(values), values["vehicle.hitch_rear_m"]
+    if not (_backward(values) and n > 0 and min(rear[:-1]) <= 0.0):
+        return None
+    i = rear[:-1].index(min(rear[:-1]))
+    return (
+        f"every R_0..R_{n - 1} > 0 for backward control (R_{i} = 0 is direct-hooked: "
+        "the backward input map does not exist)",
+        list(rear),
+    )
+
+
+_PATCH = (
+    Key(name="physics.patches[].center", type="point", doc="centre of the patch", unit="m"),
+    Key(name="physics.patches[].size", type="point", doc="full side lengths (x, y)", unit="m", gt=0.0),
+    Key(name="physics.patches[].friction", type="number", doc="sliding friction", gt=0.0, le=10.0),
+)
+_SEGMENT = (
+    Key(
+        name="path.segments[].line_m",
+        type="number",
+        doc="a straight piece of this length",
+        default=OPTIONAL,
+        unit="m",
+        gt=0.0,
+        le=1e5,
+    ),
+    Key(
+        name="path.segments[].arc_radius_m",
+        type="number",
+        doc="an arc of this radius (with arc_angle_rad)",
+        default=OPTIONAL,
+        unit="m",
+        gt=0.0,
+        le=1e4,
+    ),
+    Key(
+        name="path.segments[].arc_angle_rad",
+        type="number",
+        doc="the arc's signed angle, positive turning left (with arc_radius_m)",
+        default=OPTIONAL,
+        unit="rad",
+        ge=-8 * math.pi,
+        le=8 * math.pi,
+    ),
+)
+
+KEYS: tuple[Key, ...] = (
+    Key(
+        name="name",
+        type="string",
+        doc="the scenario's name",
+        default=Derived("the file's stem", lambda v: v.stem),
+    ),
+    Key(name="duration_s", type="number", doc="simulated time", default=300.0, unit="s", gt=0.0, le=1e6),
+    Key(name="seed", type="integer", doc="seed of every random stream", default=0, ge=0, le=2**63 - 1),
+    # [vehicle]
+    Key(name="vehicle.trailers", type="integer", doc="number of trailers n", default=3, ge=0, le=20),
+    Key(
+        name="vehicle.hitch_front_m",
+        type="numbers",
+        count="n",
+        doc="F_1..F_n: from hitch i back to the axle of trailer i",
+        default=0.52,
+        unit="m",
+        gt=0.0,
+        le=100.0,
+    ),
+    Key(
+        name="vehicle.hitch_rear_m",
+        type="numbers",
+        count="n+1",
+        doc="R_0..R_n: from the axle of body i back to its rear hitch (R_n: the rear hinge point)",
+        default=0.52,
+        unit="m",
+        ge=0.0,
+        le=100.0,
+    ),
+    # [limits]
+    Key(
+        name="limits.v_max_mps", type="number", doc="bound on |v0|", default=0.1, unit="m/s", gt=0.0, le=100.0
+    ),
+    Key(
+        name="limits.w_max_radps",
+        type="number",
+        doc="bound on |ω0|",
+        default=0.1,
+        unit="rad/s",
+        gt=0.0,
+        le=100.0,
+    ),
+    Key(
+        name="limits.dv_max_mps2",
+        type="number",
+        doc="bound on |dv0/dt|",
+        default=0.1,
+        unit="m/s²",
+        gt=0.0,
+        le=1000.0,
+    ),
+    Key(
+        name="limits.dw_max_radps2",
+        type="number",
+        doc="bound on |dω0/dt|",
+        default=0.1,
+        unit="rad/s²",
+        gt=0.0,
+        le=1000.0,
+    ),
+    Key(
+        name="limits.hitch_max_rad",
+        type="number",
+        doc='|φ_i| beyond it ends the run as "jackknife"',
+        default=1.2,
+        unit="rad",
+        gt=0.0,
+        lt=math.pi,
+    ),
+    # [controller]
+    Key(
+        name="controller.direction",
+        type="choice",
+        doc="which end leads: the last trailer (backward) or the robot (forward)",
+        default="backward",
+        choices=("backward", "forward"),
+    ),
+    Key(
+        name="controller.gain",
+        type="number",
+        doc="k of the hinge error feedback",
+        default=1.0,
+        unit="1/s",
+        gt=0.0,
+        le=1000.0,
+    ),
+    Key(
+        name="controller.feedforward",
+        type="boolean",
+        doc="add the reference velocity ṗ_d to the feedback (false: the paper's pure form)",
+        default=True,
+    ),
+    Key(
+        name="controller.virtual_link_m",
+        type="number",
+        doc="L, from the leading axle to the controlled point",
+        default=Derived("R_n (backward) / R_0 (forward)", _virtual_link),
+        unit="m",
+        gt=0.0,
+        le=100.0,
+    ),
+    Key(
+        name="controller.rate_hz",
+        type="number",
+        doc="control rate",
+        default=100.0,
+        unit="Hz",
+        ge=1.0,
+        le=10000.0,
+    ),
+    Key(
+        name="controller.hitch_filter_s",
+        type="number",
+        doc="time constant of the hitch-angle observer (0: raw readings)",
+        default=0.3,
+        unit="s",
+        ge=0.0,
+        le=100.0,
+    ),
+    # [path]
+    Key(
+        name="path.kind",
+        type="choice",
+        doc="the path of the controlled point (backward: the rear hinge)",
+        default="circle",
+        choices=PATH_KINDS,
+    ),
+    Key(
+        name="path.speed_mps",
+        type="number",
+        doc="nominal reference speed",
+        default=0.05,
+        unit="m/s",
+        gt=0.0,
+        le=100.0,
+    ),
+    Key(
+        name="path.center",
+        type="point",
+        doc="centre of the circle",
+        default=[0.0, 0.0],
+        unit="m",
+        kinds=("circle",),
+    ),
+    Key(
+        name="path.radius_m",
+        type="number",
+        doc="radius of the controlled point's circle",
+        default=2.0,
+        unit="m",
+        gt=0.0,
+        le=1e4,
+        kinds=("circle",),
+    ),
+    Key(name="path.clockwise", type="boolean", doc="direction of travel", default=True, kinds=("circle",)),
+    Key(
+        name="path.start_angle_rad",
+        type="number",
+        doc="where on the circle the path starts, from +x",
+        default=0.0,
+        unit="rad",
+        ge=-TWO_PI,
+        le=TWO_PI,
+        kinds=("circle",),
+    ),
+    Key(
+        name="path.start",
+        type="point",
+        doc="start point",
+        default=[0.0, 0.0],
+        unit="m",
+        kinds=("line", "segments"),
+    ),
+    Key(
+        name="path.heading_rad",
+        type="number",
+        doc="start heading, from +x",
+        default=0.0,
+        unit="rad",
+        ge=-TWO_PI,
+        le=TWO_PI,
+        kinds=("line", "segments"),
+    ),
+    Key(
+        name="path.length_m",
+        type="number",
+        doc="length of the line",
+        default=10.0,
+        unit="m",
+        gt=0.0,
+        le=1e5,
+        kinds=("line",),
+    ),
+    Key(
+        name="path.points",
+        type="points",
+        doc="corners of the polyline (rectangular turns: 90° corners)",
+        unit="m",
+        kinds=("polyline",),
+    ),
+    Key(
+        name="path.corner_radius_m",
+        type="number",
+        doc="radius of the arcs that round the corners",
+        default=0.5,
+        unit="m",
+        gt=0.0,
+        le=1e4,
+        kinds=("polyline",),
+    ),
+    Key(
+        name="path.closed",
+        type="boolean",
+        doc="the polyline returns to its first point",
+        default=False,
+        kinds=("polyline",),
+    ),
+    Key(
+        name="path.segments",
+        type="tables",
+        doc="lines and arcs in order, each {line_m} or {arc_radius_m, arc_angle_rad}",
+        kinds=("segments",),
+        items=_SEGMENT,
+        check=_non_empty_segments,
+    ),
+    # [initial]
+    Key(
+        name="initial.lateral_offset_m",
+        type="number",
+        doc="start of the controlled point, left of the path start",
+        default=0.0,
+        unit="m",
+        ge=-100.0,
+        le=100.0,
+    ),
+    Key(
+        name="initial.heading_offset_rad",
+        type="number",
+        doc="heading of the leading body, from the path tangent",
+        default=0.0,
+        unit="rad",
+        gt=-math.pi,
+        lt=math.pi,
+    ),
+    Key(
+        name="initial.hitch_rad",
+        type="numbers",
+        count="n",
+        doc="φ_1..φ_n at the start",
+        default=0.0,
+        unit="rad",
+        gt=_hitch_bound(-1.0),
+        lt=_hitch_bound(1.0),
+    ),
+    # [sensors]
+    Key(
+        name="sensors.pot_noise_deg",
+        type="number",
+        doc="potentiometer white noise, std",
+        default=0.0,
+        unit="deg",
+        ge=0.0,
+        le=90.0,
+    ),
+    Key(
+        name="sensors.pot_bias_deg",
+        type="numbers",
+        count="n",
+        doc="constant potentiometer bias",
+        default=0.0,
+        unit="deg",
+        ge=-90.0,
+        le=90.0,
+    ),
+    Key(
+        name="sensors.pot_backlash_deg",
+        type="number",
+        doc="dead band (full width) of the flexible coupler",
+        default=0.0,
+        unit="deg",
+        ge=0.0,
+        le=90.0,
+    ),
+    Key(
+        name="sensors.adc_bits",
+        type="integer",
+        doc="ADC resolution over the pot's range (0: none)",
+        default=16,
+        ge=0,
+        le=32,
+    ),
+    Key(
+        name="sensors.pot_range_deg",
+        type="number",
+        doc="electrical range of a potentiometer, centred on 0",
+        default=360.0,
+        unit="deg",
+        gt=0.0,
+        le=360.0,
+    ),
+    Key(
+        name="sensors.loc_noise_m",
+        type="number",
+        doc="localisation position noise per axis, std",
+        default=0.0,
+        unit="m",
+        ge=0.0,
+        le=10.0,
+    ),
+    Key(
+        name="sensors.loc_heading_noise_deg",
+        type="number",
+        doc="localisation heading noise, std",
+        default=0.0,
+        unit="deg",
+        ge=0.0,
+        le=90.0,
+    ),
+    Key(
+        name="sensors.loc_rate_hz",
+        type="number",
+        doc="localisation fix rate",
+        default=10.0,
+        unit="Hz",
+        gt=0.0,
+        le=10000.0,
+    ),
+    Key(
+        name="sensors.loc_mode",
+        type="choice",
+        doc="between fixes: propagate with the applied command, or hold the last fix",
+        default="dead_reckoning",
+        choices=("dead_reckoning", "hold"),
+    ),
+    # [physics]
+    Key(
+        name="physics.timestep_s",
+        type="number",
+        doc="MuJoCo timestep, a divisor of the control period",
+        default=0.002,
+        unit="s",
+        gt=0.0,
+        le=0.1,
+        check=_divides_period,
+    ),
+    Key(
+        name="physics.patches",
+        type="tables",
+        doc="floor rectangles with their own friction",
+        default=[],
+        items=_PATCH,
+    ),
+    Key(
+        name="physics.floor_friction",
+        type="number",
+        doc="sliding friction of the floor",
+        default=1.0,
+        gt=0.0,
+        le=10.0,
+    ),
+    Key(
+        name="physics.payload_kg",
+        type="numbers",
+        count="n",
+        doc="payload on each trailer",
+        default=0.0,
+        unit="kg",
+        ge=0.0,
+        le=1000.0,
+    ),
+    Key(
+        name="physics.caster",
+        type="choice",
+        doc="casters: frictionless balls (fast) or swivel wheels (realistic drag)",
+        default="ball",
+        choices=("ball", "swivel"),
+    ),
+    # [metrics]
+    Key(
+        name="metrics.settle_after_s",
+        type="number",
+        doc="samples from this time on count as settled",
+        default=Derived("duration_s / 2", lambda v: v["duration_s"] / 2.0),
+        unit="s",
+        ge=0.0,
+        le=1e6,
+    ),
+    Key(
+        name="metrics.lost_track_m",
+        type="number",
+        doc='hinge error beyond which the run ends as "lost_track"',
+        default=1.0,
+        unit="m",
+        gt=0.0,
+        le=1000.0,
+    ),
+)
+
+RULES: tuple[Rule, ...] = (
+    Rule(
+        key="vehicle.hitch_rear_m",
+        doc="backward control needs every R_0..R_{n−1} > 0 (off-hooked): direct-hooked has no input map",
+        test=_direct_hooked,
+    ),
+)
+
+SECTIONS: tuple[str, ...] = (
+    "",
+    "vehicle",
+    "limits",
+    "controller",
+    "path",
+    "initial",
+    "sensors",
+    "physics",
+    "metrics",
+)
+
+
+def keys_of(section: str) -> Iterator[Key]:
+    """The keys of one section (``""``: the top level), in schema order."""
+    return (k for k in KEYS if k.section == section)
+
+
+def _count(key: Key, values: Values) -> int:
+    return _n(values) + (1 if key.count == "n+1" else 0)
+
+
+def _default(key: Key, table: Table, values: Values) -> Any:
+    if not isinstance(key.default, Derived) or table.has(key.leaf):
+        return key.default
+    try:
+        return key.default.fn(values)
+    except Unmet as err:
+        raise table.error(key.leaf, str(err)) from None
+
+
+def read_key(key: Key, table: Table, values: Values) -> Any:
+    """Read and check one key of ``table``; the value is returned as the loader uses it."""
+    leaf, default = key.leaf, _default(key, table, values)
+    if default is OPTIONAL and not table.has(leaf):
+        table.value(leaf, None)
+        return None
+    bounds = key.bounds(values)
+    kind = key.type
+    if kind == "number":
+        value = table.number(leaf, default, **bounds)
+    elif kind == "integer":
+        value = table.integer(leaf, default, **bounds)
+    elif kind == "boolean":
+        value = table.boolean(leaf, default)
+    elif kind == "string":
+        value = table.string(leaf, default)
+    elif kind == "choice":
+        value = table.choice(leaf, default, key.choices)
+    elif kind == "numbers":
+        value = table.numbers(leaf, default, _count(key, values), **bounds)
+    elif kind == "point":
+        value = table.point(leaf, default, **bounds)
+    elif kind == "points":
+        value = table.points(leaf, default)
+    elif kind == "tables":
+        value = []
+        for item in table.tables(leaf) if table.has(leaf) or default is REQUIRED else []:
+            value.append({k.leaf: read_key(k, item, values) for k in key.items})
+            item.done()
+    else:  # pragma: no cover - a schema bug
+        raise AssertionError(f"unknown key type {kind!r}")
+    if key.check is not None:
+        expected = key.check(value, values)
+        if expected is not None:
+            raise table.error(leaf, expected, table.value(leaf, default))
+    return value
+
+
+def read_values(source: str, stem: str, data: dict[str, Any]) -> Values:
+    """Read a parsed scenario file against the schema.
+
+    Returns:
+        Every key's value by dotted name (the path keys of its kind only).
+
+    Raises:
+        ScenarioError: unknown keys, wrong types, out-of-range values, broken rules.
+    """
+    values = Values(stem)
+    top = Table(source, "", data)
+    for section in SECTIONS:
+        table = top if not section else top.table(section)
+        for key in keys_of(section):
+            if key.kinds and values["path.kind"] not in key.kinds:
+                continue
+            values[key.name] = read_key(key, table, values)
+        if section:
+            table.done()
+    for rule in RULES:
+        broken = rule.test(values)
+        if broken is not None:
+            expected, got = broken
+            section, _, leaf = rule.key.rpartition(".")
+            raise Table(source, section, {}).error(leaf, expected, got)
+    top.done()
+    return values
+
+
+__all__ = ["KEYS", "RULES", "SECTIONS", "Derived", "Key", "Rule", "ScenarioError", "Values", "read_values"]
