@@ -87,7 +87,7 @@ def test_paper_equation_1b_agrees_with_equal_links():
 
 
 def test_paper_equation_1b_is_wrong_beyond_the_first_trailer_for_unequal_links():
-    """DESIGN §2: for general R_i, F_i Eq. (1b) holds for i = 1 only."""
+    """docs/design.md, kinematics: for general R_i, F_i Eq. (1b) holds for i = 1 only."""
     vehicle = Vehicle(hitch_rear_m=(0.52, 0.3, 0.7, 0.5), hitch_front_m=(0.52, 0.4, 0.6))
     phi, v0, w0 = [0.3, -0.4, 0.2], 0.1, 0.05
     _, w = chain_velocities(vehicle, v0, w0, phi)

@@ -1,4 +1,4 @@
-"""Command line: exit statuses, one-line errors for every class of bad file, outputs per DESIGN §5."""
+"""Command line: exit statuses, one-line errors for every class of bad file, outputs per the contract in docs/design.md."""
 
 from __future__ import annotations
 

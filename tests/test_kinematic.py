@@ -55,7 +55,7 @@ def test_logged_commands_reproduce_the_next_logged_state(tmp_path):
 
 
 def test_open_loop_reversing_is_unstable_at_rate_v_over_f():
-    """DESIGN §3: reversing straight without feedback, a hitch angle grows like exp(|v| t / F)."""
+    """docs/design.md, facts: reversing straight without feedback, a hitch angle grows like exp(|v| t / F)."""
     vehicle = Vehicle.uniform(1)
     eps = 1e-6
     q = [0.0, 0.0, *headings_from_hitch(0.0, [eps])]

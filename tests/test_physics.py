@@ -142,8 +142,9 @@ class _Exploding(PhysicsPlant):
         return super().advance(v0, w0, dt, steps)
 
 
-def test_a_mujoco_divergence_ends_as_diverged_with_the_warning():
+def test_a_mujoco_divergence_ends_as_diverged_with_the_warning(tmp_path, monkeypatch, caplog):
     sc = load_scenario("scenarios/circle_r2.toml", {"duration_s": 5.0})
+    monkeypatch.chdir(tmp_path)  # where MuJoCo's default handler would write MUJOCO_LOG.TXT
     ctl = VLTMController(sc.vehicle, sc.controller, sc.limits, sc.path, plan(sc))
     plant = _Exploding(sc.physics, initial_configuration(sc), sc.controller.period_s, after=50)
     trace = _closed_loop(sc, ctl, plant)
@@ -151,3 +152,5 @@ def test_a_mujoco_divergence_ends_as_diverged_with_the_warning():
     assert "MuJoCo warning" in trace.reason and "BADQVEL" in trace.reason
     assert trace.control_steps == 50 and len(trace.data) == 50  # the diverged state is not logged
     assert np.all(np.isfinite(trace.data))
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()  # the warning went to the log instead
+    assert any("MuJoCo: Nan, Inf or huge value in QVEL" in r.message for r in caplog.records)

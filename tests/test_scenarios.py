@@ -45,7 +45,7 @@ def _settled_phi(trace, t_from):
 
 
 def test_circle_settles_at_two_atan_r_over_r():
-    """DESIGN §3: R = F, hinge on radius ρ, axles on r = sqrt(ρ² − R²), φ_i = 2 atan(R / r)."""
+    """R = F (docs/design.md, facts): hinge on radius ρ, axles on r = sqrt(ρ² − R²), φ_i = 2 atan(R / r)."""
     sc = load_scenario("scenarios/circle_r2.toml")
     r = run_engine(sc, "kinematic")
     s = r.summary

@@ -14,6 +14,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from trailersim.engines import Engine
+
 EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT = 0, 1, 2
 
 DESCRIPTION = """\
@@ -39,7 +41,7 @@ class BadInput(Exception):
     """Bad user input detected by the command line itself."""
 
 
-ENGINE_CHOICES = ("kinematic", "physics", "both")
+ENGINE_CHOICES = (*(e.value for e in Engine), "both")
 
 
 def _parser() -> argparse.ArgumentParser:

@@ -13,11 +13,14 @@ values logged beside them are read from the state itself.
 
 A divergence is a result, not a crash: autoreset is disabled in the model,
 and after every period any new MuJoCo warning or non-finite state ends the run
-as ``diverged`` with the warning's name.
+as ``diverged`` with the warning's name. MuJoCo's warning text goes to the
+``trailersim.mujoco`` logger (not to stdout and ``MUJOCO_LOG.TXT``, MuJoCo's
+default).
 """
 
 from __future__ import annotations
 
+import logging
 import math
 from collections.abc import Sequence
 
@@ -31,6 +34,15 @@ from trailersim.mjcf.pose import HITCH_SIGN, Poser
 from trailersim.mjcf.scene import build_model
 
 SETTLE_S = 0.5  # [s] at rest on the floor before t = 0, so the contacts have settled
+
+MUJOCO_LOG = logging.getLogger("trailersim.mujoco")
+
+
+def _log_mujoco_warning(text: str) -> None:
+    MUJOCO_LOG.warning("MuJoCo: %s", text)
+
+
+mujoco.set_mju_user_warning(_log_mujoco_warning)
 
 
 def _yaw(w: float, x: float, y: float, z: float) -> float:

@@ -52,6 +52,9 @@ class RunSpec:
     swept: Mapping[str, Any] = field(default_factory=dict)
     engines: tuple[Engine, ...] = ENGINES
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "engines", tuple(map(Engine, self.engines)))
+
 
 def _run_id(stem: str, swept: Mapping[str, Any], seed_index: int) -> str:
     parts = [stem] + [f"{k.split('.')[-1]}={json_text(v)}" for k, v in swept.items()] + [f"seed{seed_index}"]

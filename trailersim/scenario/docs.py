@@ -55,7 +55,7 @@ def _number(x: float) -> str:
     for name, value in (("2π", 2 * math.pi), ("π", math.pi), ("8π", 8 * math.pi)):
         if abs(abs(x) - value) < 1e-12:
             return ("−" if x < 0 else "") + name
-    return f"{x:g}"
+    return f"{x:g}".replace("e+0", "e").replace("e+", "e").replace("-", "−")
 
 
 def _bound(b: float | Derived) -> str:
