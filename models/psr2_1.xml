@@ -89,6 +89,8 @@
     <velocimeter name="wheel_left_centre_vel" site="wheel_left_centre"/>
     <velocimeter name="wheel_right_centre_vel" site="wheel_right_centre"/>
     <velocimeter name="axle_vel" site="axle"/>
+    <jointpos name="wheel_left_angle" joint="wheel_left"/>
+    <jointpos name="wheel_right_angle" joint="wheel_right"/>
     <jointpos name="trailer_1/hitch_pot" joint="trailer_1/hitch"/>
     <velocimeter name="trailer_1/axle_vel" site="trailer_1/axle"/>
   </sensor>

@@ -76,9 +76,10 @@ def test_model_compiles_with_counts_as_a_function_of_n(n, caster):
     # free joint, 2 wheel hinges; per trailer a hitch and 2 wheel hinges; a swivel caster adds 2 hinges
     assert m.njnt == 3 + 3 * n + (2 * 2 * (n + 1) if swivel else 0)
     assert m.nu == 2
-    # pose pos/quat, 2 wheel speeds, 2 wheel-centre velocimeters, robot axle; per trailer a pot and an axle
-    assert m.nsensor == 7 + 2 * n
-    assert [m.sensor(i).type for i in range(m.nsensor)].count(mujoco.mjtSensor.mjSENS_JOINTPOS) == n
+    # pose pos/quat, 2 wheel speeds, 2 wheel-centre velocimeters, robot axle, 2 wheel encoders;
+    # per trailer a pot and an axle
+    assert m.nsensor == 9 + 2 * n
+    assert [m.sensor(i).type for i in range(m.nsensor)].count(mujoco.mjtSensor.mjSENS_JOINTPOS) == n + 2
 
 
 @pytest.mark.parametrize(
@@ -176,8 +177,8 @@ def _drive(params: ModelParams, v0: float, w0: float, seconds: float):
         return x, y, headings_from_hitch(th0, [HITCH_SIGN * float(h.qpos[0]) for h in hinge])
 
     x, y, th = state()
-    kin = KinematicPlant(params.vehicle, [x, y, *th])
     robot = params.robot
+    kin = KinematicPlant(params.vehicle, [x, y, *th], robot.wheel_radius_m, robot.track_m)
     lat = []
     axle_vel = [physics.bind(s) for s in vm.axle_sensors]
     for _ in range(round(seconds / 0.01)):

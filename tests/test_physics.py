@@ -7,12 +7,17 @@ import math
 import numpy as np
 import pytest
 
-from trailersim.control.observer import HitchObserver
-from trailersim.control.safety import SafetyLayer
 from trailersim.control.vltm import VLTMController
 from trailersim.engines.loop import run_closed_loop
 from trailersim.engines.physics import PhysicsPlant
-from trailersim.runs.single import initial_configuration, plan, run_engine, run_scenario, sensor_models
+from trailersim.runs.single import (
+    initial_configuration,
+    make_stack,
+    plan,
+    run_engine,
+    run_scenario,
+    sensor_models,
+)
 from trailersim.scenario import load_scenario
 
 from .test_scenarios import assert_within_limits
@@ -91,8 +96,8 @@ class _NaNAfter(VLTMController):
         super().__init__(*args, **kw)
         self.calls, self.after = 0, after
 
-    def step(self, pose, phi):
-        cmd = super().step(pose, phi)
+    def step(self, obs):
+        cmd = super().step(obs)
         self.calls += 1
         if self.calls > self.after:
             return cmd._replace(v0=math.nan)
@@ -103,18 +108,18 @@ def _plant(sc):
     return PhysicsPlant(sc.physics, initial_configuration(sc), sc.controller.period_s)
 
 
-def _closed_loop(sc, controller, plant=None):
-    pots, loc = sensor_models(sc)
+def _closed_loop(sc, controller=None, plant=None):
+    stack = make_stack(sc, plan(sc))
+    stack.controller = controller or stack.controller
     c = sc.controller
     return run_closed_loop(
         plant or _plant(sc),
-        controller,
-        pots,
-        loc,
-        observer=HitchObserver(sc.vehicle, c.period_s, c.hitch_filter_s),
-        safety=SafetyLayer(sc.limits, c.period_s),
+        stack,
+        *sensor_models(sc),
         vehicle=sc.vehicle,
-        duration_s=sc.duration_s,
+        steps=sc.control_steps,
+        point_link_m=c.virtual_link_m,
+        backward=c.backward,
         hitch_max_rad=sc.limits.hitch_max_rad,
         lost_track_m=sc.metrics.lost_track_m,
     )
@@ -122,7 +127,7 @@ def _closed_loop(sc, controller, plant=None):
 
 def test_nan_command_ends_as_diverged_not_as_a_silent_zero():
     sc = load_scenario("scenarios/circle_r2.toml", {"duration_s": 5.0})
-    ctl = _NaNAfter(sc.vehicle, sc.controller, sc.limits, sc.path, plan(sc), after=100)
+    ctl = _NaNAfter(sc.vehicle, sc.limits, backward=True, link_m=0.52, gain=1.0, feedforward=True, after=100)
     trace = _closed_loop(sc, ctl)
     assert trace.status == "diverged" and "non-finite command" in trace.reason
     assert trace.control_steps == 100
@@ -145,9 +150,8 @@ class _Exploding(PhysicsPlant):
 def test_a_mujoco_divergence_ends_as_diverged_with_the_warning(tmp_path, monkeypatch, caplog):
     sc = load_scenario("scenarios/circle_r2.toml", {"duration_s": 5.0})
     monkeypatch.chdir(tmp_path)  # where MuJoCo's default handler would write MUJOCO_LOG.TXT
-    ctl = VLTMController(sc.vehicle, sc.controller, sc.limits, sc.path, plan(sc))
     plant = _Exploding(sc.physics, initial_configuration(sc), sc.controller.period_s, after=50)
-    trace = _closed_loop(sc, ctl, plant)
+    trace = _closed_loop(sc, plant=plant)
     assert trace.status == "diverged"
     assert "MuJoCo warning" in trace.reason and "BADQVEL" in trace.reason
     assert trace.control_steps == 50 and len(trace.data) == 50  # the diverged state is not logged

@@ -73,7 +73,9 @@ def test_the_objects_carry_the_schema_defaults():
     assert sc.duration_s == defaults["duration_s"]
     assert sc.limits.v_max_mps == defaults["limits.v_max_mps"]
     assert sc.limits.hitch_max_rad == defaults["limits.hitch_max_rad"]
-    assert sc.controller.hitch_filter_s == defaults["controller.hitch_filter_s"]
+    assert (
+        sc.estimator.hitch == defaults["estimator.hitch"] and sc.estimator.pose == defaults["estimator.pose"]
+    )
     assert sc.controller.virtual_link_m == sc.vehicle.hitch_rear_m[-1]  # derived: R_n when reversing
     assert sc.physics.timestep_s == defaults["physics.timestep_s"]
     assert sc.physics.floor_friction == defaults["physics.floor_friction"]

@@ -119,10 +119,15 @@ def test_circle_steady_state_for_every_train_length(n):
 
 
 def test_biased_potentiometers_lose_the_track_as_a_result_not_a_crash():
-    """8° pot biases put the estimated hinge far from the true one: the true error passes the bound."""
+    """8° pot biases through the observer (it passes biases through): the true error passes the bound."""
     sc = load_scenario(
         "scenarios/circle_r2.toml",
-        {"duration_s": 60.0, "sensors.pot_bias_deg": [8.0, -8.0, 8.0], "metrics.lost_track_m": 0.1},
+        {
+            "duration_s": 60.0,
+            "sensors.pot_bias_deg": [8.0, -8.0, 8.0],
+            "metrics.lost_track_m": 0.1,
+            "estimator.hitch": "observer",
+        },
     )
     r = run_engine(sc, "kinematic")
     assert r.summary["status"] == "lost_track" and "lost_track_m" in r.summary["reason"]

@@ -113,6 +113,12 @@ def _parser() -> argparse.ArgumentParser:
     )
     batch.add_argument("--quiet", action="store_true", help="no progress bar and no table")
 
+    sub.add_parser(
+        "controllers",
+        help="list the built-in controllers and estimators",
+        description="List the built-in controllers ([controller] kind), then the estimators ([estimator]).",
+    )
+
     check = sub.add_parser("check", help="validate a scenario file without running it")
     check.add_argument("scenario", metavar="SCENARIO.toml")
 
@@ -242,6 +248,20 @@ def _cmd_batch(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_controllers(args: argparse.Namespace) -> int:
+    from trailersim.control.registry import CONTROLLERS, HITCH_ESTIMATORS, POSE_ESTIMATORS
+
+    width = max(map(len, [*CONTROLLERS, *HITCH_ESTIMATORS, *POSE_ESTIMATORS]))
+    for name, builtin in CONTROLLERS.items():
+        print(f"{name:<{width}}  {builtin.description}")
+    print('\nor [controller] kind = "package.module:factory" (see docs/controllers.md)')
+    for table, names in (("hitch", HITCH_ESTIMATORS), ("pose", POSE_ESTIMATORS)):
+        print(f"\n[estimator] {table}:")
+        for name, description in names.items():
+            print(f"  {name:<{width}}  {description}")
+    return EXIT_OK
+
+
 def _cmd_model(args: argparse.Namespace) -> int:
     if not 0 <= args.trailers <= 20:
         raise BadInput(f"--trailers: expected an integer from 0 to 20, got {args.trailers}")
@@ -269,14 +289,21 @@ def _cmd_model(args: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit status."""
+    from trailersim.control.stack import ControllerError
     from trailersim.runs.backends import BackendError
     from trailersim.scenario import ScenarioError
 
     args = _parser().parse_args(argv)
-    handler = {"run": _cmd_run, "batch": _cmd_batch, "check": _cmd_check, "model": _cmd_model}[args.command]
+    handler = {
+        "run": _cmd_run,
+        "batch": _cmd_batch,
+        "check": _cmd_check,
+        "model": _cmd_model,
+        "controllers": _cmd_controllers,
+    }[args.command]
     try:
         return handler(args)
-    except (ScenarioError, BadInput, BackendError) as err:
+    except (ScenarioError, BadInput, BackendError, ControllerError) as err:
         print(f"trailersim: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:

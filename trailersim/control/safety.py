@@ -18,12 +18,16 @@ class Limited(NamedTuple):
 
     Attributes:
         v0, w0: robot speed [m/s] and yaw rate [rad/s] to apply.
-        saturated: the safety layer changed the proposal.
+        saturated: the safety layer changed the proposal (by more than 1e-12).
+        speed_limited: the common scale cut the proposal to the speed limits.
+        rate_limited: a rate limit then bound ``v0`` or ``ω0``.
     """
 
     v0: float
     w0: float
     saturated: bool
+    speed_limited: bool
+    rate_limited: bool
 
 
 class SafetyLayer:
@@ -50,8 +54,11 @@ class SafetyLayer:
             lim.v_max_mps / abs(v) if v else math.inf,
             lim.w_max_radps / abs(w) if w else math.inf,
         )
-        v_cmd = min(max(v * scale, pv - dv), pv + dv)
-        w_cmd = min(max(w * scale, pw - dw), pw + dw)
+        vs, ws = v * scale, w * scale
+        v_cmd = min(max(vs, pv - dv), pv + dv)
+        w_cmd = min(max(ws, pw - dw), pw + dw)
         saturated = abs(v_cmd - v) > 1e-12 or abs(w_cmd - w) > 1e-12
+        speed_limited = abs(vs - v) > 1e-12 or abs(ws - w) > 1e-12
+        rate_limited = abs(v_cmd - vs) > 1e-12 or abs(w_cmd - ws) > 1e-12
         self.last = (v_cmd, w_cmd)
-        return Limited(v_cmd, w_cmd, saturated)
+        return Limited(v_cmd, w_cmd, saturated, speed_limited, rate_limited)

@@ -1,4 +1,4 @@
-"""VLTM with its reference generator: the estimated state in, a proposed ``(v0, ω0)`` out.
+"""VLTM with its online reference speed: the estimated state in, a proposed ``(v0, ω0)`` out.
 
 The controller is MuJoCo-free and shared, unchanged, by both engines. Each
 control step it:
@@ -15,40 +15,19 @@ control step it:
    fastest reference speed (within the planned cap and acceleration) whose
    commands stay inside the speed limits: the reference slows online.
 
-The hitch angles come from :mod:`trailersim.control.observer`, and the
-proposal passes :mod:`trailersim.control.safety` before the plant.
+It is a controller of the plug-in protocol (:mod:`trailersim.control.protocol`)
+like any other: the estimates come from the estimators, and the proposal
+passes the safety layer before the plant.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import NamedTuple
 
-from trailersim.control.params import ControllerParams
+from trailersim.control.protocol import Context, Observation, Proposal
 from trailersim.kinematics.chain import Vehicle, controlled_point, headings_from_hitch, input_map_matrix
 from trailersim.kinematics.limits import Limits
-from trailersim.kinematics.paths import Path
-from trailersim.kinematics.reference import Reference, SpeedProfile
-
-
-class Proposal(NamedTuple):
-    """One control step's proposal and what it was computed from (a tuple: cheap to make every step).
-
-    Attributes:
-        v0, w0: proposed robot speed [m/s] and yaw rate [rad/s], before the safety layer.
-        ref_x, ref_y: reference point ``p_d`` [m].
-        ref_speed: reference speed ``ṡ`` chosen for this period [m/s].
-        point_x, point_y: controlled point as estimated [m].
-    """
-
-    v0: float
-    w0: float
-    ref_x: float
-    ref_y: float
-    ref_speed: float
-    point_x: float
-    point_y: float
 
 
 def _interval(a: float, b: float, lo: float, hi: float) -> tuple[float, float]:
@@ -60,36 +39,40 @@ def _interval(a: float, b: float, lo: float, hi: float) -> tuple[float, float]:
 
 
 class VLTMController:
-    """The VLTM controller with its reference generator.
+    """The VLTM controller; it governs the reference speed.
 
     Args:
         vehicle: link geometry.
-        params: VLTM settings.
-        limits: input limits.
-        path: path of the controlled point.
-        profile: the planned speed profile of the reference on ``path``.
+        limits: input limits (the online reference speed keeps the commands inside the speed limits).
+        backward: the last trailer leads.
+        link_m: ``L`` [m], from the leading axle to the controlled point.
+        gain: ``k`` [1/s] of the hinge error feedback.
+        feedforward: add ``ṗ_d`` to the feedback.
     """
 
     def __init__(
         self,
         vehicle: Vehicle,
-        params: ControllerParams,
         limits: Limits,
-        path: Path,
-        profile: SpeedProfile,
+        *,
+        backward: bool,
+        link_m: float,
+        gain: float,
+        feedforward: bool,
     ) -> None:
-        if params.backward:
+        if backward:
             vehicle.require_input_map()
         self.vehicle = vehicle
-        self.params = params
         self.limits = limits
-        self.reference = Reference(path, profile)
-        self._dt = params.period_s
+        self.backward = backward
+        self.link_m = link_m
+        self.gain = gain
+        self.feedforward = feedforward
 
     def _velocity_map(self, thetas: Sequence[float], phi: Sequence[float]) -> tuple[float, ...]:
         """The linear map from the controlled point's velocity ``u`` to ``(v0, ω0)``, as ``(a, b, c, d)``."""
-        L = self.params.virtual_link_m
-        if not self.params.backward:  # (v0, ω0) = (e·u, n·u / L) on the robot
+        L = self.link_m
+        if not self.backward:  # (v0, ω0) = (e·u, n·u / L) on the robot
             co, si = math.cos(thetas[0]), math.sin(thetas[0])
             return co, si, -si / L, co / L
         # (v_n, ω_n) = (e·u, −n·u / L) on the last trailer, then the input map
@@ -97,27 +80,23 @@ class VLTMController:
         a, b, c, d = input_map_matrix(self.vehicle, phi)
         return (a * co + b * si / L, a * si - b * co / L, c * co + d * si / L, c * si - d * co / L)
 
-    def step(self, pose: Sequence[float], phi: Sequence[float]) -> Proposal:
-        """Propose the command for the next control period.
-
-        Args:
-            pose: estimated robot pose ``(x0, y0, θ0)`` [m, m, rad].
-            phi: estimated hitch angles ``φ_1..φ_n`` [rad], shape ``(n,)``.
-        """
-        p, lim, dt = self.params, self.limits, self._dt
+    def step(self, obs: Observation) -> Proposal:
+        """The proposal for the next control period, with the reference speed chosen for it."""
+        lim = self.limits
+        pose, phi = obs.pose, obs.hitch
         thetas = headings_from_hitch(pose[2], phi)
-        hx, hy = controlled_point(self.vehicle, pose[0], pose[1], thetas, p.virtual_link_m, p.backward)
-        rx, ry, psi, _ = self.reference.point()
+        hx, hy = controlled_point(self.vehicle, pose[0], pose[1], thetas, self.link_m, self.backward)
+        rx, ry, psi, _ = obs.ref
         a, b, c, d = self._velocity_map(thetas, phi)
-        ex, ey = p.gain * (rx - hx), p.gain * (ry - hy)
+        ex, ey = self.gain * (rx - hx), self.gain * (ry - hy)
         fb = (a * ex + b * ey, c * ex + d * ey)
-        tx, ty = (math.cos(psi), math.sin(psi)) if p.feedforward else (0.0, 0.0)
+        tx, ty = (math.cos(psi), math.sin(psi)) if self.feedforward else (0.0, 0.0)
         ff = (a * tx + b * ty, c * tx + d * ty)
 
         # Fastest admissible reference speed: commands ff·ṡ + fb inside the speed limits.
         # (The rate limits are left to the safety layer: sensor noise moves fb from
         # step to step, and no choice of ṡ can undo that.)
-        lo, hi = self.reference.speed_bounds(dt)
+        lo, hi = obs.ref_speed_bounds
         f_lo, f_hi = lo, hi
         for a, b, bound in ((ff[0], fb[0], lim.v_max_mps), (ff[1], fb[1], lim.w_max_radps)):
             i_lo, i_hi = _interval(a, b, -bound, bound)
@@ -128,5 +107,17 @@ class VLTMController:
             speed = hi
         else:  # no speed would do: as slow as allowed, the safety layer scales
             speed = lo
-        self.reference.advance(speed, dt)
-        return Proposal(ff[0] * speed + fb[0], ff[1] * speed + fb[1], rx, ry, speed, hx, hy)
+        return Proposal(ff[0] * speed + fb[0], ff[1] * speed + fb[1], speed)
+
+
+def make(context: Context) -> VLTMController:
+    """The factory of ``kind = "vltm"`` (keys ``gain``, ``feedforward``)."""
+    p = context.params
+    return VLTMController(
+        context.vehicle,
+        context.limits,
+        backward=context.backward,
+        link_m=context.point_link_m,
+        gain=p["gain"],
+        feedforward=p["feedforward"],
+    )

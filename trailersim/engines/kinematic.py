@@ -11,6 +11,7 @@ import math
 from collections.abc import Sequence
 
 from trailersim.kinematics.chain import Vehicle, state_derivative
+from trailersim.kinematics.drive import wheel_speeds
 
 MAX_SUBSTEP_S = 0.0025  # [s] RK4 substep bound
 
@@ -40,16 +41,22 @@ def integrate(vehicle: Vehicle, q: Sequence[float], v0: float, w0: float, dt: fl
 class KinematicPlant:
     """The chain ODE as a :class:`trailersim.engines.loop.Plant`.
 
+    The chain has no wheels, but the robot's are turned at the commanded speeds
+    (no slip), so wheel encoders read the commands.
+
     Args:
         vehicle: link geometry.
         q0: initial configuration ``(x0, y0, θ0..θn)``, shape ``(n + 3,)``.
+        wheel_radius_m, track_m: the robot's driven wheels (for :meth:`wheel_angles`).
     """
 
     extra_columns: tuple[str, ...] = ()
 
-    def __init__(self, vehicle: Vehicle, q0: Sequence[float]) -> None:
+    def __init__(self, vehicle: Vehicle, q0: Sequence[float], wheel_radius_m: float, track_m: float) -> None:
         self.vehicle = vehicle
         self.q = list(q0)
+        self._wheel = (wheel_radius_m, track_m)
+        self._angles = (0.0, 0.0)
 
     def pose(self) -> tuple[float, float, float]:
         return self.q[0], self.q[1], self.q[2]
@@ -61,7 +68,13 @@ class KinematicPlant:
     sensed_pose = pose  # ideal sensors: the models in trailersim.sensors add the error
     sensed_hitch = hitch
 
+    def wheel_angles(self) -> tuple[float, float]:
+        """Angles [rad] the driven wheels (left, right) have turned at the commanded speeds."""
+        return self._angles
+
     def advance(self, v0: float, w0: float, dt: float) -> str | None:
+        left, right = wheel_speeds(v0, w0, *self._wheel)
+        self._angles = (self._angles[0] + left * dt, self._angles[1] + right * dt)
         self.q = integrate(self.vehicle, self.q, v0, w0, dt)
         if not all(math.isfinite(x) for x in self.q):
             return "non-finite kinematic state"

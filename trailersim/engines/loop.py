@@ -17,11 +17,10 @@ from typing import Protocol
 
 import numpy as np
 
-from trailersim.control.observer import HitchObserver
-from trailersim.control.safety import SafetyLayer
-from trailersim.control.vltm import VLTMController
+from trailersim.control.stack import ControlStack
 from trailersim.engines import Status
 from trailersim.kinematics.chain import Vehicle, controlled_point, headings_from_hitch
+from trailersim.sensors.encoders import Encoders
 from trailersim.sensors.localisation import Localisation
 from trailersim.sensors.potentiometers import Potentiometers
 
@@ -42,6 +41,9 @@ class Plant(Protocol):
 
     def sensed_hitch(self) -> list[float]:
         """The raw potentiometer readings as ``φ_1..φ_n`` (before the potentiometer model)."""
+
+    def wheel_angles(self) -> tuple[float, float]:
+        """Angles [rad] the driven wheels (left, right) have turned since the start (what encoders count)."""
 
     def advance(self, v0: float, w0: float, dt: float) -> str | None:
         """Hold ``(v0, ω0)`` for ``dt`` seconds; return why the state diverged, or None."""
@@ -81,7 +83,7 @@ class Trace:
 
 
 def trace_columns(trailers: int, extra: tuple[str, ...] = ()) -> tuple[str, ...]:
-    """Column names of a trace (the CSV contract plus the estimate, reference speed and saturation)."""
+    """Column names of a trace (the CSV contract plus the estimates, reference speed and the safety layer)."""
     n = range(1, trailers + 1)
     return (
         "t",
@@ -96,48 +98,52 @@ def trace_columns(trailers: int, extra: tuple[str, ...] = ()) -> tuple[str, ...]
         "theta0",
         *(f"phi_{i}" for i in n),
         *(f"phi_meas_{i}" for i in n),
+        *(f"phi_est_{i}" for i in n),
         "est_x0",
         "est_y0",
         "est_theta0",
         "v0_cmd",
         "w0_cmd",
         "saturated",
+        "speed_limited",
+        "rate_limited",
         *extra,
     )
 
 
 def run_closed_loop(
     plant: Plant,
-    controller: VLTMController,
+    stack: ControlStack,
     pots: Potentiometers,
     loc: Localisation,
+    encoders: Encoders,
     *,
-    observer: HitchObserver,
-    safety: SafetyLayer,
     vehicle: Vehicle,
-    duration_s: float,
+    steps: int,
+    point_link_m: float,
+    backward: bool,
     hitch_max_rad: float,
     lost_track_m: float,
     progress: Callable[[int], None] | None = None,
 ) -> Trace:
-    """Run the loop for ``duration_s`` or until the run fails physically.
+    """Run the loop for ``steps`` control periods or until the run fails physically.
 
-    Row k logs the true state at ``t_k``, the measurements, and the command
-    computed from them (the controller's proposal after the safety layer),
-    which is then held until ``t_{k+1}``. The last row
-    (``t = duration_s``, or the row at which the run failed) is logged but its
-    command is not applied.
+    Row k logs the true state at ``t_k``, the measurements, the estimates, and
+    the command computed from them (the controller's proposal after the safety
+    layer), which is then held until ``t_{k+1}``. The last row (``t = steps ·
+    period``, or the row at which the run failed) is logged but its command is
+    not applied.
 
     Args:
+        point_link_m, backward: where the tracked point ``h`` lies (see
+            :func:`trailersim.kinematics.chain.controlled_point`).
         progress: called with the number of control steps done, every 500.
     """
-    params = controller.params
-    dt = params.period_s
-    steps = round(duration_s * params.rate_hz)
+    dt = stack.period_s
     n = vehicle.trailers
     columns = trace_columns(n, plant.extra_columns)
     rows: list[tuple[float, ...]] = []  # appending tuples is the cheapest per-step log
-    link, backward = params.virtual_link_m, params.backward
+    link = point_link_m
     status, reason = Status.OK, ""
     last_cmd = (0.0, 0.0)
     applied = 0
@@ -147,18 +153,17 @@ def run_closed_loop(
         x0, y0, th0 = plant.pose()
         phi = plant.hitch()
         phi_meas = pots.measure(plant.sensed_hitch())
-        est = loc.measure(t, plant.sensed_pose(), last_cmd, dt)
-        observer.predict(last_cmd[0], last_cmd[1], dt)
-        prop = controller.step(est, observer.update(phi_meas))
-        cmd = safety.apply(prop.v0, prop.w0)
+        fix = loc.fix(t, plant.sensed_pose())
+        odometry = encoders.odometry(plant.wheel_angles(), dt)
+        cmd = stack.step(t, phi_meas, fix, odometry, last_cmd)
         hx, hy = controlled_point(vehicle, x0, y0, headings_from_hitch(th0, phi), link, backward)
-        err = math.hypot(prop.ref_x - hx, prop.ref_y - hy)
+        err = math.hypot(cmd.ref_x - hx, cmd.ref_y - hy)
         rows.append(
             (
                 t,
-                prop.ref_x,
-                prop.ref_y,
-                prop.ref_speed,
+                cmd.ref_x,
+                cmd.ref_y,
+                cmd.ref_speed,
                 hx,
                 hy,
                 err,
@@ -167,10 +172,13 @@ def run_closed_loop(
                 th0,
                 *phi,
                 *phi_meas,
-                *est,
+                *cmd.hitch,
+                *cmd.pose,
                 cmd.v0,
                 cmd.w0,
                 float(cmd.saturated),
+                float(cmd.speed_limited),
+                float(cmd.rate_limited),
                 *plant.extra(),
             )
         )

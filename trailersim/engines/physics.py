@@ -88,6 +88,7 @@ class PhysicsPlant:
         self._pot_adr = [int(bind(s).adr) for s in vm.hitch_sensors]
         self._pos_adr = int(bind(vm.pose_pos).adr)
         self._quat_adr = int(bind(vm.pose_quat).adr)
+        self._encoder_adr = [int(bind(s).adr) for s in vm.wheel_encoders]
         self.actuators = tuple(int(bind(a).element_id) for a in vm.wheel_actuators)
         lat = [int(bind(s).adr) + 1 for s in vm.axle_sensors]  # velocimeter y: sideways
         wheel = [int(bind(s).adr) for s in vm.wheel_sensors]
@@ -132,6 +133,11 @@ class PhysicsPlant:
         sd = self.data.sensordata
         p, q = self._pos_adr, self._quat_adr
         return float(sd[p]), float(sd[p + 1]), self._continued(_yaw(sd[q], sd[q + 1], sd[q + 2], sd[q + 3]))
+
+    def wheel_angles(self) -> tuple[float, float]:
+        """The driven wheels' ``jointpos`` sensors (left, right) [rad]: what the encoders count."""
+        sd = self.data.sensordata
+        return float(sd[self._encoder_adr[0]]), float(sd[self._encoder_adr[1]])
 
     def _continued(self, yaw: float) -> float:
         """``yaw`` shifted by whole turns to lie within π of the last true heading."""

@@ -59,6 +59,7 @@ class VehicleModel:
     wheel_actuators: tuple  # driven (left, right)
     wheel_sensors: tuple  # driven wheel jointvel (left, right)
     wheel_centre_sensors: tuple  # velocimeter at the driven wheel centres (left, right)
+    wheel_encoders: tuple  # jointpos of the driven wheels (left, right): what the encoders count
     pose_pos: object  # framepos of the robot's axle site
     pose_quat: object  # framequat of the robot's axle site
 
@@ -271,6 +272,7 @@ def add_vehicle(root: mjcf.RootElement, p: ModelParams) -> VehicleModel:
     wheel_sensors = tuple(root.sensor.add("jointvel", name=f"{j.name}_vel", joint=j) for j in wheel_joints)
     centre_sensors = tuple(root.sensor.add("velocimeter", name=f"{s.name}_vel", site=s) for s in centres)
     axle_sensors = [root.sensor.add("velocimeter", name="axle_vel", site=axle)]
+    encoders = tuple(root.sensor.add("jointpos", name=f"{j.name}_angle", joint=j) for j in wheel_joints)
 
     hitches, pots = [], []
     site = rear
@@ -289,6 +291,7 @@ def add_vehicle(root: mjcf.RootElement, p: ModelParams) -> VehicleModel:
         wheel_actuators=actuators,
         wheel_sensors=wheel_sensors,
         wheel_centre_sensors=centre_sensors,
+        wheel_encoders=encoders,
         pose_pos=pose_pos,
         pose_quat=pose_quat,
     )

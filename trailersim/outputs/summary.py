@@ -56,6 +56,16 @@ def _rms(x: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(x)))) if x.size else float("nan")
 
 
+def _std(x: np.ndarray) -> float:
+    return float(np.std(x)) if x.size else float("nan")
+
+
+def _sign_changes(x: np.ndarray) -> int:
+    """How often ``x`` changes sign (zeros are skipped)."""
+    signs = np.sign(x[x != 0.0])
+    return int(np.count_nonzero(signs[1:] != signs[:-1]))
+
+
 def _max(x: np.ndarray) -> float:
     return float(np.max(x)) if x.size else float("nan")
 
@@ -122,11 +132,17 @@ def summarize(trace: Trace, *, settle_after_s: float, period_s: float) -> dict[s
     ``err = |p_d − h|`` per row; "settled" rows have ``t ≥ settle_after_s``
     (empty when the run stopped earlier: those figures are then NaN, written
     as null). ``dv``/``dw`` are changes between consecutive logged commands
-    over the control period, starting from rest.
+    over the control period, starting from rest. The *ripple* of ``v0`` and
+    ``ω0`` is their std over the settled rows; ``v_sign_changes_settled``
+    counts the reversals of ``v0`` there. ``saturated_fraction`` counts the
+    steps the safety layer changed at all; ``speed_limited_fraction`` and
+    ``rate_limited_fraction`` those it scaled to the speed limits and those a
+    rate limit bound.
     """
     t = trace.column("t")
     err = trace.column("err_m")
-    settled = err[t >= settle_after_s - 1e-9]
+    in_settled = t >= settle_after_s - 1e-9
+    settled = err[in_settled]
     phi = trace.columns_like("phi_")
     v, w = trace.column("v0_cmd"), trace.column("w0_cmd")
     dv = np.diff(v, prepend=0.0) / period_s
@@ -154,6 +170,11 @@ def summarize(trace: Trace, *, settle_after_s: float, period_s: float) -> dict[s
             "dv_abs_max": _max(np.abs(dv)),
             "dw_abs_max": _max(np.abs(dw)),
             "saturated_fraction": float(np.mean(trace.column("saturated"))),
+            "speed_limited_fraction": float(np.mean(trace.column("speed_limited"))),
+            "rate_limited_fraction": float(np.mean(trace.column("rate_limited"))),
+            "v_ripple_mps": _std(v[in_settled]),
+            "w_ripple_radps": _std(w[in_settled]),
+            "v_sign_changes_settled": _sign_changes(v[in_settled]),
         },
     }
 

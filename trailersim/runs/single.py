@@ -15,16 +15,20 @@ from typing import Any
 
 import numpy as np
 
-from trailersim.control.observer import HitchObserver
+from trailersim.control.estimators.hitch import HitchKalman, HitchObserver, RawHitch
+from trailersim.control.estimators.pose import DeadReckoning, PoseEKF, RawPose
+from trailersim.control.protocol import Context
+from trailersim.control.registry import resolve_controller
 from trailersim.control.safety import SafetyLayer
-from trailersim.control.vltm import VLTMController
+from trailersim.control.stack import ControllerError, ControlStack
 from trailersim.engines import ENGINES, Engine, primary_engine
 from trailersim.engines.kinematic import KinematicPlant
 from trailersim.engines.loop import Plant, Trace, run_closed_loop
 from trailersim.kinematics.chain import train_from_point
-from trailersim.kinematics.reference import SpeedProfile, plan_speed_profile
+from trailersim.kinematics.reference import Reference, SpeedProfile, plan_speed_profile
 from trailersim.outputs import files, summary
 from trailersim.scenario import Scenario
+from trailersim.sensors.encoders import Encoders
 from trailersim.sensors.localisation import Localisation
 from trailersim.sensors.potentiometers import Potentiometers
 
@@ -64,19 +68,84 @@ def initial_configuration(sc: Scenario) -> list[float]:
     return train_from_point(sc.vehicle, point, heading, ini.hitch_rad, c.virtual_link_m, c.backward)
 
 
-def sensor_models(sc: Scenario) -> tuple[Potentiometers, Localisation]:
+def sensor_models(sc: Scenario) -> tuple[Potentiometers, Localisation, Encoders]:
     """Sensor models seeded from the scenario seed (one independent stream each)."""
-    pot_seq, loc_seq = np.random.SeedSequence(sc.seed).spawn(2)
+    pot_seq, loc_seq, enc_seq = np.random.SeedSequence(sc.seed).spawn(3)
+    robot = sc.physics.robot
     return (
-        Potentiometers(sc.sensors, sc.vehicle.trailers, np.random.default_rng(pot_seq)),
+        Potentiometers(
+            sc.sensors, sc.vehicle.trailers, np.random.default_rng(pot_seq), sc.controller.period_s
+        ),
         Localisation(sc.sensors, np.random.default_rng(loc_seq)),
+        Encoders(sc.sensors, robot.wheel_radius_m, robot.track_m, np.random.default_rng(enc_seq)),
+    )
+
+
+def make_stack(sc: Scenario, profile: SpeedProfile) -> ControlStack:
+    """The scenario's estimators, controller (its factory called now) and safety layer.
+
+    Raises:
+        ControllerError: the controller's factory raised.
+    """
+    c, e = sc.controller, sc.estimator
+    if e.hitch == "raw":
+        hitch = RawHitch()
+    elif e.hitch == "observer":
+        hitch = HitchObserver(sc.vehicle, c.period_s, e.hitch_filter_s)
+    else:
+        hitch = HitchKalman(
+            sc.vehicle,
+            meas_std=e.hitch_noise_rad,
+            process_std=e.hitch_process_radps,
+            bias_prior_std=e.bias_prior_rad,
+            bias_walk_std=e.bias_walk_radps,
+            compliance_s=e.hitch_compliance_s,
+            period_s=c.period_s,
+        )
+    if e.pose == "raw":
+        pose = RawPose()
+    elif e.pose == "dead_reckoning":
+        pose = DeadReckoning()
+    else:
+        pose = PoseEKF(
+            fix_std=e.fix_noise_m,
+            fix_heading_std=e.fix_heading_noise_rad,
+            odometry_v_std=e.odometry_v_mps,
+            odometry_w_std=e.odometry_w_radps,
+        )
+    context = Context(
+        vehicle=sc.vehicle,
+        limits=sc.limits,
+        path=sc.path,
+        profile=profile,
+        period_s=c.period_s,
+        backward=c.backward,
+        point_link_m=c.virtual_link_m,
+        params=dict(c.params),
+    )
+    factory = resolve_controller(c.kind, c.folder)
+    try:
+        controller = factory(context)
+    except Exception as err:
+        raise ControllerError(
+            f"controller {c.kind!r}: its factory failed: {type(err).__name__}: {err}"
+        ) from err
+    return ControlStack(
+        hitch=hitch,
+        pose=pose,
+        controller=controller,
+        safety=SafetyLayer(sc.limits, c.period_s),
+        reference=Reference(sc.path, profile),
+        period_s=c.period_s,
+        kind=c.kind,
     )
 
 
 def make_plant(sc: Scenario, engine: Engine, q0: Sequence[float]) -> Plant:
     """The plant of ``engine`` placed at ``q0``."""
     if engine is Engine.KINEMATIC:
-        return KinematicPlant(sc.vehicle, q0)
+        robot = sc.physics.robot
+        return KinematicPlant(sc.vehicle, q0, robot.wheel_radius_m, robot.track_m)
     from trailersim.engines.physics import PhysicsPlant  # imports mujoco only when needed
 
     return PhysicsPlant(sc.physics, q0, sc.controller.period_s)
@@ -93,24 +162,25 @@ def run_engine(
     engine = Engine(engine)
     profile = profile or plan(sc)
     c = sc.controller
-    controller = VLTMController(sc.vehicle, c, sc.limits, sc.path, profile)
-    pots, loc = sensor_models(sc)
+    stack = make_stack(sc, profile)
+    pots, loc, encoders = sensor_models(sc)
     plant = make_plant(sc, engine, initial_configuration(sc))
     trace = run_closed_loop(
         plant,
-        controller,
+        stack,
         pots,
         loc,
-        observer=HitchObserver(sc.vehicle, c.period_s, c.hitch_filter_s),
-        safety=SafetyLayer(sc.limits, c.period_s),
+        encoders,
         vehicle=sc.vehicle,
-        duration_s=sc.duration_s,
+        steps=sc.control_steps,
+        point_link_m=c.virtual_link_m,
+        backward=c.backward,
         hitch_max_rad=sc.limits.hitch_max_rad,
         lost_track_m=sc.metrics.lost_track_m,
         progress=progress,
     )
     reference = summary.reference_figures(
-        profile, path_kind=sc.path_kind, path_length_m=sc.path.length, distance_m=controller.reference.s
+        profile, path_kind=sc.path_kind, path_length_m=sc.path.length, distance_m=stack.reference.s
     )
     figures = summary.engine_summary(
         trace, engine, settle_after_s=sc.metrics.settle_after_s, period_s=c.period_s, reference=reference

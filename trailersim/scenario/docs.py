@@ -14,7 +14,7 @@ import math
 import sys
 from pathlib import Path
 
-from trailersim.scenario.schema import KEYS, OPTIONAL, PATH_KINDS, REQUIRED, RULES, SECTIONS, Derived, Key
+from trailersim.scenario.schema import KEYS, MOVED, OPTIONAL, REQUIRED, RULES, SECTIONS, Derived, Key
 
 DOC_PATH = Path("docs") / "scenario.md"  # relative to the repository root
 
@@ -40,10 +40,11 @@ SECTION_TITLES = {
     "": "Top level",
     "vehicle": "`[vehicle]`: the links",
     "limits": "`[limits]`: input limits and the jackknife threshold",
-    "controller": "`[controller]`: the control stack",
+    "controller": "`[controller]`: the controller and the control loop",
     "path": "`[path]`: the reference path of the controlled point",
     "initial": "`[initial]`: the start (default: train straight, controlled point on the path)",
     "sensors": "`[sensors]`: sensor error (default: ideal, 16-bit ADC)",
+    "estimator": "`[estimator]`: how measurements become the controller's state",
     "physics": "`[physics]`: the MuJoCo engine",
     "metrics": "`[metrics]`: what the summary counts",
 }
@@ -117,20 +118,25 @@ def render() -> str:
         keys = [k for k in KEYS if k.section == section]
         out.append(f"## {SECTION_TITLES[section]}\n")
         strip = f"{section}." if section else ""
-        if section == "path":
-            common = [k for k in keys if not k.kinds]
-            out += [*_table(common, strip), ""]
-            for kind in PATH_KINDS:
-                out.append(f'### `kind = "{kind}"`\n')
-                out += [*_table([k for k in keys if kind in k.kinds], strip), ""]
-            continue
-        out += [*_table(keys, strip), ""]
+        out += [*_table([k for k in keys if not k.kinds], strip), ""]
+        choices: dict[tuple[str, str], list[Key]] = {}
+        for key in keys:
+            for kind in key.kinds:
+                choices.setdefault((key.selector, kind), []).append(key)
+        for (selector, kind), group in choices.items():
+            out.append(f'### `{selector} = "{kind}"`\n')
+            out += [*_table(group, strip), ""]
+        if section == "controller":
+            out.append(
+                "A controller `kind` that is not built in (`package.module:factory`, or `file.py:factory` "
+                "relative to the scenario file) gets every other key of `[controller]` as its own "
+                "parameters, unchecked here: see [controllers.md](controllers.md).\n"
+            )
     out.append("## Rules between keys\n")
     out += [f"- `{r.key}`: {r.doc}." for r in RULES]
-    out += [
-        "- A path kind's keys are unknown keys under another kind.",
-        "",
-    ]
+    out += ["- A choice's keys (under `### ...` above) are unknown keys under another choice."]
+    out += [f"- `{old}` moved: use {new}." for old, new in MOVED.items()]
+    out.append("")
     return "\n".join(out)
 
 

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path as FsPath
 from typing import Any
 
-from trailersim.control.params import ControllerParams
+from trailersim.control.params import ControllerParams, EstimatorParams
 from trailersim.kinematics import paths
 from trailersim.kinematics.chain import Vehicle
 from trailersim.kinematics.limits import Limits
@@ -66,7 +66,8 @@ class Scenario:
         seed: seed of every random stream.
         vehicle: link geometry.
         limits: input limits and the jackknife threshold.
-        controller: the control stack's settings.
+        controller: the controller and the control loop.
+        estimator: the estimators.
         path: the controlled point's path.
         path_kind: ``"line"``, ``"circle"``, ``"polyline"`` or ``"segments"``.
         speed_mps: nominal reference speed [m/s].
@@ -83,6 +84,7 @@ class Scenario:
     vehicle: Vehicle
     limits: Limits
     controller: ControllerParams
+    estimator: EstimatorParams
     path: paths.Path
     path_kind: str
     speed_mps: float
@@ -111,7 +113,8 @@ def load_scenario(
         ScenarioError: on any bad input.
     """
     data = read_toml_file(path) if raw is None else dict(raw)
-    return scenario_from_dict(data, source=str(path), stem=FsPath(path).stem, overrides=overrides)
+    path = FsPath(path)
+    return scenario_from_dict(data, source=str(path), stem=path.stem, folder=path.parent, overrides=overrides)
 
 
 def scenario_from_dict(
@@ -119,6 +122,7 @@ def scenario_from_dict(
     *,
     source: str = "<scenario>",
     stem: str = "scenario",
+    folder: str | FsPath = ".",
     overrides: Mapping[str, Any] | None = None,
 ) -> Scenario:
     """Validate parsed scenario contents (``{}``: the PSR2 defaults).
@@ -127,13 +131,15 @@ def scenario_from_dict(
         data: the file's contents as nested tables.
         source: what error messages call the input.
         stem: the default name.
+        folder: where a controller ``file.py`` is looked for (the scenario file's folder).
         overrides: dotted keys to set before validation.
     """
     data = apply_overrides(data, overrides or {}, source)
-    return _build(source, read_values(source, stem, data))
+    values = read_values(source, stem, data, str(folder))
+    return _build(source, values, FsPath(folder))
 
 
-def _build(source: str, v: Values) -> Scenario:
+def _build(source: str, v: Values, folder: FsPath) -> Scenario:
     vehicle = Vehicle(hitch_rear_m=v["vehicle.hitch_rear_m"], hitch_front_m=v["vehicle.hitch_front_m"])
     return Scenario(
         source=source,
@@ -149,13 +155,14 @@ def _build(source: str, v: Values) -> Scenario:
             hitch_max_rad=v["limits.hitch_max_rad"],
         ),
         controller=ControllerParams(
+            kind=v["controller.kind"],
+            folder=str(folder),
             backward=v["controller.direction"] == "backward",
-            gain=v["controller.gain"],
-            feedforward=v["controller.feedforward"],
             virtual_link_m=v["controller.virtual_link_m"],
             rate_hz=v["controller.rate_hz"],
-            hitch_filter_s=v["controller.hitch_filter_s"],
+            params=v["controller.params"],
         ),
+        estimator=_estimator(v),
         path=_build_path(source, v),
         path_kind=v["path.kind"],
         speed_mps=v["path.speed_mps"],
@@ -168,12 +175,14 @@ def _build(source: str, v: Values) -> Scenario:
             pot_noise_rad=v["sensors.pot_noise_deg"] * DEG,
             pot_bias_rad=tuple(b * DEG for b in v["sensors.pot_bias_deg"]),
             pot_backlash_rad=v["sensors.pot_backlash_deg"] * DEG,
+            pot_compliance_s=v["sensors.pot_compliance_s"],
             adc_bits=v["sensors.adc_bits"],
             pot_range_rad=v["sensors.pot_range_deg"] * DEG,
             loc_noise_m=v["sensors.loc_noise_m"],
             loc_heading_noise_rad=v["sensors.loc_heading_noise_deg"] * DEG,
             loc_rate_hz=v["sensors.loc_rate_hz"],
-            loc_dead_reckoning=v["sensors.loc_mode"] == "dead_reckoning",
+            encoder_ticks_per_rev=v["sensors.encoder_ticks_per_rev"],
+            encoder_scale_std=v["sensors.encoder_scale_std"],
         ),
         physics=ModelParams(
             vehicle=vehicle,
@@ -189,6 +198,27 @@ def _build(source: str, v: Values) -> Scenario:
         metrics=MetricsParams(
             settle_after_s=v["metrics.settle_after_s"], lost_track_m=v["metrics.lost_track_m"]
         ),
+    )
+
+
+def _estimator(v: Values) -> EstimatorParams:
+    def get(key: str, scale: float = 1.0) -> float | None:
+        value = v.get(f"estimator.{key}")
+        return None if value is None else value * scale
+
+    return EstimatorParams(
+        hitch=v["estimator.hitch"],
+        pose=v["estimator.pose"],
+        hitch_filter_s=get("hitch_filter_s"),
+        hitch_noise_rad=get("hitch_noise_deg", DEG),
+        hitch_process_radps=get("hitch_process_degps", DEG),
+        bias_prior_rad=get("bias_prior_deg", DEG),
+        bias_walk_radps=get("bias_walk_degps", DEG),
+        hitch_compliance_s=get("hitch_compliance_s"),
+        fix_noise_m=get("fix_noise_m"),
+        fix_heading_noise_rad=get("fix_heading_noise_deg", DEG),
+        odometry_v_mps=get("odometry_v_mps"),
+        odometry_w_radps=get("odometry_w_radps"),
     )
 
 

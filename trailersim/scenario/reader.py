@@ -129,10 +129,17 @@ class Table:
             raise self.error(key, "a list of tables", value)
         return [Table(self.source, f"{self.name(key)}[{i}]", v) for i, v in enumerate(value)]
 
-    def done(self) -> None:
-        unknown = sorted(set(self.data) - self._used)
+    def unused(self) -> list[str]:
+        """The keys not read so far, sorted."""
+        return sorted(set(self.data) - self._used)
+
+    def done(self, moved: Mapping[str, str] | None = None) -> None:
+        """Reject the keys not read (naming where a moved key went)."""
+        unknown = self.unused()
         if unknown:
-            raise ScenarioError(f"{self.source}: {self.name(unknown[0])}: unknown key")
+            name = self.name(unknown[0])
+            hint = f" (it moved: use {moved[name]})" if moved and name in moved else ""
+            raise ScenarioError(f"{self.source}: {name}: unknown key{hint}")
 
 
 def _range(gt, ge, lt, le) -> str:

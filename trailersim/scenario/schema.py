@@ -7,8 +7,12 @@ every error message comes from it) and generates ``docs/scenario.md``
 
 A default is a value, or a :class:`Derived` computed from keys read before it
 (the schema is read in order). A bound is a number, or a :class:`Derived`.
-Path keys belong to the path kinds named in :attr:`Key.kinds`; a key of
-another kind is unknown. :data:`RULES` are the checks that span keys.
+Some keys belong to a choice made in their table (the path's ``kind``, the
+controller's ``kind``, the estimators): :attr:`Key.kinds` names the values of
+the selecting key :attr:`Key.selector` for which the key exists; under another
+choice it is unknown. A controller ``kind`` that is not built in takes every
+other key of ``[controller]`` as its own parameters, unchecked. :data:`RULES`
+are the checks that span keys; :data:`MOVED` names keys that moved.
 """
 
 from __future__ import annotations
@@ -18,6 +22,13 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
+from trailersim.control.registry import (
+    HITCH_ESTIMATORS,
+    POSE_ESTIMATORS,
+    ControllerImportError,
+    is_builtin,
+    resolve_controller,
+)
 from trailersim.scenario.reader import MISSING, ScenarioError, Table
 
 REQUIRED = MISSING  # the key has no default
@@ -32,11 +43,13 @@ class Values(dict):
 
     Attributes:
         stem: the scenario file's stem (the default name).
+        folder: the scenario file's folder (a user's controller file is relative to it).
     """
 
-    def __init__(self, stem: str) -> None:
+    def __init__(self, stem: str, folder: str = ".") -> None:
         super().__init__()
         self.stem = stem
+        self.folder = folder
 
 
 @dataclass(frozen=True)
@@ -73,7 +86,8 @@ class Key:
         gt, ge, lt, le: bounds of a number (each coordinate of a point or list).
         choices: the values of a ``choice``.
         count: length of a ``numbers`` list: ``"n"`` (one per trailer) or ``"n+1"`` (one per body).
-        kinds: the path kinds the key belongs to (path keys only).
+        kinds: the values of :attr:`selector` under which the key exists (empty: always).
+        selector: the key of the same table that chooses (default ``kind``).
         items: the keys of each table of a ``tables`` key.
         check: extra test ``check(value, values)`` returning what was expected, or None.
     """
@@ -90,6 +104,7 @@ class Key:
     choices: tuple[str, ...] = ()
     count: str = ""
     kinds: tuple[str, ...] = ()
+    selector: str = "kind"
     items: tuple[Key, ...] = ()
     check: Callable[[Any, Values], str | None] | None = None
 
@@ -100,6 +115,15 @@ class Key:
     @property
     def leaf(self) -> str:
         return self.name.rpartition(".")[2]
+
+    @property
+    def selected_by(self) -> str:
+        """Dotted name of the selecting key (``"path.kind"``)."""
+        return f"{self.section}.{self.selector}"
+
+    def applies(self, values: Values) -> bool:
+        """Whether the key exists under the choices read so far."""
+        return not self.kinds or values[self.selected_by] in self.kinds
 
     def bounds(self, values: Values) -> dict[str, float]:
         out = {}
@@ -140,6 +164,43 @@ def _virtual_link(values: Values) -> float:
     if link <= 0.0:
         raise Unmet(f"a length > 0 (the default, R_{_n(values) if backward else 0}, is 0)")
     return link
+
+
+def _importable_controller(kind: str, values: Values) -> str | None:
+    try:
+        resolve_controller(kind, values.folder)
+    except ControllerImportError as err:
+        return str(err)
+    return None
+
+
+def _controller_params(table: Table, values: Values) -> dict[str, Any]:
+    """The kind's own keys: the schema's for a built-in, every other key of the table for a user's."""
+    kind = values["controller.kind"]
+    if is_builtin(kind):
+        return {k.leaf: values[k.name] for k in keys_of("controller") if k.kinds and k.applies(values)}
+    return {key: table.value(key) for key in table.unused()}
+
+
+def _pot_noise_deg(values: Values) -> float:
+    """The reading error the sensors declare: white noise, the ADC step, and the backlash.
+
+    The backlash error is not white (it sticks, then flips when the turn does); counting the whole
+    band as one standard deviation keeps the filter from chasing it.
+    """
+    quantum = (
+        values["sensors.pot_range_deg"] / 2 ** values["sensors.adc_bits"]
+        if values["sensors.adc_bits"]
+        else 0.0
+    )
+    var = values["sensors.pot_noise_deg"] ** 2 + quantum**2 / 12 + values["sensors.pot_backlash_deg"] ** 2
+    return max(math.sqrt(var), 0.05)
+
+
+def _bias_prior_deg(values: Values) -> float:
+    """The offset a potentiometer may read with: its declared bias, or where the coupler sits in its band."""
+    bias = max((abs(b) for b in values["sensors.pot_bias_deg"]), default=0.0)
+    return max(bias, values["sensors.pot_backlash_deg"] / 2, 0.01)
 
 
 def _divides_period(timestep: float, values: Values) -> str | None:
@@ -280,6 +341,13 @@ KEYS: tuple[Key, ...] = (
     ),
     # [controller]
     Key(
+        name="controller.kind",
+        type="string",
+        doc="a built-in controller (`trailersim controllers`), or package.module:factory or file.py:factory",
+        default="vltm",
+        check=_importable_controller,
+    ),
+    Key(
         name="controller.direction",
         type="choice",
         doc="which end leads: the last trailer (backward) or the robot (forward)",
@@ -287,24 +355,9 @@ KEYS: tuple[Key, ...] = (
         choices=("backward", "forward"),
     ),
     Key(
-        name="controller.gain",
-        type="number",
-        doc="k of the hinge error feedback",
-        default=1.0,
-        unit="1/s",
-        gt=0.0,
-        le=1000.0,
-    ),
-    Key(
-        name="controller.feedforward",
-        type="boolean",
-        doc="add the reference velocity ṗ_d to the feedback (false: the paper's pure form)",
-        default=True,
-    ),
-    Key(
         name="controller.virtual_link_m",
         type="number",
-        doc="L, from the leading axle to the controlled point",
+        doc="L: the tracked point lies this far behind the last axle (backward) or ahead of the robot's",
         default=Derived("R_n (backward) / R_0 (forward)", _virtual_link),
         unit="m",
         gt=0.0,
@@ -320,13 +373,21 @@ KEYS: tuple[Key, ...] = (
         le=10000.0,
     ),
     Key(
-        name="controller.hitch_filter_s",
+        name="controller.gain",
         type="number",
-        doc="time constant of the hitch-angle observer (0: raw readings)",
-        default=0.3,
-        unit="s",
-        ge=0.0,
-        le=100.0,
+        doc="k of the hinge error feedback",
+        default=1.0,
+        unit="1/s",
+        gt=0.0,
+        le=1000.0,
+        kinds=("vltm",),
+    ),
+    Key(
+        name="controller.feedforward",
+        type="boolean",
+        doc="add the reference velocity ṗ_d to the feedback (false: the paper's pure form)",
+        default=True,
+        kinds=("vltm",),
     ),
     # [path]
     Key(
@@ -493,6 +554,15 @@ KEYS: tuple[Key, ...] = (
         le=90.0,
     ),
     Key(
+        name="sensors.pot_compliance_s",
+        type="number",
+        doc="torsional compliance of the coupler: the pot shaft lags the kingpin with this time constant",
+        default=0.0,
+        unit="s",
+        ge=0.0,
+        le=100.0,
+    ),
+    Key(
         name="sensors.adc_bits",
         type="integer",
         doc="ADC resolution over the pot's range (0: none)",
@@ -537,11 +607,152 @@ KEYS: tuple[Key, ...] = (
         le=10000.0,
     ),
     Key(
-        name="sensors.loc_mode",
+        name="sensors.encoder_ticks_per_rev",
+        type="integer",
+        doc="resolution of the driven wheels' encoders (0: exact angles)",
+        default=0,
+        ge=0,
+        le=10**7,
+    ),
+    Key(
+        name="sensors.encoder_scale_std",
+        type="number",
+        doc="std of each driven wheel's odometry scale error (rolling radius), drawn per run",
+        default=0.0,
+        ge=0.0,
+        le=0.5,
+    ),
+    # [estimator]
+    Key(
+        name="estimator.hitch",
         type="choice",
-        doc="between fixes: propagate with the applied command, or hold the last fix",
-        default="dead_reckoning",
-        choices=("dead_reckoning", "hold"),
+        doc="how the potentiometer readings become the hitch angles the controller sees",
+        default="kalman",
+        choices=tuple(HITCH_ESTIMATORS),
+    ),
+    Key(
+        name="estimator.pose",
+        type="choice",
+        doc="how the localisation fixes (and odometry) become the pose the controller sees",
+        default="ekf",
+        choices=tuple(POSE_ESTIMATORS),
+    ),
+    Key(
+        name="estimator.hitch_filter_s",
+        type="number",
+        doc="time constant of the observer's pull towards the readings (0: raw readings)",
+        default=0.3,
+        unit="s",
+        ge=0.0,
+        le=100.0,
+        kinds=("observer",),
+        selector="hitch",
+    ),
+    Key(
+        name="estimator.hitch_noise_deg",
+        type="number",
+        doc="the filter's std of a reading's error",
+        default=Derived(
+            "from [sensors]: √(noise² + backlash² + ADC step²/12), at least 0.05°", _pot_noise_deg
+        ),
+        unit="deg",
+        gt=0.0,
+        le=90.0,
+        kinds=("kalman",),
+        selector="hitch",
+    ),
+    Key(
+        name="estimator.hitch_compliance_s",
+        type="number",
+        doc="the filter's lag of the potentiometer shafts behind the kingpins",
+        default=Derived("sensors.pot_compliance_s", lambda v: v["sensors.pot_compliance_s"]),
+        unit="s",
+        ge=0.0,
+        le=100.0,
+        kinds=("kalman",),
+        selector="hitch",
+    ),
+    Key(
+        name="estimator.hitch_process_degps",
+        type="number",
+        doc="the filter's process noise of each angle (model error, slip) per √s: worse readings, more model",
+        default=Derived(
+            "0.005 deg²/√s ÷ estimator.hitch_noise_deg", lambda v: 0.005 / v["estimator.hitch_noise_deg"]
+        ),
+        unit="deg/√s",
+        gt=0.0,
+        le=100.0,
+        kinds=("kalman",),
+        selector="hitch",
+    ),
+    Key(
+        name="estimator.bias_prior_deg",
+        type="number",
+        doc="the filter's initial std of each potentiometer's bias",
+        default=Derived("the declared bias or half the backlash, at least 0.01°", _bias_prior_deg),
+        unit="deg",
+        gt=0.0,
+        le=90.0,
+        kinds=("kalman",),
+        selector="hitch",
+    ),
+    Key(
+        name="estimator.bias_walk_degps",
+        type="number",
+        doc="the filter's random walk of each bias (a backlash offset drifts), std per √s",
+        default=0.0,
+        unit="deg/√s",
+        ge=0.0,
+        le=100.0,
+        kinds=("kalman",),
+        selector="hitch",
+    ),
+    Key(
+        name="estimator.fix_noise_m",
+        type="number",
+        doc="the filter's std of a fix's position error, per axis",
+        default=Derived("sensors.loc_noise_m (at least 1 mm)", lambda v: max(v["sensors.loc_noise_m"], 1e-3)),
+        unit="m",
+        gt=0.0,
+        le=10.0,
+        kinds=("ekf",),
+        selector="pose",
+    ),
+    Key(
+        name="estimator.fix_heading_noise_deg",
+        type="number",
+        doc="the filter's std of a fix's heading error",
+        default=Derived(
+            "sensors.loc_heading_noise_deg (at least 0.05°)",
+            lambda v: max(v["sensors.loc_heading_noise_deg"], 0.05),
+        ),
+        unit="deg",
+        gt=0.0,
+        le=90.0,
+        kinds=("ekf",),
+        selector="pose",
+    ),
+    Key(
+        name="estimator.odometry_v_mps",
+        type="number",
+        doc="the filter's std of the odometry's speed error (wheel slip, encoder)",
+        default=0.002,
+        unit="m/s",
+        gt=0.0,
+        le=10.0,
+        kinds=("ekf",),
+        selector="pose",
+    ),
+    Key(
+        name="estimator.odometry_w_radps",
+        type="number",
+        doc="the filter's std of the odometry's yaw-rate error (wheel slip, encoder)",
+        default=0.005,
+        unit="rad/s",
+        gt=0.0,
+        le=10.0,
+        kinds=("ekf",),
+        selector="pose",
     ),
     # [physics]
     Key(
@@ -623,9 +834,14 @@ SECTIONS: tuple[str, ...] = (
     "path",
     "initial",
     "sensors",
+    "estimator",
     "physics",
     "metrics",
 )
+MOVED = {  # keys of version 0.1 that moved
+    "controller.hitch_filter_s": 'estimator.hitch_filter_s, with estimator.hitch = "observer"',
+    "sensors.loc_mode": 'estimator.pose = "dead_reckoning", or "raw" to hold the last fix',
+}
 
 
 def keys_of(section: str) -> Iterator[Key]:
@@ -684,7 +900,7 @@ def read_key(key: Key, table: Table, values: Values) -> Any:
     return value
 
 
-def read_values(source: str, stem: str, data: dict[str, Any]) -> Values:
+def read_values(source: str, stem: str, data: dict[str, Any], folder: str = ".") -> Values:
     """Read a parsed scenario file against the schema.
 
     Returns:
@@ -693,16 +909,17 @@ def read_values(source: str, stem: str, data: dict[str, Any]) -> Values:
     Raises:
         ScenarioError: unknown keys, wrong types, out-of-range values, broken rules.
     """
-    values = Values(stem)
+    values = Values(stem, folder)
     top = Table(source, "", data)
     for section in SECTIONS:
         table = top if not section else top.table(section)
         for key in keys_of(section):
-            if key.kinds and values["path.kind"] not in key.kinds:
-                continue
-            values[key.name] = read_key(key, table, values)
+            if key.applies(values):
+                values[key.name] = read_key(key, table, values)
+        if section == "controller":
+            values["controller.params"] = _controller_params(table, values)
         if section:
-            table.done()
+            table.done(moved=MOVED)
     for rule in RULES:
         broken = rule.test(values)
         if broken is not None:

@@ -13,21 +13,24 @@ class SensorParams:
         pot_noise_rad: white noise std of each potentiometer [rad].
         pot_bias_rad: constant bias per potentiometer [rad], shape ``(n,)``.
         pot_backlash_rad: dead band of the flexible coupler [rad] (full width).
+        pot_compliance_s: time constant of the coupler's torsional compliance [s] (0: stiff).
         adc_bits: ADC resolution over the pot's range; 0 disables quantisation.
         pot_range_rad: electrical range of a potentiometer [rad], centred on 0.
         loc_noise_m: localisation position noise std per axis [m].
         loc_heading_noise_rad: localisation heading noise std [rad].
         loc_rate_hz: localisation fix rate [Hz].
-        loc_dead_reckoning: between fixes, propagate the estimate with the
-            applied command (True) or hold the last fix (False).
+        encoder_ticks_per_rev: wheel encoder resolution (0: exact angles).
+        encoder_scale_std: std of each driven wheel's odometry scale error (fraction).
     """
 
     pot_noise_rad: float
     pot_bias_rad: tuple[float, ...]
     pot_backlash_rad: float
+    pot_compliance_s: float
     adc_bits: int
     pot_range_rad: float
     loc_noise_m: float
     loc_heading_noise_rad: float
     loc_rate_hz: float
-    loc_dead_reckoning: bool
+    encoder_ticks_per_rev: int
+    encoder_scale_std: float

@@ -1,0 +1,164 @@
+"""Estimators against a simulated truth with known noise: errors consistent with their covariance, biases recovered."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from trailersim.control.estimators.hitch import HitchKalman, HitchObserver, RawHitch
+from trailersim.control.estimators.pose import DeadReckoning, PoseEKF, RawPose
+from trailersim.engines.kinematic import integrate
+from trailersim.kinematics.chain import Vehicle, steady_circle
+from trailersim.kinematics.drive import unicycle_step
+
+DT = 0.01  # [s] control period
+DEG = math.pi / 180
+CHI2_99_6DOF = 16.812  # 99 % quantile of χ² with 6 degrees of freedom
+
+
+def _forward_arc(vehicle, steps, rng):
+    """Truth: the robot drives forward on an arc from a straight train (stable chain), a little varied."""
+    q = [0.0, 0.0, 0.0] + [0.0] * vehicle.trailers
+    for k in range(steps):
+        v0, w0 = 0.1, 0.05 + 0.03 * math.sin(2 * math.pi * k * DT / 40.0)
+        thetas = q[2:]
+        yield (v0, w0), [thetas[i - 1] - thetas[i] for i in range(1, len(thetas))]
+        q = integrate(vehicle, q, v0, w0, DT)
+
+
+def test_hitch_kalman_recovers_the_biases_and_its_errors_fit_its_covariance():
+    vehicle = Vehicle.uniform(3)
+    rng = np.random.default_rng(11)
+    sigma, bias = 1.0 * DEG, np.array([1.0, -1.0, 0.5]) * DEG
+    kf = HitchKalman(
+        vehicle, meas_std=sigma, process_std=0.01 * DEG, bias_prior_std=2.0 * DEG, bias_walk_std=0.0
+    )
+    nees, last = [], None
+    for k, ((v0, w0), phi) in enumerate(_forward_arc(vehicle, 30000, rng)):
+        if last is not None:
+            kf.predict(*last, DT)
+        kf.update(np.asarray(phi) + bias + rng.normal(0.0, sigma, 3))
+        last = (v0, w0)
+        if k > 3000:  # past the first transient
+            idx = np.r_[0:3, 6:9]  # the angles and the offsets (the shafts are the angles: no compliance)
+            err = kf.x[idx] - np.concatenate([phi, bias])
+            nees.append(err @ np.linalg.solve(kf.P[np.ix_(idx, idx)], err))
+    # 6 states: the normalised error squared is χ²(6) if the filter is consistent
+    nees = np.array(nees)
+    assert np.mean(nees > CHI2_99_6DOF) < 0.05
+    assert kf.bias == pytest.approx(bias.tolist(), abs=0.1 * DEG)  # recovered to a tenth of a degree
+    assert np.sqrt(np.diag(kf.P)[6:]).max() < 0.1 * DEG
+
+
+def test_hitch_kalman_with_the_compliance_modelled_does_not_lag():
+    """Readings lag the kingpins (τ = 0.5 s): modelled, the estimate does not; ignored, it lags."""
+    vehicle, tau = Vehicle.uniform(2), 0.5
+    a = 1 - math.exp(-DT / tau)
+    kw = {
+        "meas_std": 0.1 * DEG,
+        "process_std": 0.05 * DEG,
+        "bias_prior_std": 0.01 * DEG,
+        "bias_walk_std": 0.0,
+    }
+    modelled = HitchKalman(vehicle, compliance_s=tau, period_s=DT, **kw)
+    ignored = HitchKalman(vehicle, **kw)
+    shaft, last, errs = None, None, {"modelled": [], "ignored": []}
+    for (v0, w0), phi in _forward_arc(vehicle, 3000, np.random.default_rng(0)):
+        shaft = list(phi) if shaft is None else [s + a * (p - s) for s, p in zip(shaft, phi, strict=True)]
+        for name, kf in (("modelled", modelled), ("ignored", ignored)):
+            if last is not None:
+                kf.predict(*last, DT)
+            errs[name].append(np.abs(np.asarray(kf.update(shaft)) - phi).max())
+        last = (v0, w0)
+    assert max(errs["modelled"][500:]) < 0.2 * max(errs["ignored"][500:])
+
+
+def test_hitch_kalman_is_unbiased_on_a_steady_reversing_arc_without_sensor_error():
+    """Backward on the steady circle: exact readings, exact commands: the estimate stays on the truth."""
+    vehicle = Vehicle.uniform(3)
+    ss = steady_circle(vehicle, 2.0, 0.52)
+    phi = list(ss.hitch_rad)
+    kf = HitchKalman(
+        vehicle, meas_std=0.1 * DEG, process_std=0.01 * DEG, bias_prior_std=1.0 * DEG, bias_walk_std=0.0
+    )
+    v0 = -0.05 * ss.robot_speed_ratio
+    w0 = v0 / ss.axle_radius_m[0]
+    kf.update(phi)
+    for _ in range(2000):
+        kf.predict(v0, w0, DT)
+        kf.update(phi)
+    assert kf.phi == pytest.approx(phi, abs=1e-6) and kf.bias == pytest.approx([0.0] * 3, abs=1e-6)
+
+
+def test_observer_passes_a_bias_through_and_averages_white_noise():
+    """Its stated assumption: white noise averages out over the time constant, a bias does not."""
+    vehicle = Vehicle.uniform(2)
+    rng = np.random.default_rng(2)
+    obs = HitchObserver(vehicle, DT, 0.3)
+    errs = []
+    for (v0, w0), phi in _forward_arc(vehicle, 5000, rng):
+        obs.predict(v0, w0, DT)
+        est = obs.update(np.asarray(phi) + 0.02 + rng.normal(0.0, 1.0 * DEG, 2))
+        errs.append(np.asarray(est) - phi)
+    errs = np.array(errs[1000:])
+    assert errs.mean(axis=0) == pytest.approx([0.02, 0.02], abs=0.2 * DEG)  # the bias passes through
+    # first-order filter with gain a on white noise: std σ sqrt(a / (2 − a)), a = dt / (τ + dt)
+    a = DT / (0.3 + DT)
+    assert errs.std(axis=0) == pytest.approx([DEG * math.sqrt(a / (2 - a))] * 2, rel=0.25)
+
+
+def test_raw_hitch_is_the_readings():
+    raw = RawHitch()
+    raw.predict(0.1, 0.1, DT)
+    assert raw.update([0.1, -0.2]) == [0.1, -0.2]
+
+
+def _pose_truth(steps, rng, v_std, w_std):
+    """Truth and odometry: a unicycle on a wavy path; the odometry has white errors of the stated std."""
+    pose = [0.0, 0.0, 0.3]
+    for k in range(steps):
+        v, w = 0.08, 0.1 * math.sin(2 * math.pi * k * DT / 30.0)
+        yield pose, (v + rng.normal(0.0, v_std), w + rng.normal(0.0, w_std))
+        pose = unicycle_step(pose, v, w, DT)
+
+
+def test_pose_ekf_errors_fit_its_covariance_and_beat_the_fixes():
+    rng = np.random.default_rng(5)
+    fix_std, head_std, v_std, w_std = 0.005, 0.3 * DEG, 0.002, 0.005
+    ekf = PoseEKF(fix_std=fix_std, fix_heading_std=head_std, odometry_v_std=v_std, odometry_w_std=w_std)
+    nees, pos_err, fix_err, odometry = [], [], [], None
+    for k, (truth, odo) in enumerate(_pose_truth(20000, rng, v_std, w_std)):
+        ekf.predict(odometry, DT)
+        fix = None
+        if k % 10 == 0:  # 10 Hz fixes
+            fix = [
+                truth[0] + rng.normal(0, fix_std),
+                truth[1] + rng.normal(0, fix_std),
+                truth[2] + rng.normal(0, head_std),
+            ]
+            fix_err.append(math.hypot(fix[0] - truth[0], fix[1] - truth[1]))
+        est = ekf.update(fix)
+        odometry = odo
+        if k > 500:
+            err = np.asarray(est) - truth
+            nees.append(err @ np.linalg.solve(ekf.P, err))
+            pos_err.append(math.hypot(err[0], err[1]))
+    assert 2.0 < np.mean(nees) < 4.5  # χ²(3) has mean 3
+    assert np.sqrt(np.mean(np.square(pos_err))) < 0.6 * np.sqrt(np.mean(np.square(fix_err)))
+
+
+def test_dead_reckoning_is_exact_with_exact_odometry_and_raw_holds_the_fix():
+    rng = np.random.default_rng(0)
+    dr, raw, odometry = DeadReckoning(), RawPose(), None
+    first = None
+    for k, (truth, odo) in enumerate(_pose_truth(1000, rng, 0.0, 0.0)):
+        dr.predict(odometry, DT)
+        raw.predict(odometry, DT)
+        fix = list(truth) if k % 10 == 0 else None
+        first = first or fix
+        assert dr.update(fix) == pytest.approx(truth, abs=1e-9)
+        held = raw.update(fix)
+        odometry = odo
+    assert held == pytest.approx(list(truth), abs=0.02) and held != pytest.approx(list(truth), abs=1e-9)
