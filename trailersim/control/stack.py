@@ -87,15 +87,15 @@ class ControlStack:
         self.period_s = period_s
         self.kind = kind
 
-    def step(
+    def observe(
         self,
         t: float,
         readings: Sequence[float],
         fix: Sequence[float] | None,
         odometry: tuple[float, float] | None,
         applied: tuple[float, float],
-    ) -> StepRecord:
-        """The command for the next period from this step's measurements.
+    ) -> Observation:
+        """Update the estimators with this step's measurements; what a controller sees now.
 
         Args:
             t: time [s].
@@ -110,19 +110,39 @@ class ControlStack:
         self.pose.predict(odometry, dt)
         pose = self.pose.update(fix)
         ref = self.reference
-        x, y, psi, kappa = ref.point()
-        lo, hi = ref.speed_bounds(dt)
-        obs = Observation(t, pose, phi, list(readings), (x, y, psi, kappa), ref.s, (lo, hi))
+        return Observation(t, pose, phi, list(readings), ref.point(), ref.s, ref.speed_bounds(dt))
+
+    def decide(self, obs: Observation) -> tuple[float, float, float | None]:
+        """The controller's ``(v0, w0, ref_speed or None)`` for an observation.
+
+        Raises:
+            ControllerError: the controller raised or returned something else than ``(v0, w0)``.
+        """
         try:
             out = self.controller.step(obs)
-            v, w = float(out[0]), float(out[1])
-            ref_speed = getattr(out, "ref_speed", None)
+            return float(out[0]), float(out[1]), getattr(out, "ref_speed", None)
         except Exception as err:
-            raise ControllerError(_describe(self.kind, t, err)) from err
+            raise ControllerError(_describe(self.kind, obs.t, err)) from err
+
+    def apply(self, obs: Observation, v: float, w: float, ref_speed: float | None = None) -> StepRecord:
+        """Move the reference on and pass ``(v [m/s], w [rad/s])`` through the safety layer."""
+        lo, hi = obs.ref_speed_bounds
         speed = hi if ref_speed is None or not math.isfinite(ref_speed) else min(max(ref_speed, lo), hi)
-        ref.advance(speed, dt)
+        self.reference.advance(speed, self.period_s)
         cmd = self.safety.apply(v, w)
-        return StepRecord(x, y, speed, pose, phi, *cmd)
+        return StepRecord(obs.ref[0], obs.ref[1], speed, obs.pose, obs.hitch, *cmd)
+
+    def step(
+        self,
+        t: float,
+        readings: Sequence[float],
+        fix: Sequence[float] | None,
+        odometry: tuple[float, float] | None,
+        applied: tuple[float, float],
+    ) -> StepRecord:
+        """:meth:`observe`, :meth:`decide` and :meth:`apply` in one: the command for the next period."""
+        obs = self.observe(t, readings, fix, odometry, applied)
+        return self.apply(obs, *self.decide(obs))
 
 
 def _describe(kind: str, t: float, err: Exception) -> str:

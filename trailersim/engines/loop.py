@@ -17,6 +17,7 @@ from typing import Protocol
 
 import numpy as np
 
+from trailersim.control.protocol import Observation
 from trailersim.control.stack import ControlStack
 from trailersim.engines import Status
 from trailersim.kinematics.chain import Vehicle, controlled_point, headings_from_hitch
@@ -111,54 +112,97 @@ def trace_columns(trailers: int, extra: tuple[str, ...] = ()) -> tuple[str, ...]
     )
 
 
-def run_closed_loop(
-    plant: Plant,
-    stack: ControlStack,
-    pots: Potentiometers,
-    loc: Localisation,
-    encoders: Encoders,
-    *,
-    vehicle: Vehicle,
-    steps: int,
-    point_link_m: float,
-    backward: bool,
-    hitch_max_rad: float,
-    lost_track_m: float,
-    progress: Callable[[int], None] | None = None,
-) -> Trace:
-    """Run the loop for ``steps`` control periods or until the run fails physically.
+class ClosedLoop:
+    """The loop of one run, a control step at a time: :meth:`observe`, then :meth:`apply` a command.
 
     Row k logs the true state at ``t_k``, the measurements, the estimates, and
-    the command computed from them (the controller's proposal after the safety
-    layer), which is then held until ``t_{k+1}``. The last row (``t = steps ·
-    period``, or the row at which the run failed) is logged but its command is
-    not applied.
+    the command computed from them (the proposal after the safety layer),
+    which is then held until ``t_{k+1}``. The last row (``t = steps · period``,
+    or the row at which the run failed) is logged but its command is not
+    applied. :func:`run_closed_loop` drives it with the stack's controller; the
+    Gymnasium environment drives it with an agent's actions.
 
     Args:
+        plant: the engine's plant.
+        stack: estimators, controller, safety layer and reference.
+        pots, loc, encoders: the sensor models.
+        vehicle: link geometry.
+        steps: control periods to run.
         point_link_m, backward: where the tracked point ``h`` lies (see
             :func:`trailersim.kinematics.chain.controlled_point`).
-        progress: called with the number of control steps done, every 500.
+        hitch_max_rad: ``|φ_i|`` beyond it ends the run as a jackknife [rad].
+        lost_track_m: hinge error beyond it ends the run as lost track [m].
+
+    Attributes:
+        k: the step now (rows logged so far).
+        status, reason: how the run ended so far.
+        done: the run is over (failed, or all steps applied).
+        last_record, last_err: the last logged step's :class:`trailersim.control.stack.StepRecord` and
+            hinge error ``err_m`` [m].
     """
-    dt = stack.period_s
-    n = vehicle.trailers
-    columns = trace_columns(n, plant.extra_columns)
-    rows: list[tuple[float, ...]] = []  # appending tuples is the cheapest per-step log
-    link = point_link_m
-    status, reason = Status.OK, ""
-    last_cmd = (0.0, 0.0)
-    applied = 0
-    start = time.perf_counter()
-    for k in range(steps + 1):
-        t = k * dt
-        x0, y0, th0 = plant.pose()
-        phi = plant.hitch()
-        phi_meas = pots.measure(plant.sensed_hitch())
-        fix = loc.fix(t, plant.sensed_pose())
-        odometry = encoders.odometry(plant.wheel_angles(), dt)
-        cmd = stack.step(t, phi_meas, fix, odometry, last_cmd)
-        hx, hy = controlled_point(vehicle, x0, y0, headings_from_hitch(th0, phi), link, backward)
+
+    def __init__(
+        self,
+        plant: Plant,
+        stack: ControlStack,
+        pots: Potentiometers,
+        loc: Localisation,
+        encoders: Encoders,
+        *,
+        vehicle: Vehicle,
+        steps: int,
+        point_link_m: float,
+        backward: bool,
+        hitch_max_rad: float,
+        lost_track_m: float,
+    ) -> None:
+        self.plant, self.stack = plant, stack
+        self.pots, self.loc, self.encoders = pots, loc, encoders
+        self.vehicle, self.steps = vehicle, steps
+        self.link, self.backward = point_link_m, backward
+        self.hitch_max_rad, self.lost_track_m = hitch_max_rad, lost_track_m
+        self.dt = stack.period_s
+        self.columns = trace_columns(vehicle.trailers, plant.extra_columns)
+        self.rows: list[tuple[float, ...]] = []  # appending tuples is the cheapest per-step log
+        self.status, self.reason = Status.OK, ""
+        self.done = False
+        self.applied = 0
+        self.k = 0
+        self.last_cmd = (0.0, 0.0)
+        self.last_err = 0.0
+        self.last_record = None
+        self._obs: Observation | None = None
+        self._wall = 0.0
+
+    def observe(self) -> Observation:
+        """Measure the plant at ``t_k`` and update the estimators: what a controller sees."""
+        plant = self.plant
+        t = self.k * self.dt
+        self._true = (plant.pose(), plant.hitch())
+        self._meas = self.pots.measure(plant.sensed_hitch())
+        fix = self.loc.fix(t, plant.sensed_pose())
+        odometry = self.encoders.odometry(plant.wheel_angles(), self.dt)
+        self._obs = self.stack.observe(t, self._meas, fix, odometry, self.last_cmd)
+        return self._obs
+
+    def apply(self, v: float, w: float, ref_speed: float | None = None) -> bool:
+        """Log step k with the command ``(v, w)`` (after the safety layer), check it, advance the plant.
+
+        Returns:
+            Whether the run is over.
+        """
+        start = time.perf_counter()
+        obs, dt, n = self._obs, self.dt, self.vehicle.trailers
+        t = obs.t
+        (x0, y0, th0), phi = self._true
+        cmd = self.stack.apply(obs, v, w, ref_speed)
+        self.last_record = cmd
+        hx, hy = controlled_point(
+            self.vehicle, x0, y0, headings_from_hitch(th0, phi), self.link, self.backward
+        )
         err = math.hypot(cmd.ref_x - hx, cmd.ref_y - hy)
-        rows.append(
+        self.last_err = err
+        self.rows.append(
             (
                 t,
                 cmd.ref_x,
@@ -171,7 +215,7 @@ def run_closed_loop(
                 y0,
                 th0,
                 *phi,
-                *phi_meas,
+                *self._meas,
                 *cmd.hitch,
                 *cmd.pose,
                 cmd.v0,
@@ -179,44 +223,75 @@ def run_closed_loop(
                 float(cmd.saturated),
                 float(cmd.speed_limited),
                 float(cmd.rate_limited),
-                *plant.extra(),
+                *self.plant.extra(),
             )
         )
-        if n and max(map(abs, phi)) > hitch_max_rad:
+        self.done = True
+        if n and max(map(abs, phi)) > self.hitch_max_rad:
             worst = max(range(n), key=lambda i: abs(phi[i]))
-            status = Status.JACKKNIFE
-            reason = (
+            self.status = Status.JACKKNIFE
+            self.reason = (
                 f"|phi_{worst + 1}| = {abs(phi[worst]):.3f} rad exceeded hitch_max_rad "
-                f"{hitch_max_rad:g} at t = {t:.2f} s"
+                f"{self.hitch_max_rad:g} at t = {t:.2f} s"
             )
+        elif not math.isfinite(err):
+            self.status, self.reason = Status.DIVERGED, f"non-finite state or command at t = {t:.2f} s"
+        elif err > self.lost_track_m:
+            self.status = Status.LOST_TRACK
+            self.reason = (
+                f"hinge error {err:.3f} m exceeded lost_track_m {self.lost_track_m:g} at t = {t:.2f} s"
+            )
+        elif self.k == self.steps:
+            pass
+        elif not (math.isfinite(cmd.v0) and math.isfinite(cmd.w0)):
+            self.status, self.reason = Status.DIVERGED, f"non-finite command at t = {t:.2f} s"
+        else:
+            why = self.plant.advance(cmd.v0, cmd.w0, dt)
+            self.applied += 1
+            self.last_cmd = (cmd.v0, cmd.w0)
+            if why is not None:  # the diverged state is not logged
+                self.status, self.reason = Status.DIVERGED, f"{why} at t = {t + dt:.2f} s"
+            else:
+                self.done = False
+                self.k += 1
+        self._wall += time.perf_counter() - start
+        return self.done
+
+    def trace(self, wall_time_s: float | None = None) -> Trace:
+        """The rows so far as a :class:`Trace`."""
+        data = np.array(self.rows, dtype=float).reshape(len(self.rows), len(self.columns))
+        return Trace(
+            columns=self.columns,
+            data=data,
+            status=self.status,
+            reason=self.reason,
+            control_steps=self.applied,
+            wall_time_s=self._wall if wall_time_s is None else wall_time_s,
+        )
+
+
+def run_closed_loop(
+    plant: Plant,
+    stack: ControlStack,
+    pots: Potentiometers,
+    loc: Localisation,
+    encoders: Encoders,
+    *,
+    progress: Callable[[int], None] | None = None,
+    **settings,
+) -> Trace:
+    """Run the loop with the stack's controller for ``steps`` periods or until the run fails physically.
+
+    Args:
+        settings: the keyword arguments of :class:`ClosedLoop`.
+        progress: called with the number of control steps done, every 500.
+    """
+    start = time.perf_counter()
+    loop = ClosedLoop(plant, stack, pots, loc, encoders, **settings)
+    while True:
+        obs = loop.observe()
+        if loop.apply(*stack.decide(obs)):
             break
-        if not math.isfinite(err):
-            status, reason = Status.DIVERGED, f"non-finite state or command at t = {t:.2f} s"
-            break
-        if err > lost_track_m:
-            status = Status.LOST_TRACK
-            reason = f"hinge error {err:.3f} m exceeded lost_track_m {lost_track_m:g} at t = {t:.2f} s"
-            break
-        if k == steps:
-            break
-        if not (math.isfinite(cmd.v0) and math.isfinite(cmd.w0)):
-            status, reason = Status.DIVERGED, f"non-finite command at t = {t:.2f} s"
-            break
-        why = plant.advance(cmd.v0, cmd.w0, dt)
-        applied += 1
-        last_cmd = (cmd.v0, cmd.w0)
-        if why is not None:  # the diverged state is not logged
-            status, reason = Status.DIVERGED, f"{why} at t = {t + dt:.2f} s"
-            break
-        if progress is not None and applied % 500 == 0:
-            progress(applied)
-    data = np.array(rows, dtype=float).reshape(len(rows), len(columns))
-    wall = time.perf_counter() - start  # the log's conversion included
-    return Trace(
-        columns=columns,
-        data=data,
-        status=status,
-        reason=reason,
-        control_steps=applied,
-        wall_time_s=wall,
-    )
+        if progress is not None and loop.applied % 500 == 0:
+            progress(loop.applied)
+    return loop.trace(wall_time_s=time.perf_counter() - start)  # the log's conversion included

@@ -93,7 +93,11 @@ class TracePoser:
         c = trace.columns
         r = trace.data[row]
         phi = [r[c.index(f"phi_{i}")] for i in range(1, len(self._poser.hitch_qpos) + 1)]
-        self._poser.set(data.qpos, r[c.index("x0")], r[c.index("y0")], r[c.index("theta0")], phi)
+        self.pose_configuration(data, r[c.index("x0")], r[c.index("y0")], r[c.index("theta0")], phi)
+
+    def pose_configuration(self, data: mujoco.MjData, x0: float, y0: float, theta0: float, phi) -> None:
+        """Set ``data`` to the robot pose ``(x0, y0, θ0)`` and hitch angles ``φ`` (kinematics only)."""
+        self._poser.set(data.qpos, x0, y0, theta0, phi)
         mujoco.mj_kinematics(self.model, data)
         mujoco.mj_comPos(self.model, data)  # the tracking camera follows the subtree's centre of mass
         mujoco.mj_camlight(self.model, data)
@@ -133,6 +137,61 @@ def frame_rows(trace: Trace, rate_hz: float, options: VideoOptions) -> list[int]
     ]
 
 
+class FrameRenderer:
+    """Draws frames of a scenario's run: the train posed from a trace row, the path and the hinge's trace.
+
+    Args:
+        sc: the scenario (its model, path and control rate).
+        options: frame size and camera.
+        extent: points ``(m, 2)`` the ``top`` camera must see besides the path (the hinge's trace).
+    """
+
+    def __init__(self, sc: Scenario, options: VideoOptions, extent: np.ndarray | None = None) -> None:
+        self.poser = poser = TracePoser(sc)
+        self.model = poser.model
+        self.data, self.ghost_data = poser.new_data(), poser.new_data()
+        self.renderer = mujoco.Renderer(self.model, options.height, options.width, max_geom=4000)
+        self.path_xy = sc.path.sample(np.linspace(0.0, sc.path.length, PATH_SAMPLES + 1))[:, :2]
+        if options.camera == "top":
+            seen = self.path_xy if extent is None else np.vstack([self.path_xy, extent])
+            fovy = float(self.model.vis.global_.fovy)
+            self.camera: str | mujoco.MjvCamera = top_camera(seen, options.width / options.height, fovy)
+        else:
+            self.camera = "track"
+        self.trace_every = max(1, round(TRACE_STEP_S * sc.controller.rate_hz))
+        self._opt, self._pert = mujoco.MjvOption(), mujoco.MjvPerturb()
+
+    def frame(self, main: Trace, row: int, ghost: Trace | None = None) -> np.ndarray:
+        """Frame ``(height, width, 3)`` uint8 at ``main``'s row ``row``; ``ghost`` drawn translucent."""
+        self.poser.pose(self.data, main, row)
+        hinge = main.data[: row + 1, [main.columns.index("hinge_x"), main.columns.index("hinge_y")]]
+        return self._draw(hinge, ghost, row)
+
+    def frame_at(self, x0: float, y0: float, theta0: float, phi, hinge_xy: np.ndarray) -> np.ndarray:
+        """Frame of the train at ``(x0, y0, θ0)``, ``φ``, with the hinge's trace so far (``(m, 2)``)."""
+        self.poser.pose_configuration(self.data, x0, y0, theta0, phi)
+        return self._draw(hinge_xy, None, 0)
+
+    def _draw(self, hinge: np.ndarray, ghost: Trace | None, row: int) -> np.ndarray:
+        poser, model = self.poser, self.model
+        self.renderer.update_scene(self.data, camera=self.camera)
+        scene = self.renderer.scene
+        if ghost is not None:
+            first = scene.ngeom
+            poser.pose(self.ghost_data, ghost, min(row, len(ghost.data) - 1))
+            mujoco.mjv_addGeoms(
+                model, self.ghost_data, self._opt, self._pert, mujoco.mjtCatBit.mjCAT_DYNAMIC, scene
+            )
+            for g in range(first, scene.ngeom):
+                scene.geoms[g].rgba[3] *= GHOST_ALPHA
+        _add_line(scene, self.path_xy, PATH_RGBA, 0.003)
+        _add_line(scene, np.vstack([hinge[:: self.trace_every], hinge[-1]]), TRACE_RGBA, 0.005)
+        return self.renderer.render()
+
+    def close(self) -> None:
+        self.renderer.close()
+
+
 def render_frames(
     sc: Scenario, traces: Mapping[Engine, Trace], options: VideoOptions, rows: list[int] | None = None
 ) -> Iterator[np.ndarray]:
@@ -146,36 +205,13 @@ def render_frames(
     main_engine = primary_engine(traces)
     main = traces[main_engine]
     ghost = traces.get(Engine.KINEMATIC) if main_engine is not Engine.KINEMATIC else None
-    poser = TracePoser(sc)
-    model = poser.model
-    data, ghost_data = poser.new_data(), poser.new_data()
-    renderer = mujoco.Renderer(model, options.height, options.width, max_geom=4000)
-    path_xy = sc.path.sample(np.linspace(0.0, sc.path.length, PATH_SAMPLES + 1))[:, :2]
     hinge = main.data[:, [main.columns.index("hinge_x"), main.columns.index("hinge_y")]]
-    if options.camera == "top":
-        camera: int | mujoco.MjvCamera = top_camera(
-            np.vstack([path_xy, hinge]), options.width / options.height, float(model.vis.global_.fovy)
-        )
-    else:
-        camera = "track"
-    trace_every = max(1, round(TRACE_STEP_S * sc.controller.rate_hz))
-    opt, pert = mujoco.MjvOption(), mujoco.MjvPerturb()
+    frames = FrameRenderer(sc, options, extent=hinge)
     try:
         for row in frame_rows(main, sc.controller.rate_hz, options) if rows is None else rows:
-            poser.pose(data, main, row)
-            renderer.update_scene(data, camera=camera)
-            scene = renderer.scene
-            if ghost is not None:
-                first = scene.ngeom
-                poser.pose(ghost_data, ghost, min(row, len(ghost.data) - 1))
-                mujoco.mjv_addGeoms(model, ghost_data, opt, pert, mujoco.mjtCatBit.mjCAT_DYNAMIC, scene)
-                for g in range(first, scene.ngeom):
-                    scene.geoms[g].rgba[3] *= GHOST_ALPHA
-            _add_line(scene, path_xy, PATH_RGBA, 0.003)
-            _add_line(scene, np.vstack([hinge[: row + 1 : trace_every], hinge[row]]), TRACE_RGBA, 0.005)
-            yield renderer.render()
+            yield frames.frame(main, row, ghost)
     finally:
-        renderer.close()
+        frames.close()
 
 
 def write_video(
