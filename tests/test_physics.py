@@ -10,14 +10,7 @@ import pytest
 from trailersim.control.vltm import VLTMController
 from trailersim.engines.loop import run_closed_loop
 from trailersim.engines.physics import PhysicsPlant
-from trailersim.runs.single import (
-    initial_configuration,
-    make_stack,
-    plan,
-    run_engine,
-    run_scenario,
-    sensor_models,
-)
+from trailersim.runs.single import initial_configuration, make_loop, run_engine, run_scenario
 from trailersim.scenario import load_scenario
 
 from .test_scenarios import assert_within_limits
@@ -104,25 +97,10 @@ class _NaNAfter(VLTMController):
         return cmd
 
 
-def _plant(sc):
-    return PhysicsPlant(sc.physics, initial_configuration(sc), sc.controller.period_s)
-
-
 def _closed_loop(sc, controller=None, plant=None):
-    stack = make_stack(sc, plan(sc))
-    stack.controller = controller or stack.controller
-    c = sc.controller
-    return run_closed_loop(
-        plant or _plant(sc),
-        stack,
-        *sensor_models(sc),
-        vehicle=sc.vehicle,
-        steps=sc.control_steps,
-        point_link_m=c.virtual_link_m,
-        backward=c.backward,
-        hitch_max_rad=sc.limits.hitch_max_rad,
-        lost_track_m=sc.metrics.lost_track_m,
-    )
+    loop = make_loop(sc, "physics", plant=plant)
+    loop.stack.controller = controller or loop.stack.controller
+    return run_closed_loop(loop)
 
 
 def test_nan_command_ends_as_diverged_not_as_a_silent_zero():

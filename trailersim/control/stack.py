@@ -2,8 +2,10 @@
 
 Each control step the engine's loop hands over the raw measurements (the
 potentiometer readings, a localisation fix or None, the odometry of the last
-period) and the command applied over it; :meth:`ControlStack.step` returns
-the command for the next period with everything it was computed from.
+period) and the command applied over it: :meth:`ControlStack.observe` updates
+the estimators and returns what a controller sees, :meth:`ControlStack.decide`
+asks the controller, and :meth:`ControlStack.apply` moves the reference on and
+passes the command through the safety layer.
 """
 
 from __future__ import annotations
@@ -131,18 +133,6 @@ class ControlStack:
         self.reference.advance(speed, self.period_s)
         cmd = self.safety.apply(v, w)
         return StepRecord(obs.ref[0], obs.ref[1], speed, obs.pose, obs.hitch, *cmd)
-
-    def step(
-        self,
-        t: float,
-        readings: Sequence[float],
-        fix: Sequence[float] | None,
-        odometry: tuple[float, float] | None,
-        applied: tuple[float, float],
-    ) -> StepRecord:
-        """:meth:`observe`, :meth:`decide` and :meth:`apply` in one: the command for the next period."""
-        obs = self.observe(t, readings, fix, odometry, applied)
-        return self.apply(obs, *self.decide(obs))
 
 
 def _describe(kind: str, t: float, err: Exception) -> str:

@@ -271,23 +271,17 @@ class ClosedLoop:
 
 
 def run_closed_loop(
-    plant: Plant,
-    stack: ControlStack,
-    pots: Potentiometers,
-    loc: Localisation,
-    encoders: Encoders,
-    *,
-    progress: Callable[[int], None] | None = None,
-    **settings,
+    loop: ClosedLoop, *, progress: Callable[[int], None] | None = None, started: float | None = None
 ) -> Trace:
-    """Run the loop with the stack's controller for ``steps`` periods or until the run fails physically.
+    """Drive ``loop`` with its stack's controller until the run ends (all steps, or a physical failure).
 
     Args:
-        settings: the keyword arguments of :class:`ClosedLoop`.
         progress: called with the number of control steps done, every 500.
+        started: ``time.perf_counter()`` when the run's set-up began (its wall time counts from there;
+            default: now).
     """
-    start = time.perf_counter()
-    loop = ClosedLoop(plant, stack, pots, loc, encoders, **settings)
+    start = time.perf_counter() if started is None else started
+    stack = loop.stack
     while True:
         obs = loop.observe()
         if loop.apply(*stack.decide(obs)):

@@ -64,7 +64,7 @@ from gymnasium import spaces
 from trailersim.engines import Engine, Status
 from trailersim.engines.loop import ClosedLoop
 from trailersim.kinematics.chain import controlled_point, headings_from_hitch
-from trailersim.runs.single import initial_configuration, make_plant, make_stack, plan, sensor_models
+from trailersim.runs.single import make_loop
 from trailersim.scenario import Scenario, read_toml_file, scenario_from_dict
 
 RANDOM_START = {"initial.lateral_offset_m": 0.2, "initial.heading_offset_rad": 0.1}  # ± half-widths
@@ -170,20 +170,8 @@ class TrailerTrackingEnv(gym.Env):
         if (options or {}).get("random_start", self.random_start):
             for key, half in RANDOM_START.items():
                 overrides[key] = float(self.np_random.uniform(-half, half))
-        sc = self.scenario = self._load(overrides)
-        stack = make_stack(sc, plan(sc))
-        plant = make_plant(sc, self.engine, initial_configuration(sc))
-        self.loop = ClosedLoop(
-            plant,
-            stack,
-            *sensor_models(sc),
-            vehicle=sc.vehicle,
-            steps=sc.control_steps,
-            point_link_m=sc.controller.virtual_link_m,
-            backward=sc.controller.backward,
-            hitch_max_rad=sc.limits.hitch_max_rad,
-            lost_track_m=sc.metrics.lost_track_m,
-        )
+        self.scenario = self._load(overrides)
+        self.loop = make_loop(self.scenario, self.engine)
         self.controller_observation = self.loop.observe()
         return self._vector(), self._info({})
 

@@ -8,6 +8,7 @@ their difference is the body's, not the dice's).
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,7 +24,7 @@ from trailersim.control.safety import SafetyLayer
 from trailersim.control.stack import ControllerError, ControlStack
 from trailersim.engines import ENGINES, Engine, primary_engine
 from trailersim.engines.kinematic import KinematicPlant
-from trailersim.engines.loop import Plant, Trace, run_closed_loop
+from trailersim.engines.loop import ClosedLoop, Plant, Trace, run_closed_loop
 from trailersim.kinematics.chain import train_from_point
 from trailersim.kinematics.reference import Reference, SpeedProfile, plan_speed_profile
 from trailersim.outputs import files, summary
@@ -151,6 +152,29 @@ def make_plant(sc: Scenario, engine: Engine, q0: Sequence[float]) -> Plant:
     return PhysicsPlant(sc.physics, q0, sc.controller.period_s)
 
 
+def make_loop(
+    sc: Scenario,
+    engine: Engine | str,
+    *,
+    profile: SpeedProfile | None = None,
+    plant: Plant | None = None,
+) -> ClosedLoop:
+    """The closed loop of one engine run: stack, sensors and plant (``plant`` replaces the engine's)."""
+    c = sc.controller
+    profile = profile or plan(sc)
+    return ClosedLoop(
+        plant or make_plant(sc, Engine(engine), initial_configuration(sc)),
+        make_stack(sc, profile),
+        *sensor_models(sc),
+        vehicle=sc.vehicle,
+        steps=sc.control_steps,
+        point_link_m=c.virtual_link_m,
+        backward=c.backward,
+        hitch_max_rad=sc.limits.hitch_max_rad,
+        lost_track_m=sc.metrics.lost_track_m,
+    )
+
+
 def run_engine(
     sc: Scenario,
     engine: Engine | str,
@@ -162,23 +186,10 @@ def run_engine(
     engine = Engine(engine)
     profile = profile or plan(sc)
     c = sc.controller
-    stack = make_stack(sc, profile)
-    pots, loc, encoders = sensor_models(sc)
-    plant = make_plant(sc, engine, initial_configuration(sc))
-    trace = run_closed_loop(
-        plant,
-        stack,
-        pots,
-        loc,
-        encoders,
-        vehicle=sc.vehicle,
-        steps=sc.control_steps,
-        point_link_m=c.virtual_link_m,
-        backward=c.backward,
-        hitch_max_rad=sc.limits.hitch_max_rad,
-        lost_track_m=sc.metrics.lost_track_m,
-        progress=progress,
-    )
+    start = time.perf_counter()
+    loop = make_loop(sc, engine, profile=profile)
+    trace = run_closed_loop(loop, progress=progress, started=start)
+    stack = loop.stack
     reference = summary.reference_figures(
         profile, path_kind=sc.path_kind, path_length_m=sc.path.length, distance_m=stack.reference.s
     )
