@@ -109,7 +109,7 @@ def test_rerun_with_the_same_out_skips_finished_runs(tmp_path, sweep):
     assert again.skipped == 7
     assert without_wall_time(again.rows) == without_wall_time(first.rows)
     saved = json.loads((tmp_path / "out" / "runs" / f"{specs[0].run_id}.json").read_text())
-    assert saved[0]["wall_time_s"] == first.rows[0]["wall_time_s"]  # untouched: it was not run again
+    assert saved["rows"][0]["wall_time_s"] == first.rows[0]["wall_time_s"]  # untouched: it was not run again
 
 
 def test_ray_backend_gives_the_same_rows_as_the_process_backend(tmp_path, sweep):
@@ -183,3 +183,41 @@ def test_per_run_outputs_are_the_run_command_outputs(tmp_path, sweep):
     assert (folder / "kinematic.csv").read_text().count(
         "\n"
     ) == 1 + 301  # header; 3 s at 100 Hz and the final row
+
+
+def test_a_resume_reuses_only_runs_made_by_the_same_inputs(tmp_path, sweep):
+    """Same run ids, other inputs: an edited [set], other engines, another file with the same stem."""
+    out = tmp_path / "out"
+    first = run_batch(load_sweep(sweep), out, workers=1)
+    assert (first.skipped, first.recomputed) == (0, 0)
+    again = run_batch(load_sweep(sweep), out, workers=1)
+    assert (again.skipped, again.recomputed) == (8, 0)
+    sweep.write_text(sweep.read_text().replace("duration_s = 3.0", "duration_s = 2.0"))
+    edited = run_batch(load_sweep(sweep), out, workers=1)
+    assert (edited.skipped, edited.recomputed) == (0, 8)
+    assert all(r["sim_time_s"] == 2.0 for r in edited.rows)  # the new inputs' results, not the old rows
+    both = run_batch(collect_runs([sweep], engines=("kinematic", "physics"))[:1], out, workers=1)
+    assert (both.skipped, both.recomputed) == (0, 1)
+    a, b = tmp_path / "a", tmp_path / "b"
+    for folder, radius in ((a, 2.0), (b, 2.5)):
+        folder.mkdir()
+        (folder / "same.toml").write_text(f"duration_s = 2.0\n[path]\nradius_m = {radius}\n")
+    run_batch(collect_runs([a], engines=("kinematic",)), tmp_path / "stem", workers=1)
+    other = run_batch(collect_runs([b], engines=("kinematic",)), tmp_path / "stem", workers=1)
+    assert (other.skipped, other.recomputed) == (0, 1)
+
+
+def test_an_explosive_grid_is_refused_before_any_point_is_built(tmp_path, capsys):
+    values = ", ".join(str(v) for v in range(100))
+    path = tmp_path / "big.toml"
+    path.write_text(
+        f'base = "{ROOT / "scenarios" / "circle_r2.toml"}"\n[grid]\n"seed" = [{values}]\n'
+        f'"sensors.pot_noise_deg" = [{values}]\n"physics.payload_kg" = [{values}]\n"metrics.lost_track_m" = [{", ".join(str(v + 1) for v in range(100))}]\n'
+    )
+    import time
+
+    start = time.perf_counter()
+    assert main(["batch", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 2
+    assert time.perf_counter() - start < 5.0  # refused at once, not validated point by point
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "at most 100000 runs, got 100000000" in err

@@ -131,3 +131,33 @@ def test_a_sweep_file_given_to_run_points_to_batch(capsys):
     assert main(["run", "sweeps/friction.toml", "--quiet"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "sweeps/friction.toml" in err and "trailersim batch" in err
+
+
+@pytest.mark.parametrize("kind", ["fifo", "device", "huge"])
+def test_special_and_huge_files_are_refused_without_reading_them(tmp_path, capsys, kind):
+    import os
+
+    if kind == "fifo":
+        path = tmp_path / "pipe.toml"
+        os.mkfifo(path)
+    elif kind == "device":
+        path = "/dev/zero"
+    else:
+        path = tmp_path / "huge.toml"
+        path.write_text("# " + "x" * (2 << 20) + "\n")
+    assert main(["check", str(path)]) == 2  # returns at once: a FIFO would block, /dev/zero never end
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and str(path) in err
+    assert ("not a regular file" in err) if kind != "huge" else ("at most 1048576" in err)
+
+
+def test_a_utf8_bom_is_accepted_and_a_name_cannot_leave_the_output_folder(tmp_path, capsys):
+    bom = tmp_path / "bom.toml"
+    bom.write_bytes(b"\xef\xbb\xbf" + GOOD.encode())
+    assert main(["check", str(bom)]) == 0
+    capsys.readouterr()
+    for name in ("../../x", "/abs/x", ".."):
+        escape = tmp_path / "escape.toml"
+        escape.write_text(f'name = "{name}"\n' + GOOD)
+        assert main(["check", str(escape)]) == 2
+        assert "name: expected a name without path separators" in capsys.readouterr().err

@@ -108,3 +108,12 @@ def test_controllers_command_lists_the_built_ins_name_first(capsys):
     assert main(["controllers"]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert lines[0].split()[0] == "vltm" and len(lines[0].split()) > 2
+
+
+def test_editing_a_user_controller_changes_the_scenarios_fingerprint(tmp_path):
+    code = "class C:\n    def step(self, obs):\n        return (0.0, 0.0)\n\ndef make(context):\n    return C()\n"
+    path = _write(tmp_path, code)
+    before = load_scenario(path).fingerprint
+    assert load_scenario(path).fingerprint == before  # deterministic
+    (tmp_path / "ctl.py").write_text(code.replace("(0.0, 0.0)", "(0.01, 0.0)"))
+    assert load_scenario(path).fingerprint != before  # a resume would run it again

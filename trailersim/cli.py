@@ -8,6 +8,7 @@ internal error.
 from __future__ import annotations
 
 import argparse
+import logging
 import sys
 import traceback
 from collections.abc import Sequence
@@ -243,7 +244,8 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         plot_metric(out, result.rows, *plot)
     if not args.quiet:
         print(format_batch_table(result.rows))
-        done = f" ({result.skipped} already done)" if result.skipped else ""
+        done = f" ({result.skipped} reused, {result.recomputed} recomputed: their inputs changed)"
+        done = done if result.skipped or result.recomputed else ""
         print(f"{len(specs)} runs{done}; wrote {out}/results.parquet and {out}/results.csv")
     return EXIT_OK
 
@@ -294,6 +296,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     from trailersim.scenario import ScenarioError
 
     args = _parser().parse_args(argv)
+    mujoco_log = logging.getLogger("trailersim.mujoco")  # MuJoCo's own warnings (trailersim.engines.physics)
+    level = mujoco_log.level
+    if getattr(args, "quiet", False):
+        mujoco_log.setLevel(logging.ERROR)
     handler = {
         "run": _cmd_run,
         "batch": _cmd_batch,
@@ -313,6 +319,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         traceback.print_exc()
         print("trailersim: internal error (the traceback above is a bug report)", file=sys.stderr)
         return EXIT_INTERNAL
+    finally:
+        mujoco_log.setLevel(level)
 
 
 if __name__ == "__main__":  # pragma: no cover

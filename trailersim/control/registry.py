@@ -106,3 +106,16 @@ def resolve_controller(kind: str, base: str | Path = ".") -> Callable[[Context],
         ControllerImportError: the message says what was expected.
     """
     return _import(CONTROLLERS[kind].factory if kind in CONTROLLERS else kind, Path(base))
+
+
+def source_digest(kind: str, base: str | Path = ".") -> str:
+    """SHA-256 of a user controller's source file ("" for a built-in): an edited controller is a new run."""
+    if kind in CONTROLLERS:
+        return ""
+    module_name = kind.rpartition(":")[0]
+    if module_name.endswith(".py"):
+        path = (Path(base) / module_name).resolve()
+    else:
+        spec = importlib.util.find_spec(module_name)
+        path = Path(spec.origin) if spec and spec.origin else None
+    return hashlib.sha256(path.read_bytes()).hexdigest() if path and path.is_file() else ""

@@ -23,10 +23,18 @@ from trailersim.runs.sweep import RunSpec
 
 @dataclass(frozen=True)
 class BatchResult:
-    """The rows of a batch in run order, and where they were written."""
+    """The rows of a batch in run order, and where they were written.
+
+    Attributes:
+        rows: one per run and engine, in run order.
+        skipped: saved runs reused (same identity).
+        recomputed: saved runs run again because what made them changed.
+        files: the tables written.
+    """
 
     rows: list[dict]
     skipped: int
+    recomputed: int
     files: list[Path]
 
 
@@ -50,7 +58,7 @@ def run_batch(
 
     out = Path(out_dir)
     store = RunStore(out / "runs")
-    done = store.finished(specs)
+    done, stale = store.finished(specs)
     todo = [s for s in specs if s.run_id not in done]
     skipped = len(specs) - len(todo)
     bar = tqdm(
@@ -72,4 +80,4 @@ def run_batch(
         bar.close()
     rows = [row for spec in specs for row in done.get(spec.run_id, [])]
     files = write_tables(out, rows)
-    return BatchResult(rows=rows, skipped=skipped, files=files)
+    return BatchResult(rows=rows, skipped=skipped, recomputed=stale, files=files)

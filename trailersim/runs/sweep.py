@@ -21,6 +21,8 @@ from __future__ import annotations
 
 import hashlib
 import itertools
+import json
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -33,6 +35,8 @@ from trailersim.outputs.tables import json_text
 from trailersim.scenario import ScenarioError, load_scenario, read_toml_file
 from trailersim.scenario.reader import Table
 
+MAX_RUNS = 100_000  # runs in one sweep: a day of physics runs on two cores, or a few hours kinematic
+
 
 @dataclass(frozen=True)
 class RunSpec:
@@ -44,6 +48,8 @@ class RunSpec:
         overrides: dotted scenario keys to set, the seed included.
         swept: the swept values of this run (dotted key → value), for the table.
         engines: engines to run.
+        fingerprint: the resolved scenario's fingerprint (every key after overrides and defaults,
+            the seed, the trailersim version).
     """
 
     run_id: str
@@ -51,9 +57,17 @@ class RunSpec:
     overrides: Mapping[str, Any]
     swept: Mapping[str, Any] = field(default_factory=dict)
     engines: tuple[Engine, ...] = ENGINES
+    fingerprint: str = ""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "engines", tuple(map(Engine, self.engines)))
+
+    @property
+    def identity(self) -> str:
+        """What made the run: the scenario's fingerprint and the engines, hashed. A batch reuses a saved
+        run only when its identity matches."""
+        text = json.dumps({"scenario": self.fingerprint, "engines": [e.value for e in self.engines]})
+        return hashlib.sha256(text.encode()).hexdigest()
 
 
 def _run_id(stem: str, swept: Mapping[str, Any], seed_index: int) -> str:
@@ -108,6 +122,10 @@ def load_sweep(path: str | Path) -> list[RunSpec]:
     for key, values in grid.items():
         if not isinstance(values, list) or not values:
             raise grid_table.error(key, "a non-empty list of values", values)
+    runs = math.prod(len(v) for v in grid.values()) * seeds
+    if runs > MAX_RUNS:  # refused before a single point is built
+        sizes = " × ".join(str(len(v)) for v in grid.values())
+        raise grid_table.error("", f"at most {MAX_RUNS} runs, got {runs} ({sizes} points × {seeds} seeds)")
     base_raw = read_toml_file(base)
     seed_values = derived_seeds(load_scenario(base, fixed, raw=base_raw).seed, seeds)
     keys = list(grid)
@@ -122,14 +140,15 @@ def load_sweep(path: str | Path) -> list[RunSpec]:
             detail = str(err).split(": ", 1)[-1]
             raise ScenarioError(f"{path}: grid point {where}: {detail}") from None
         for k, seed in enumerate(seed_values):
+            spec = RunSpec(
+                run_id=_run_id(base.stem, swept, k),
+                scenario=str(base),
+                overrides={**overrides, "seed": seed},
+                swept=swept,
+                engines=tuple(map(Engine, engines)),
+            )
             specs.append(
-                RunSpec(
-                    run_id=_run_id(base.stem, swept, k),
-                    scenario=str(base),
-                    overrides={**overrides, "seed": seed},
-                    swept=swept,
-                    engines=tuple(map(Engine, engines)),
-                )
+                replace(spec, fingerprint=load_scenario(base, spec.overrides, raw=base_raw).fingerprint)
             )
     return specs
 
@@ -150,13 +169,14 @@ def collect_runs(inputs: Sequence[str | Path], engines: Sequence[Engine] | None 
                     found = [replace(s, engines=tuple(engines)) for s in found]
                 specs.extend(found)
             else:
-                load_scenario(f, raw=raw)  # validate now, not in a worker
+                sc = load_scenario(f, raw=raw)  # validate now, not in a worker
                 specs.append(
                     RunSpec(
                         run_id=_run_id(f.stem, {}, 0).removesuffix("__seed0"),
                         scenario=str(f),
                         overrides={},
                         engines=tuple(engines or ENGINES),
+                        fingerprint=sc.fingerprint,
                     )
                 )
     ids = [s.run_id for s in specs]

@@ -9,13 +9,17 @@ metrics). The rest of the package trusts them.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path as FsPath
 from typing import Any
 
+import trailersim
 from trailersim.control.params import ControllerParams, EstimatorParams
+from trailersim.control.registry import source_digest
 from trailersim.kinematics import paths
 from trailersim.kinematics.chain import Vehicle
 from trailersim.kinematics.limits import Limits
@@ -75,6 +79,9 @@ class Scenario:
         sensors: sensor error settings.
         physics: the MJCF generator's parameters (vehicle, payloads, casters, floor, timestep).
         metrics: settled window and the lost-track bound.
+        fingerprint: a hash of every resolved key (defaults and overrides included, the seed too), a
+            user controller's source and the trailersim version: two scenarios with equal
+            fingerprints run the same experiment.
     """
 
     source: str
@@ -92,6 +99,7 @@ class Scenario:
     sensors: SensorParams
     physics: ModelParams
     metrics: MetricsParams
+    fingerprint: str
 
     @property
     def control_steps(self) -> int:
@@ -198,7 +206,15 @@ def _build(source: str, v: Values, folder: FsPath) -> Scenario:
         metrics=MetricsParams(
             settle_after_s=v["metrics.settle_after_s"], lost_track_m=v["metrics.lost_track_m"]
         ),
+        fingerprint=fingerprint(v, source_digest(v["controller.kind"], folder)),
     )
+
+
+def fingerprint(values: Values, controller_source: str = "") -> str:
+    """SHA-256 of the resolved values (canonical JSON), a user controller's source and the version."""
+    content = {"values": dict(values), "controller": controller_source, "trailersim": trailersim.__version__}
+    text = json.dumps(content, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()
 
 
 def _estimator(v: Values) -> EstimatorParams:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import copy
 import math
+import stat
 import tomllib
 from collections.abc import Mapping
 from pathlib import Path as FsPath
@@ -160,12 +161,36 @@ def _show(value: Any) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
+MAX_FILE_BYTES = 1 << 20  # a scenario or sweep file is a few hundred bytes; refuse anything over 1 MiB
+
+
 def read_toml_file(path: str | FsPath) -> dict[str, Any]:
-    """Parse a TOML file into a dict, turning I/O and syntax errors into :class:`ScenarioError`."""
+    """Parse a TOML file into a dict, turning I/O and syntax errors into :class:`ScenarioError`.
+
+    Only regular files of at most :data:`MAX_FILE_BYTES` are read (a FIFO would block, ``/dev/zero``
+    would never end); a UTF-8 byte-order mark is allowed.
+    """
     path = FsPath(path)
     try:
+        info = path.stat()
+    except FileNotFoundError:
+        raise ScenarioError(f"{path}: no such file") from None
+    except OSError as err:
+        raise ScenarioError(f"{path}: cannot read: {err.strerror or err}") from None
+    if stat.S_ISDIR(info.st_mode):
+        raise ScenarioError(f"{path}: is a directory, expected a scenario file")
+    if not stat.S_ISREG(info.st_mode):
+        raise ScenarioError(
+            f"{path}: not a regular file (a device, pipe or socket), expected a scenario file"
+        )
+    if info.st_size > MAX_FILE_BYTES:
+        raise ScenarioError(
+            f"{path}: {info.st_size} bytes, expected a scenario file of at most {MAX_FILE_BYTES}"
+        )
+    try:
         with path.open("rb") as fh:
-            return tomllib.load(fh)
+            data = fh.read(MAX_FILE_BYTES + 1)
+        return tomllib.loads(data.decode("utf-8-sig"))
     except FileNotFoundError:
         raise ScenarioError(f"{path}: no such file") from None
     except IsADirectoryError:

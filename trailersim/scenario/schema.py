@@ -166,6 +166,12 @@ def _virtual_link(values: Values) -> float:
     return link
 
 
+def _plain_name(name: str, values: Values) -> str | None:
+    if "/" in name or "\\" in name or name.strip() in (".", "..") or name != name.strip():
+        return "a name without path separators or surrounding spaces (it names the output folder)"
+    return None
+
+
 def _importable_controller(kind: str, values: Values) -> str | None:
     try:
         resolve_controller(kind, values.folder)
@@ -272,8 +278,9 @@ KEYS: tuple[Key, ...] = (
     Key(
         name="name",
         type="string",
-        doc="the scenario's name",
+        doc="the scenario's name (also the default output folder's: no path separators)",
         default=Derived("the file's stem", lambda v: v.stem),
+        check=_plain_name,
     ),
     Key(name="duration_s", type="number", doc="simulated time", default=300.0, unit="s", gt=0.0, le=1e6),
     Key(name="seed", type="integer", doc="seed of every random stream", default=0, ge=0, le=2**63 - 1),
