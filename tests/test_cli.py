@@ -161,3 +161,54 @@ def test_a_utf8_bom_is_accepted_and_a_name_cannot_leave_the_output_folder(tmp_pa
         escape.write_text(f'name = "{name}"\n' + GOOD)
         assert main(["check", str(escape)]) == 2
         assert "name: expected a name without path separators" in capsys.readouterr().err
+
+
+def test_an_output_folder_under_a_file_is_refused_before_the_simulation(tmp_path, capsys):
+    scenario = tmp_path / "small.toml"
+    scenario.write_text(GOOD.replace("duration_s = 5.0", "duration_s = 300.0"))
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    import time
+
+    start = time.perf_counter()
+    assert main(["run", str(scenario), "--out", str(blocker / "out"), "--quiet"]) == 2
+    assert time.perf_counter() - start < 5.0  # refused up front, not after 300 s of physics
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "cannot write the output folder" in err and "Traceback" not in err
+
+
+def test_a_run_clears_an_earlier_runs_files_from_its_folder(tmp_path):
+    scenario = tmp_path / "small.toml"
+    scenario.write_text(GOOD)
+    out = tmp_path / "out"
+    (out / "plots").mkdir(parents=True)
+    for stale in ("physics.csv", "video.mp4", "plots/xy.png"):
+        (out / stale).write_text("from another run")
+    (out / "notes.txt").write_text("the user's own file")
+    assert main(["run", str(scenario), "--engine", "kinematic", "--out", str(out), "--quiet"]) == 0
+    assert sorted(p.name for p in out.iterdir() if p.is_file()) == [
+        "kinematic.csv",
+        "notes.txt",
+        "summary.json",
+    ]
+    assert not (out / "plots" / "xy.png").exists()
+
+
+def test_a_full_disk_is_one_clear_line_and_leaves_no_partial_files(tmp_path, capsys, monkeypatch):
+    import errno
+    from pathlib import Path
+
+    scenario = tmp_path / "small.toml"
+    scenario.write_text(GOOD)
+    out = tmp_path / "out"
+    real = Path.write_text
+
+    def full(self, text, *args, **kw):
+        real(self, text[: len(text) // 2], *args, **kw)  # half of it lands, then the disk is full
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(Path, "write_text", full)
+    assert main(["run", str(scenario), "--engine", "kinematic", "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "No space left on device" in err and "Traceback" not in err
+    assert [p.name for p in out.iterdir()] == []  # no half-written file, no temporary file

@@ -181,10 +181,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     sc = _load_single(args.scenario, _overrides(args))
     engines = engines_of(args.engine)
+    from trailersim.outputs.files import prepare_run_folder
+
     out = Path(args.out) if args.out else Path("out") / sc.name
-    if out.exists() and not out.is_dir():
-        raise BadInput(f"{out}: exists and is not a folder")
     video = _video_options(args) if args.video else None
+    prepare_run_folder(out)  # checked (and an earlier run's files cleared) before the simulation
     result = run_scenario(sc, engines, out_dir=out, progress=not args.quiet, video=video, plots=args.plots)
     if not args.quiet:
         print(format_table(result))
@@ -216,6 +217,8 @@ def _cmd_batch(args: argparse.Namespace) -> int:
     if args.timeout is not None and not args.timeout > 0:
         raise BadInput(f"--timeout: expected a number of seconds > 0, got {args.timeout}")
     engines = None if args.engine is None else engines_of(args.engine)
+    from trailersim.outputs.files import writable_folder
+
     specs = collect_runs(args.inputs, engines)
     plot = None
     if args.plot:
@@ -229,7 +232,7 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         plot = (metric, key)
     elif any(s.swept for s in specs):
         plot = ("tracking.settled_rms_m", next(iter(next(s for s in specs if s.swept).swept)))
-    out = Path(args.out)
+    out = writable_folder(args.out)  # checked before any run
     result = run_batch(
         specs,
         out,
@@ -292,6 +295,7 @@ def _cmd_model(args: argparse.Namespace) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit status."""
     from trailersim.control.stack import ControllerError
+    from trailersim.outputs.files import OutputError
     from trailersim.runs.backends import BackendError
     from trailersim.scenario import ScenarioError
 
@@ -309,7 +313,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     }[args.command]
     try:
         return handler(args)
-    except (ScenarioError, BadInput, BackendError, ControllerError) as err:
+    except (ScenarioError, BadInput, BackendError, ControllerError, OutputError) as err:
         print(f"trailersim: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:

@@ -10,7 +10,8 @@ import io
 import json
 import math
 import os
-from collections.abc import Mapping
+import tempfile
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -34,10 +35,67 @@ def _jsonable(value: Any) -> Any:
     return value
 
 
+RUN_FILES = ("summary.json", "kinematic.csv", "physics.csv", "video.mp4")  # what a run may leave
+PLOT_FILES = ("inputs.png", "hitch.png", "xy.png", "error.png")
+
+
+class OutputError(OSError):
+    """An output folder or file cannot be written (the message names it and why)."""
+
+
+def write_whole(path: Path, write: Callable[[str], None]) -> None:
+    """Have ``write(tmp)`` write a unique temporary file beside ``path``, then rename it into place.
+
+    Concurrent writers never share a temporary name, and a reader never sees half a file.
+
+    Raises:
+        OutputError: the write failed (a full disk, no permission); no temporary file is left.
+    """
+    path = Path(path)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        os.close(fd)
+    except OSError as err:
+        raise OutputError(f"{path}: cannot write: {err.strerror or err}") from None
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except OSError as err:
+        Path(tmp).unlink(missing_ok=True)
+        raise OutputError(f"{path}: cannot write: {err.strerror or err}") from None
+
+
 def _write_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
+    write_whole(path, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
+
+
+def writable_folder(out: str | Path) -> Path:
+    """Create ``out`` if needed and check that files can be written in it.
+
+    Raises:
+        OutputError: ``out`` is not a folder, cannot be created or cannot be written.
+    """
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise OutputError(f"{out}: exists and is not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".write-test.", dir=out)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as err:
+        raise OutputError(f"{out}: cannot write the output folder: {err.strerror or err}") from None
+    return out
+
+
+def prepare_run_folder(out: str | Path) -> Path:
+    """:func:`writable_folder`, then clear the files an earlier run left in it."""
+    out = writable_folder(out)
+    for name in RUN_FILES:  # an earlier run's files would sit beside this run's as if they were its own
+        (out / name).unlink(missing_ok=True)
+    for name in PLOT_FILES:
+        (out / "plots" / name).unlink(missing_ok=True)
+    return out
 
 
 def write_json_atomic(path: Path, value: Any) -> None:
@@ -55,7 +113,10 @@ def csv_text(trace: Trace) -> str:
 def write_run(out_dir: str | Path, summary: Mapping[str, Any], traces: Mapping[str, Trace]) -> list[Path]:
     """Write ``summary.json`` and ``ENGINE.csv`` files into ``out_dir``; return their paths."""
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise OutputError(f"{out}: cannot create the output folder: {err.strerror or err}") from None
     written = []
     for engine, trace in traces.items():
         path = out / f"{engine}.csv"

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
+
+from trailersim.outputs.files import write_whole
 
 
 def json_text(v: Any) -> str:
@@ -45,12 +46,8 @@ def write_tables(out: Path, rows: list[dict]) -> list[Path]:
         data[c] = values
     table = pa.table(data)
     parquet, csv = out / "results.parquet", out / "results.csv"
-    tmp = out / "results.parquet.tmp"
-    pq.write_table(table, tmp)
-    os.replace(tmp, parquet)
-    tmp = out / "results.csv.tmp"
-    pa_csv.write_csv(table, tmp)
-    os.replace(tmp, csv)
+    write_whole(parquet, lambda tmp: pq.write_table(table, tmp))
+    write_whole(csv, lambda tmp: pa_csv.write_csv(table, tmp))
     return [parquet, csv]
 
 
