@@ -212,3 +212,43 @@ def test_a_full_disk_is_one_clear_line_and_leaves_no_partial_files(tmp_path, cap
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "No space left on device" in err and "Traceback" not in err
     assert [p.name for p in out.iterdir()] == []  # no half-written file, no temporary file
+
+
+# (name, file contents, what the one line must name): legal-looking values the program cannot honour
+HOSTILE = [
+    ("long_log", "duration_s = 1e6\n", "duration_s: expected at most"),
+    ("tiny_link", "[vehicle]\nhitch_front_m = 1e-9\n", "vehicle.hitch_front_m: expected a number >= 0.01"),
+    ("long_line", '[path]\nkind = "line"\nlength_m = 1e5\n', "path: expected a path of at most 5000 m"),
+    ("far_path", "[path]\ncenter = [1e11, 0.0]\n", "path: expected a path within 1000 m of the origin"),
+    ("fine_step", "[physics]\ntimestep_s = 1e-7\n", "physics.timestep_s: expected a number >= 0.0001"),
+    (
+        "far_patch",
+        "[physics]\npatches = [{center = [1e300, 0.0], size = [1.0, 1.0], friction = 0.2}]\n",
+        "physics.patches: expected patches on the floor",
+    ),
+    (
+        "many_patches",
+        "[physics]\npatches = ["
+        + ", ".join(f"{{center = [{i}.0, 0.0], size = [0.5, 0.5], friction = 0.5}}" for i in range(30))
+        + "]\n",
+        "physics.patches: expected at most 20 patches",
+    ),
+    (
+        "path_off_the_tiled_floor",
+        "[path]\ncenter = [150.0, 0.0]\n[physics]\npatches = [{center = [0.0, 0.0], size = [1.0, 1.0], friction = 0.5}]\n",
+        "path: expected a path within 90 m of the origin (the tiled floor",
+    ),
+]
+
+
+@pytest.mark.parametrize("name,text,message", HOSTILE, ids=[h[0] for h in HOSTILE])
+def test_values_the_program_cannot_honour_are_refused_at_check(tmp_path, capsys, name, text, message):
+    import time
+
+    path = tmp_path / f"{name}.toml"
+    path.write_text(text)
+    start = time.perf_counter()
+    assert main(["check", str(path)]) == 2
+    assert time.perf_counter() - start < 5.0  # at once: nothing is sampled, built or run
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err, err

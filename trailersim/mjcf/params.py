@@ -12,6 +12,8 @@ from dataclasses import dataclass, field
 
 from trailersim.kinematics.chain import Vehicle
 
+GROUND_EXTENT_M = 100.0  # [m] half-size of the collision floor when it is tiled (friction patches)
+
 
 @dataclass(frozen=True, kw_only=True)
 class BodyParams:

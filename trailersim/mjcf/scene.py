@@ -18,7 +18,7 @@ import itertools
 from dm_control import mjcf
 from lxml import etree
 
-from trailersim.mjcf.params import ModelParams
+from trailersim.mjcf.params import GROUND_EXTENT_M, ModelParams
 from trailersim.mjcf.vehicle import XML_PRECISION, VehicleModel, add_vehicle, new_root
 
 # Stiffer ground contact than MuJoCo's default (8 ms time constant instead of 20 ms, critically
@@ -26,7 +26,6 @@ from trailersim.mjcf.vehicle import XML_PRECISION, VehicleModel, add_vehicle, ne
 # on the contact spring, a 2 mm/s slip figure no floor would show; at 4 ms sliding on low
 # friction chatters and the robot hops.
 GROUND_SOLREF_S = 0.008  # [s] time constant of the ground contact
-GROUND_EXTENT_M = 100.0  # [m] half-size of the collision floor when it is tiled
 OFFSCREEN_SIZE_PX = (1280, 720)  # largest off-screen frame (width, height)
 
 

@@ -17,13 +17,15 @@ from dataclasses import dataclass
 from pathlib import Path as FsPath
 from typing import Any
 
+import numpy as np
+
 import trailersim
 from trailersim.control.params import ControllerParams, EstimatorParams
 from trailersim.control.registry import source_digest
 from trailersim.kinematics import paths
 from trailersim.kinematics.chain import Vehicle
 from trailersim.kinematics.limits import Limits
-from trailersim.mjcf.params import ModelParams, Patch
+from trailersim.mjcf.params import GROUND_EXTENT_M, ModelParams, Patch
 from trailersim.scenario.reader import ScenarioError, apply_overrides, read_toml_file
 from trailersim.scenario.schema import Values, read_values
 from trailersim.sensors.params import SensorParams
@@ -251,7 +253,34 @@ def _segment_spec(source: str, index: int, seg: Mapping[str, float | None]) -> t
     raise ScenarioError(f"{where}: expected line_m, or arc_radius_m and arc_angle_rad")
 
 
+MAX_PATH_M = 5000.0  # [m] the planner samples the path every centimetre
+MAX_REACH_M = 1000.0  # [m] from the origin: farther, float precision spoils the physics
+
+
 def _build_path(source: str, v: Values) -> paths.Path:
+    path = _path(source, v)
+    if path.length > MAX_PATH_M:
+        raise ScenarioError(
+            f"{source}: path: expected a path of at most {MAX_PATH_M:g} m (the planner samples it every "
+            f"centimetre), got {path.length:.4g} m"
+        )
+    points = path.sample(np.linspace(0.0, path.length, 257))[:, :2]
+    reach = float(np.max(np.abs(points)))
+    limit = GROUND_EXTENT_M - 10.0 if v["physics.patches"] else MAX_REACH_M
+    if reach > limit:
+        why = (
+            "the tiled floor of friction patches"
+            if v["physics.patches"]
+            else "float precision in the physics"
+        )
+        raise ScenarioError(
+            f"{source}: path: expected a path within {limit:g} m of the origin ({why}), "
+            f"it reaches {reach:.4g} m"
+        )
+    return path
+
+
+def _path(source: str, v: Values) -> paths.Path:
     kind = v["path.kind"]
     try:
         if kind == "line":

@@ -29,12 +29,15 @@ from trailersim.control.registry import (
     is_builtin,
     resolve_controller,
 )
+from trailersim.mjcf.params import GROUND_EXTENT_M
 from trailersim.scenario.reader import MISSING, ScenarioError, Table
 
 REQUIRED = MISSING  # the key has no default
 OPTIONAL = None  # the key may be absent (its value is then None)
 
 PATH_KINDS = ("line", "circle", "polyline", "segments")
+MAX_PATCHES = 20  # friction patches: the tiled floor has (2k + 1)² boxes
+MAX_LOG_VALUES = 5e7  # floats in one run's log (about 2 GB while it is logged as Python tuples)
 TWO_PI = 2 * math.pi
 
 
@@ -166,6 +169,31 @@ def _virtual_link(values: Values) -> float:
     return link
 
 
+def _patches_fit(patches: list, values: Values) -> str | None:
+    """The tiled floor is ±GROUND_EXTENT_M: a patch must lie on it; the tiles grow as the patches squared."""
+    if len(patches) > MAX_PATCHES:
+        return f"at most {MAX_PATCHES} patches (the floor is cut into (2k + 1)² tiles), got {len(patches)}"
+    for i, p in enumerate(patches):
+        (cx, cy), (sx, sy) = p["center"], p["size"]
+        if max(abs(cx) + sx / 2, abs(cy) + sy / 2) > GROUND_EXTENT_M:
+            return f"patches on the floor (|centre| + size / 2 <= {GROUND_EXTENT_M:g} m): patch {i} is not"
+    return None
+
+
+def _log_fits(values: Values) -> tuple[str, Any] | None:
+    """The run's log (a row of floats per control step) must fit in memory."""
+    rows = values["duration_s"] * values["controller.rate_hz"]
+    columns = 32 + 3 * values["vehicle.trailers"]
+    if rows * columns > MAX_LOG_VALUES:
+        most = MAX_LOG_VALUES / columns / values["controller.rate_hz"]
+        return (
+            f"at most {most:.0f} s at controller.rate_hz = {values['controller.rate_hz']:g} "
+            f"(the log would hold {rows * columns:.2g} values, the limit is {MAX_LOG_VALUES:.0e})",
+            values["duration_s"],
+        )
+    return None
+
+
 def _plain_name(name: str, values: Values) -> str | None:
     if "/" in name or "\\" in name or name.strip() in (".", "..") or name != name.strip():
         return "a name without path separators or surrounding spaces (it names the output folder)"
@@ -293,7 +321,7 @@ KEYS: tuple[Key, ...] = (
         doc="F_1..F_n: from hitch i back to the axle of trailer i",
         default=0.52,
         unit="m",
-        gt=0.0,
+        ge=0.01,  # [m] shorter is no trailer (and MuJoCo cannot build the tongue)
         le=100.0,
     ),
     Key(
@@ -367,7 +395,7 @@ KEYS: tuple[Key, ...] = (
         doc="L: the tracked point lies this far behind the last axle (backward) or ahead of the robot's",
         default=Derived("R_n (backward) / R_0 (forward)", _virtual_link),
         unit="m",
-        gt=0.0,
+        ge=0.01,
         le=100.0,
     ),
     Key(
@@ -768,16 +796,17 @@ KEYS: tuple[Key, ...] = (
         doc="MuJoCo timestep, a divisor of the control period",
         default=0.002,
         unit="s",
-        gt=0.0,
+        ge=1e-4,  # [s] finer would take hours per run: the program cannot honour it
         le=0.1,
         check=_divides_period,
     ),
     Key(
         name="physics.patches",
         type="tables",
-        doc="floor rectangles with their own friction",
+        doc=f"floor rectangles with their own friction: at most {MAX_PATCHES}, within ±{GROUND_EXTENT_M:g} m",
         default=[],
         items=_PATCH,
+        check=_patches_fit,
     ),
     Key(
         name="physics.floor_friction",
@@ -826,6 +855,11 @@ KEYS: tuple[Key, ...] = (
 )
 
 RULES: tuple[Rule, ...] = (
+    Rule(
+        key="duration_s",
+        doc="the run's log (one row per control step) must fit in memory: duration × rate × columns ≤ 5e7",
+        test=_log_fits,
+    ),
     Rule(
         key="vehicle.hitch_rear_m",
         doc="backward control needs every R_0..R_{n−1} > 0 (off-hooked): direct-hooked has no input map",
