@@ -136,3 +136,25 @@ def test_a_mujoco_divergence_ends_as_diverged_with_the_warning(tmp_path, monkeyp
     assert np.all(np.isfinite(trace.data))
     assert not (tmp_path / "MUJOCO_LOG.TXT").exists()  # the warning went to the log instead
     assert any("MuJoCo: Nan, Inf or huge value in QVEL" in r.message for r in caplog.records)
+
+
+def test_a_model_mujoco_rejects_is_a_diverged_result_and_the_kinematic_run_is_still_written(
+    tmp_path, monkeypatch
+):
+    import json
+
+    import trailersim.engines.physics as physics
+    from trailersim.cli import main
+
+    def rejected(params):
+        raise ValueError("fromto points too close")  # what MuJoCo says of a degenerate tongue
+
+    monkeypatch.setattr(physics, "build_model", rejected)
+    scenario = tmp_path / "s.toml"
+    scenario.write_text("duration_s = 2.0\n")
+    assert main(["run", str(scenario), "--out", str(tmp_path / "out"), "--quiet"]) == 0
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    phys, kin = summary["engines"]["physics"], summary["engines"]["kinematic"]
+    assert phys["status"] == "diverged" and "fromto points too close" in phys["reason"]
+    assert phys["control_steps"] == 0 and phys["tracking"]["rms_m"] is None
+    assert kin["status"] == "ok" and (tmp_path / "out" / "kinematic.csv").read_text().count("\n") == 202

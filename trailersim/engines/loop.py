@@ -26,6 +26,11 @@ from trailersim.sensors.localisation import Localisation
 from trailersim.sensors.potentiometers import Potentiometers
 
 
+class PlantError(RuntimeError):
+    """The plant could not be set up (MuJoCo rejected the model, or it diverged while settling):
+    the run is a result with status ``diverged``, not a crash."""
+
+
 class Plant(Protocol):
     """What the loop needs from an engine."""
 
@@ -72,6 +77,18 @@ class Trace:
     reason: str
     control_steps: int
     wall_time_s: float
+
+    @classmethod
+    def empty(cls, columns: tuple[str, ...], status: Status, reason: str) -> Trace:
+        """A run that ended before its first row (its plant could not be set up)."""
+        return cls(
+            columns=columns,
+            data=np.empty((0, len(columns))),
+            status=status,
+            reason=reason,
+            control_steps=0,
+            wall_time_s=0.0,
+        )
 
     def column(self, name: str) -> np.ndarray:
         """One column, shape ``(nrow,)``."""

@@ -28,6 +28,7 @@ import mujoco
 import numpy as np
 from dm_control import mjcf
 
+from trailersim.engines.loop import PlantError
 from trailersim.kinematics.drive import wheel_speeds
 from trailersim.mjcf.params import ModelParams
 from trailersim.mjcf.pose import HITCH_SIGN, Poser
@@ -70,9 +71,12 @@ class PhysicsPlant:
     """
 
     def __init__(self, params: ModelParams, q0: Sequence[float], period_s: float) -> None:
-        vm = build_model(params)
         self.params = params
-        self.physics = mjcf.Physics.from_mjcf_model(vm.root)
+        try:
+            vm = build_model(params)
+            self.physics = mjcf.Physics.from_mjcf_model(vm.root)
+        except Exception as err:  # MuJoCo or PyMJCF refused the model: a result, not a crash
+            raise PlantError(f"MuJoCo could not build the model: {type(err).__name__}: {err}") from None
         self.model, self.data = self.physics.model.ptr, self.physics.data.ptr
         self.nstep = round(period_s / params.timestep_s)
         n = params.vehicle.trailers
@@ -104,7 +108,7 @@ class PhysicsPlant:
         settle = round(SETTLE_S / params.timestep_s)
         why = self.advance(0.0, 0.0, SETTLE_S, steps=settle)
         if why is not None:
-            raise RuntimeError(f"the model diverged while settling at rest: {why}")
+            raise PlantError(f"the model diverged while settling at rest: {why}")
 
     def wheel_speeds(self, v0: float, w0: float) -> tuple[float, float]:
         """Driven wheel speed commands ``(left, right)`` [rad/s] for ``(v0 [m/s], ω0 [rad/s])``."""

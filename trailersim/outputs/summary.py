@@ -56,6 +56,10 @@ def _rms(x: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(x)))) if x.size else float("nan")
 
 
+def _mean(x: np.ndarray) -> float:
+    return float(np.mean(x)) if x.size else float("nan")
+
+
 def _std(x: np.ndarray) -> float:
     return float(np.std(x)) if x.size else float("nan")
 
@@ -86,7 +90,7 @@ def engine_summary(
     """
     summary = summarize(trace, settle_after_s=settle_after_s, period_s=period_s)
     summary["reference"] = reference
-    if engine is Engine.PHYSICS:
+    if engine is Engine.PHYSICS and len(trace.data):
         summary["slip"] = slip(trace)
     return summary
 
@@ -156,22 +160,22 @@ def summarize(trace: Trace, *, settle_after_s: float, period_s: float) -> dict[s
         "tracking": {
             "rms_m": _rms(err),
             "max_m": _max(err),
-            "final_m": float(err[-1]),
+            "final_m": float(err[-1]) if err.size else float("nan"),
             "settled_rms_m": _rms(settled),
             "settled_max_m": _max(settled),
         },
         "hitch": {
-            "final_rad": phi[-1].tolist(),
-            "max_abs_rad": np.max(np.abs(phi), axis=0).tolist() if phi.shape[1] else [],
+            "final_rad": phi[-1].tolist() if len(phi) else [],
+            "max_abs_rad": np.max(np.abs(phi), axis=0).tolist() if phi.shape[1] and len(phi) else [],
         },
         "inputs": {
             "v_abs_max": _max(np.abs(v)),
             "w_abs_max": _max(np.abs(w)),
             "dv_abs_max": _max(np.abs(dv)),
             "dw_abs_max": _max(np.abs(dw)),
-            "saturated_fraction": float(np.mean(trace.column("saturated"))),
-            "speed_limited_fraction": float(np.mean(trace.column("speed_limited"))),
-            "rate_limited_fraction": float(np.mean(trace.column("rate_limited"))),
+            "saturated_fraction": _mean(trace.column("saturated")),
+            "speed_limited_fraction": _mean(trace.column("speed_limited")),
+            "rate_limited_fraction": _mean(trace.column("rate_limited")),
             "v_ripple_mps": _std(v[in_settled]),
             "w_ripple_radps": _std(w[in_settled]),
             "v_sign_changes_settled": _sign_changes(v[in_settled]),

@@ -22,9 +22,9 @@ from trailersim.control.protocol import Context
 from trailersim.control.registry import resolve_controller
 from trailersim.control.safety import SafetyLayer
 from trailersim.control.stack import ControllerError, ControlStack
-from trailersim.engines import ENGINES, Engine, primary_engine
+from trailersim.engines import ENGINES, Engine, Status, primary_engine
 from trailersim.engines.kinematic import KinematicPlant
-from trailersim.engines.loop import ClosedLoop, Plant, Trace, run_closed_loop
+from trailersim.engines.loop import ClosedLoop, Plant, PlantError, Trace, run_closed_loop, trace_columns
 from trailersim.kinematics.chain import train_from_point
 from trailersim.kinematics.reference import Reference, SpeedProfile, plan_speed_profile
 from trailersim.outputs import files, summary
@@ -187,7 +187,14 @@ def run_engine(
     profile = profile or plan(sc)
     c = sc.controller
     start = time.perf_counter()
-    loop = make_loop(sc, engine, profile=profile)
+    try:
+        loop = make_loop(sc, engine, profile=profile)
+    except PlantError as err:  # the physics plant could not be set up: a result, the other engine still runs
+        trace = Trace.empty(trace_columns(sc.vehicle.trailers), Status.DIVERGED, str(err))
+        summary_ = summary.engine_summary(
+            trace, engine, settle_after_s=sc.metrics.settle_after_s, period_s=c.period_s, reference={}
+        )
+        return EngineRun(engine=engine, trace=trace, summary=summary_)
     trace = run_closed_loop(loop, progress=progress, started=start)
     stack = loop.stack
     reference = summary.reference_figures(
