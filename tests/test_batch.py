@@ -221,3 +221,102 @@ def test_an_explosive_grid_is_refused_before_any_point_is_built(tmp_path, capsys
     assert time.perf_counter() - start < 5.0  # refused at once, not validated point by point
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "at most 100000 runs, got 100000000" in err
+
+
+KILLER = """
+import os, signal
+
+class Killer:
+    def step(self, obs):
+        if obs.t > 0.5:
+            os.kill(os.getpid(), signal.SIGKILL)  # the worker dies, as if the OOM killer took it
+        return (0.0, 0.0)
+
+def make(context):
+    return Killer()
+"""
+
+
+def test_a_dead_worker_costs_only_its_own_run(tmp_path):
+    folder = tmp_path / "scen"
+    folder.mkdir()
+    (folder / "killer.py").write_text(KILLER)
+    for name in ("a_good", "b_killer", "c_good", "d_good", "e_good"):
+        kind = '[controller]\nkind = "killer.py:make"\n' if "killer" in name else ""
+        (folder / f"{name}.toml").write_text(f"duration_s = 2.0\nseed = 3\n{kind}")
+    rows = run_batch(collect_runs([folder], engines=("kinematic",)), tmp_path / "out", workers=2).rows
+    by_id = {r["run_id"]: r for r in rows}
+    assert [r["run_id"] for r in rows] == ["a_good", "b_killer", "c_good", "d_good", "e_good"]
+    killed = by_id["b_killer"]
+    assert killed["status"] == "error" and "worker process died" in killed["reason"]
+    assert (killed["scenario"] == "b_killer" and killed["seed"] is None) or killed["seed"] == 3
+    assert [by_id[k]["status"] for k in ("a_good", "c_good", "d_good", "e_good")] == ["ok"] * 4
+
+
+def _children(pid):
+    import pathlib
+
+    out = []
+    for stat in pathlib.Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            out.append(int(stat.parent.name))
+    return out
+
+
+def test_workers_die_with_the_main_process(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    folder = tmp_path / "scen"
+    folder.mkdir()
+    for name in ("a", "b", "c"):
+        (folder / f"{name}.toml").write_text("duration_s = 120.0\n")
+    main_proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "trailersim",
+            "batch",
+            str(folder),
+            "--workers",
+            "2",
+            "--quiet",
+            "--out",
+            str(tmp_path / "o"),
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    deadline = time.monotonic() + 60
+    workers = []
+    while time.monotonic() < deadline and len(workers) < 2:
+        workers = [p for p in _children(main_proc.pid) if "spawn_main" in _read(f"/proc/{p}/cmdline")]
+        time.sleep(0.2)
+    assert len(workers) >= 2, "the workers did not start"
+    os.kill(main_proc.pid, signal.SIGKILL)
+    main_proc.wait()
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline and any(_alive(p) for p in workers):
+        time.sleep(0.1)
+    assert not any(_alive(p) for p in workers), "orphaned workers"
+
+
+def _read(path):
+    import pathlib
+
+    try:
+        return pathlib.Path(path).read_text(errors="replace")
+    except OSError:
+        return ""
+
+
+def _alive(pid):
+    stat = _read(f"/proc/{pid}/stat")
+    return bool(stat) and stat.rsplit(")", 1)[1].split()[0] != "Z"

@@ -20,27 +20,72 @@ class BackendError(RuntimeError):
     """The backend cannot run here (for example Ray is not installed)."""
 
 
-def run_local(
-    todo: Sequence[RunSpec], workers: int, timeout_s: float | None, per_run_dir: str | None, on_done: OnDone
-) -> None:
-    """Run ``todo`` in this process (one worker) or on a pool of ``workers`` spawned processes."""
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+def _die_with_parent(parent: int) -> None:  # pragma: no cover - runs in the worker
+    """Ask the kernel to kill this worker when the batch's main process dies (Linux; elsewhere a no-op).
 
-    if workers == 1:
-        for spec in todo:
-            on_done(spec, execute_run(spec, timeout_s, per_run_dir))
-        return
+    If the main process died before the request was made (a worker imports for a while first), the
+    worker ends at once.
+    """
+    import os
+    import signal
+
+    try:
+        import ctypes
+
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+    if os.getppid() != parent:
+        os._exit(1)
+
+
+def _pool_round(specs, workers, timeout_s, per_run_dir, on_done) -> list[RunSpec]:
+    """Run ``specs`` on a fresh pool; the specs left unfinished when a worker died, in submission order."""
+    import multiprocessing
+    import os
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures.process import BrokenProcessPool
+
     ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-        futures = {pool.submit(execute_run, spec, timeout_s, per_run_dir): spec for spec in todo}
+    broken: list[RunSpec] = []
+    with ProcessPoolExecutor(
+        max_workers=workers, mp_context=ctx, initializer=_die_with_parent, initargs=(os.getpid(),)
+    ) as pool:
+        futures = {pool.submit(execute_run, spec, timeout_s, per_run_dir): spec for spec in specs}
         for fut in as_completed(futures):
             spec = futures[fut]
             try:
                 rows = fut.result()
-            except Exception as err:  # the worker process itself died
-                rows = error_rows(spec, f"worker failed: {err}")
+            except BrokenProcessPool:
+                broken.append(spec)
+                continue
             on_done(spec, rows)
+    order = {s.run_id: i for i, s in enumerate(specs)}
+    return sorted(broken, key=lambda s: order[s.run_id])
+
+
+def run_local(
+    todo: Sequence[RunSpec], workers: int, timeout_s: float | None, per_run_dir: str | None, on_done: OnDone
+) -> None:
+    """Run ``todo`` in this process (one worker) or on a pool of ``workers`` spawned processes.
+
+    A worker that dies (killed, out of memory, a crash in native code) breaks the pool. The runs
+    that may have been in flight (the first ``workers + 1`` unfinished, as the pool dispatches in
+    order) are then run again one at a time, each in a pool of its own: one that kills its worker
+    again becomes an error row with its scenario, seed and reason; the rest go back to a new pool.
+    Workers die with the main process.
+    """
+    if workers == 1:
+        for spec in todo:
+            on_done(spec, execute_run(spec, timeout_s, per_run_dir))
+        return
+    pending: list[RunSpec] = list(todo)
+    while pending:
+        broken = _pool_round(pending, workers, timeout_s, per_run_dir, on_done)
+        suspects, pending = broken[: workers + 1], broken[workers + 1 :]
+        for spec in suspects:
+            if _pool_round([spec], 1, timeout_s, per_run_dir, on_done):
+                on_done(spec, error_rows(spec, "its worker process died (killed, or a crash in native code)"))
 
 
 def run_ray(
