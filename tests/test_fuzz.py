@@ -1,0 +1,109 @@
+"""Hostile input: random and mutated scenario files only ever give exit 0, or exit 2 with one line."""
+
+from __future__ import annotations
+
+import math
+import time
+import tomllib
+
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from trailersim.cli import main
+from trailersim.scenario.schema import KEYS
+
+KEY_NAMES = [k.name for k in KEYS if "[]" not in k.name] + ["bogus", "path.bogus", "physics.patches"]
+VALUES = st.one_of(
+    st.booleans(),
+    st.integers(-(2**70), 2**70),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.sampled_from([0, -1, 1e-12, 1e12, 1e308, -1e308, 0.5, 3, 20, 21]),
+    st.text(max_size=12),
+    st.sampled_from(
+        ["line", "circle", "polyline", "segments", "ball", "swivel", "kalman", "ekf", "vltm", "x:y"]
+    ),
+    st.lists(st.floats(-1e6, 1e6), max_size=6),
+    st.lists(st.lists(st.floats(-50, 50), min_size=2, max_size=2), max_size=5),
+    st.lists(
+        st.fixed_dictionaries(
+            {"center": st.just([0.0, 0.0]), "size": st.just([1.0, 1.0]), "friction": st.floats(-1, 20)}
+        ),
+        max_size=3,
+    ),
+)
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf") if math.isinf(v) else repr(v)
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, str):
+        return (
+            '"' + v.replace("\\\\", "\\\\\\\\").replace('"', '\\\\"').encode("unicode_escape").decode() + '"'
+        )
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{k} = {_toml_value(x)}" for k, x in v.items()) + "}"
+    return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+
+
+def _render(settings_: dict) -> str:
+    top, tables = [], {}
+    for dotted, value in settings_.items():
+        section, _, leaf = dotted.rpartition(".")
+        line = f"{leaf} = {_toml_value(value)}"
+        (tables.setdefault(section, []) if section else top).append(line)
+    text = "\n".join(top) + "\n"
+    for section, lines in tables.items():
+        text += f"[{section}]\n" + "\n".join(lines) + "\n"
+    return text
+
+
+FUZZ = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+
+
+def _one_line_or_ok(rc: int, err: str) -> None:
+    assert rc in (0, 2), err
+    if rc == 2:
+        assert err.count("\n") == 1 and "Traceback" not in err, err
+
+
+@FUZZ
+@given(st.dictionaries(st.sampled_from(KEY_NAMES), VALUES, max_size=5))
+def test_mutated_scenarios_check_and_run_cleanly(tmp_path, capsys, settings_):
+    text = _render(settings_)
+    try:
+        tomllib.loads(text)
+    except tomllib.TOMLDecodeError:
+        pass  # invalid TOML is a case too
+    path = tmp_path / "fuzz.toml"
+    path.write_text(text)
+    start = time.perf_counter()
+    rc = main(["check", str(path)])
+    _one_line_or_ok(rc, capsys.readouterr().err)
+    assert time.perf_counter() - start < 10.0
+    rc = main(
+        [
+            "run",
+            str(path),
+            "--engine",
+            "kinematic",
+            "--duration",
+            "0.3",
+            "--out",
+            str(tmp_path / "o"),
+            "--quiet",
+        ]
+    )
+    _one_line_or_ok(rc, capsys.readouterr().err)
+    assert time.perf_counter() - start < 30.0
+
+
+@FUZZ
+@given(st.binary(max_size=300))
+def test_random_bytes_are_bad_input_not_a_crash(tmp_path, capsys, data):
+    path = tmp_path / "junk.toml"
+    path.write_bytes(data)
+    _one_line_or_ok(main(["check", str(path)]), capsys.readouterr().err)
