@@ -320,3 +320,28 @@ def _read(path):
 def _alive(pid):
     stat = _read(f"/proc/{pid}/stat")
     return bool(stat) and stat.rsplit(")", 1)[1].split()[0] != "Z"
+
+
+def test_two_batches_into_one_out_do_not_trip_over_each_other(tmp_path, sweep):
+    """Unique temporary names and atomic renames: both finish, and the tables are whole."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "shared"
+    cmd = [
+        sys.executable,
+        "-m",
+        "trailersim",
+        "batch",
+        str(sweep),
+        "--workers",
+        "1",
+        "--quiet",
+        "--out",
+        str(out),
+    ]
+    procs = [subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True) for _ in range(2)]
+    errors = [p.communicate(timeout=300)[1] for p in procs]
+    assert [p.returncode for p in procs] == [0, 0], errors
+    assert pq.read_table(out / "results.parquet").num_rows == 8
+    assert not list(out.rglob("*.tmp"))
