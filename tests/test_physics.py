@@ -135,7 +135,11 @@ def test_a_mujoco_divergence_ends_as_diverged_with_the_warning(tmp_path, monkeyp
     assert trace.control_steps == 50 and len(trace.data) == 50  # the diverged state is not logged
     assert np.all(np.isfinite(trace.data))
     assert not (tmp_path / "MUJOCO_LOG.TXT").exists()  # the warning went to the log instead
-    assert any("MuJoCo: Nan, Inf or huge value in QVEL" in r.message for r in caplog.records)
+    logged = [
+        r.getMessage() for r in caplog.records if "MuJoCo: Nan, Inf or huge value in QVEL" in r.getMessage()
+    ]
+    # in scenario time: the wild velocity enters at the start of the 50th period (t = 0.49 s), settling excluded
+    assert logged and "t = 0.490 s" in logged[0]
 
 
 def test_a_model_mujoco_rejects_is_a_diverged_result_and_the_kinematic_run_is_still_written(

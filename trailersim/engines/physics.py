@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import logging
 import math
+import re
 from collections.abc import Sequence
 
 import mujoco
@@ -40,6 +41,15 @@ MUJOCO_LOG = logging.getLogger("trailersim.mujoco")
 
 
 def _log_mujoco_warning(text: str) -> None:
+    """MuJoCo's warning text, its time turned into scenario time (MuJoCo's clock includes the settling)."""
+
+    def scenario_time(match: re.Match) -> str:
+        return f"t = {float(match.group(1)) - SETTLE_S:.3f} s"
+
+    try:  # never raise: this is called from MuJoCo's C code
+        text = re.sub(r"Time = (-?\d+(?:\.\d+)?)", scenario_time, text)
+    except Exception:  # pragma: no cover - keep MuJoCo's own text
+        pass
     MUJOCO_LOG.warning("MuJoCo: %s", text)
 
 
