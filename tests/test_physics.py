@@ -162,3 +162,26 @@ def test_a_model_mujoco_rejects_is_a_diverged_result_and_the_kinematic_run_is_st
     assert phys["status"] == "diverged" and "fromto points too close" in phys["reason"]
     assert phys["control_steps"] == 0 and phys["tracking"]["rms_m"] is None
     assert kin["status"] == "ok" and (tmp_path / "out" / "kinematic.csv").read_text().count("\n") == 202
+
+
+@pytest.mark.parametrize("quiet", [True, False])
+def test_mujoco_warnings_are_silent_under_quiet(tmp_path, caplog, monkeypatch, quiet):
+    import trailersim.engines.physics as physics
+    from trailersim.cli import main
+
+    original = physics.PhysicsPlant.advance
+    calls = {"n": 0}
+
+    def exploding(self, v0, w0, dt, steps=None):
+        calls["n"] += 1
+        if calls["n"] == 20:
+            self.data.qvel[:] = 1e30
+        return original(self, v0, w0, dt, steps)
+
+    monkeypatch.setattr(physics.PhysicsPlant, "advance", exploding)
+    scenario = tmp_path / "s.toml"
+    scenario.write_text("duration_s = 1.0\n")
+    args = ["run", str(scenario), "--engine", "physics", "--out", str(tmp_path / "out")]
+    assert main(args + (["--quiet"] if quiet else [])) == 0  # a divergence is a result
+    logged = [r for r in caplog.records if r.name == "trailersim.mujoco"]
+    assert bool(logged) is not quiet
