@@ -73,9 +73,10 @@ def test_the_objects_carry_the_schema_defaults():
     assert sc.duration_s == defaults["duration_s"]
     assert sc.limits.v_max_mps == defaults["limits.v_max_mps"]
     assert sc.limits.hitch_max_rad == defaults["limits.hitch_max_rad"]
-    assert (
-        sc.estimator.hitch == defaults["estimator.hitch"] and sc.estimator.pose == defaults["estimator.pose"]
-    )
+    # derived: with exact readings and fixes the observer and dead reckoning; with declared error the filters
+    assert (sc.estimator.hitch, sc.estimator.pose) == ("observer", "dead_reckoning")
+    noisy = scenario_from_dict({"sensors": {"pot_backlash_deg": 2.0, "loc_noise_m": 0.005}})
+    assert (noisy.estimator.hitch, noisy.estimator.pose) == ("kalman", "ekf")
     assert sc.controller.virtual_link_m == sc.vehicle.hitch_rear_m[-1]  # derived: R_n when reversing
     assert sc.physics.timestep_s == defaults["physics.timestep_s"]
     assert sc.physics.floor_friction == defaults["physics.floor_friction"]

@@ -200,6 +200,20 @@ def _plain_name(name: str, values: Values) -> str | None:
     return None
 
 
+def _default_hitch_estimator(values: Values) -> str:
+    """The best stack measured: the Kalman filter under potentiometer error; with exact readings the
+    observer follows them more closely in the physics engine (its model error is slip)."""
+    keys = ("pot_noise_deg", "pot_backlash_deg", "pot_compliance_s")
+    declared = any(values[f"sensors.{k}"] for k in keys) or any(values["sensors.pot_bias_deg"])
+    return "kalman" if declared else "observer"
+
+
+def _default_pose_estimator(values: Values) -> str:
+    """The EKF under noisy fixes; with exact fixes dead reckoning between them is as good and simpler."""
+    noisy = values["sensors.loc_noise_m"] or values["sensors.loc_heading_noise_deg"]
+    return "ekf" if noisy else "dead_reckoning"
+
+
 def _importable_controller(kind: str, values: Values) -> str | None:
     try:
         resolve_controller(kind, values.folder)
@@ -662,14 +676,18 @@ KEYS: tuple[Key, ...] = (
         name="estimator.hitch",
         type="choice",
         doc="how the potentiometer readings become the hitch angles the controller sees",
-        default="kalman",
+        default=Derived(
+            '"kalman" when [sensors] declares pot error, else "observer"', _default_hitch_estimator
+        ),
         choices=tuple(HITCH_ESTIMATORS),
     ),
     Key(
         name="estimator.pose",
         type="choice",
         doc="how the localisation fixes (and odometry) become the pose the controller sees",
-        default="ekf",
+        default=Derived(
+            '"ekf" when [sensors] declares fix noise, else "dead_reckoning"', _default_pose_estimator
+        ),
         choices=tuple(POSE_ESTIMATORS),
     ),
     Key(
