@@ -25,6 +25,7 @@ def test_nothing_points_to_files_users_do_not_have():
     here = Path(__file__).resolve()
     texts = [*DOCS, *ROOT.joinpath("trailersim").rglob("*.py"), *ROOT.joinpath("tests").glob("*.py")]
     texts = [p for p in texts if p.resolve() != here]
-    pattern = re.compile(r"\.\./shared|DESIGN\.md|DESIGN §")
+    outside = ["..", "/shared"], ["DESIGN", ".md"], ["DESIGN", " §"]  # split: this file names none of them
+    pattern = re.compile("|".join(re.escape("".join(parts)) for parts in outside))
     offenders = [str(p.relative_to(ROOT)) for p in texts if pattern.search(p.read_text(encoding="utf-8"))]
     assert not offenders
