@@ -191,10 +191,10 @@ def run_engine(
         loop = make_loop(sc, engine, profile=profile)
     except PlantError as err:  # the physics plant could not be set up: a result, the other engine still runs
         trace = Trace.empty(trace_columns(sc.vehicle.trailers), Status.DIVERGED, str(err))
-        summary_ = summary.engine_summary(
+        figures = summary.engine_summary(
             trace, engine, settle_after_s=sc.metrics.settle_after_s, period_s=c.period_s, reference={}
         )
-        return EngineRun(engine=engine, trace=trace, summary=summary_)
+        return EngineRun(engine=engine, trace=trace, summary=figures)
     trace = run_closed_loop(loop, progress=progress, started=start)
     stack = loop.stack
     reference = summary.reference_figures(
