@@ -9,7 +9,7 @@ from gymnasium.utils.env_checker import check_env
 
 import trailersim.envs
 from trailersim.runs.single import run_engine
-from trailersim.scenario import load_scenario
+from trailersim.scenario import load_scenario, read_toml_file
 
 SHORT = {"duration_s": 20.0}  # [s] keeps the physics episodes short
 
@@ -20,7 +20,9 @@ def _make(scenario="scenarios/circle_r2.toml", **kw):
 
 @pytest.mark.parametrize("engine", ["kinematic", "physics"])
 def test_gymnasium_env_checker_passes(engine):
-    env = _make(scenario=load_raw("scenarios/circle_r2.toml") | SHORT, engine=engine, render_mode="rgb_array")
+    env = _make(
+        scenario=read_toml_file("scenarios/circle_r2.toml") | SHORT, engine=engine, render_mode="rgb_array"
+    )
     check_env(env.unwrapped)
     env.reset(seed=1)
     frame = env.render()
@@ -28,12 +30,6 @@ def test_gymnasium_env_checker_passes(engine):
         frame.shape == (480, 640, 3) and frame.dtype == np.uint8 and frame.std() > 10
     )  # a picture, not blank
     env.close()
-
-
-def load_raw(path):
-    from trailersim.scenario import read_toml_file
-
-    return read_toml_file(path)
 
 
 def _rollout(env, seed, steps, rng_seed=0):
@@ -50,7 +46,7 @@ def _rollout(env, seed, steps, rng_seed=0):
 
 @pytest.mark.parametrize("engine", ["kinematic", "physics"])
 def test_seeded_episodes_are_bit_identical(engine):
-    raw = load_raw("scenarios/circle_pot_error.toml") | {"duration_s": 3.0}
+    raw = read_toml_file("scenarios/circle_pot_error.toml") | {"duration_s": 3.0}
     a = _rollout(_make(scenario=raw, engine=engine), seed=7, steps=300)
     b = _rollout(_make(scenario=raw, engine=engine), seed=7, steps=300)
     assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
@@ -68,7 +64,7 @@ def test_the_vltm_stack_through_the_env_reproduces_trailersim_run(name):
     and the safety layer's and VLTM's switches then take the two runs apart by up to 0.3 mm.)
     """
     path = f"scenarios/{name}.toml"
-    env = _make(scenario=load_raw(path) | {"duration_s": 60.0}, action_units="si").unwrapped
+    env = _make(scenario=read_toml_file(path) | {"duration_s": 60.0}, action_units="si").unwrapped
     env.reset(seed=0)
     stack = env.loop.stack
     terminated = truncated = False
@@ -84,7 +80,7 @@ def test_the_vltm_stack_through_the_env_reproduces_trailersim_run(name):
 
 
 def test_reward_is_the_sum_of_its_terms_and_failure_terminates():
-    raw = load_raw("scenarios/circle_r2.toml") | {"duration_s": 60.0, "limits": {"hitch_max_rad": 0.3}}
+    raw = read_toml_file("scenarios/circle_r2.toml") | {"duration_s": 60.0, "limits": {"hitch_max_rad": 0.3}}
     env = _make(scenario=raw)
     env.reset(seed=0)
     while True:

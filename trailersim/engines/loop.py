@@ -202,6 +202,12 @@ class ClosedLoop:
         self._obs = self.stack.observe(t, self._meas, fix, odometry, self.last_cmd)
         return self._obs
 
+    def tracked_point(self, x0: float, y0: float, theta0: float, phi) -> tuple[float, float]:
+        """The tracked point ``h`` [m] of the configuration ``(x0, y0, θ0)``, ``φ`` (backward: the hinge)."""
+        return controlled_point(
+            self.vehicle, x0, y0, headings_from_hitch(theta0, phi), self.link, self.backward
+        )
+
     def apply(self, v: float, w: float, ref_speed: float | None = None) -> bool:
         """Log step k with the command ``(v, w)`` (after the safety layer), check it, advance the plant.
 
@@ -214,9 +220,7 @@ class ClosedLoop:
         (x0, y0, th0), phi = self._true
         cmd = self.stack.apply(obs, v, w, ref_speed)
         self.last_record = cmd
-        hx, hy = controlled_point(
-            self.vehicle, x0, y0, headings_from_hitch(th0, phi), self.link, self.backward
-        )
+        hx, hy = self.tracked_point(x0, y0, th0, phi)
         err = math.hypot(cmd.ref_x - hx, cmd.ref_y - hy)
         self.last_err = err
         self.rows.append(

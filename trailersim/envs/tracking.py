@@ -214,14 +214,10 @@ class TrailerTrackingEnv(gym.Env):
         if self._renderer is None:
             width, height = self._size
             self._renderer = FrameRenderer(self.scenario, VideoOptions(width=width, height=height))
-        x0, y0, th0 = self.loop.plant.pose()
+        (x0, y0, th0), phi = self.loop.plant.pose(), self.loop.plant.hitch()
         rows = self.loop.trace()
         hinge = rows.data[:, [rows.columns.index("hinge_x"), rows.columns.index("hinge_y")]]
-        sc, c = self.scenario, self.scenario.controller
-        phi = self.loop.plant.hitch()
-        here = controlled_point(
-            sc.vehicle, x0, y0, headings_from_hitch(th0, phi), c.virtual_link_m, c.backward
-        )
+        here = self.loop.tracked_point(x0, y0, th0, phi)
         return self._renderer.frame_at(x0, y0, th0, phi, np.vstack([hinge, here]))
 
     def close(self) -> None:
@@ -243,12 +239,8 @@ class TrailerTrackingEnv(gym.Env):
 
     def _error_now(self) -> float:
         """True hinge error at the current time: the new state against the moved reference."""
-        sc, plant = self.scenario, self.loop.plant
-        x0, y0, th0 = plant.pose()
-        c = sc.controller
-        hx, hy = controlled_point(
-            sc.vehicle, x0, y0, headings_from_hitch(th0, plant.hitch()), c.virtual_link_m, c.backward
-        )
+        plant = self.loop.plant
+        hx, hy = self.loop.tracked_point(*plant.pose(), plant.hitch())
         rx, ry, _, _ = self.loop.stack.reference.point()
         return math.hypot(rx - hx, ry - hy)
 
