@@ -51,8 +51,8 @@ class ControllerImportError(ValueError):
 
 
 def _load_file(path: Path):
-    """The module of a Python file, loaded once per process (its name is derived from its path)."""
-    name = f"trailersim_user_{hashlib.sha1(str(path).encode()).hexdigest()[:12]}"
+    """The module of a Python file, loaded once per process and content (an edited file loads anew)."""
+    name = f"trailersim_user_{hashlib.sha1(str(path).encode() + path.read_bytes()).hexdigest()[:12]}"
     if name in sys.modules:
         return sys.modules[name]
     spec = importlib.util.spec_from_file_location(name, path)
