@@ -70,7 +70,7 @@ def test_params_reach_the_factory_and_the_reference_moves_at_the_planned_speed(t
         ("nope_module:make", "controller.kind: expected an importable module for 'nope_module:make'"),
         ("missing.py:make", "controller.kind: expected an importable module for 'missing.py:make'"),
         ("trailersim.control.vltm:nothing", "controller.kind: expected a callable 'nothing'"),
-        ("not a kind", "controller.kind: expected a built-in controller (vltm)"),
+        ("not a kind", "controller.kind: expected a built-in controller (vltm, lq_path, pursuit_lq)"),
     ],
 )
 def test_a_kind_that_cannot_be_imported_is_bad_input_at_check(tmp_path, capsys, kind, message):

@@ -33,6 +33,14 @@ CONTROLLERS: dict[str, Builtin] = {
         "trailersim.control.vltm:make",
         "Virtual Link Tracking Method + recursive input map (the paper's), the reference slowed online",
     ),
+    "lq_path": Builtin(
+        "trailersim.control.lq_path:make",
+        "LQ path following with steady-state feedforward, gains per curvature (Ljungqvist et al., JFR 2019)",
+    ),
+    "pursuit_lq": Builtin(
+        "trailersim.control.pursuit_lq:make",
+        "pure pursuit by the last trailer + LQ on the hitch angles (Evestedt, Ljungqvist, Axehill, IV 2016)",
+    ),
 }
 HITCH_ESTIMATORS: dict[str, str] = {
     "raw": "the potentiometer readings as they are",

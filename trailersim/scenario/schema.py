@@ -269,6 +269,17 @@ def _hitch_bound(sign: float) -> Derived:
     )
 
 
+REVERSING_ONLY = ("lq_path", "pursuit_lq")  # built-in controllers designed for backward motion only
+
+
+def _reversing_controller(values: Values) -> tuple[str, Any] | None:
+    kind = values["controller.kind"]
+    if kind in REVERSING_ONLY and not _backward(values):
+        expected = f'"backward": controller.kind = "{kind}" is a reversing controller'
+        return expected, values["controller.direction"]
+    return None
+
+
 def _direct_hooked(values: Values) -> tuple[str, Any] | None:
     n, rear = _n(values), values["vehicle.hitch_rear_m"]
     if not (_backward(values) and n > 0 and min(rear[:-1]) <= 0.0):
@@ -437,6 +448,66 @@ KEYS: tuple[Key, ...] = (
         doc="add the reference velocity ṗ_d to the feedback (false: the paper's pure form)",
         default=True,
         kinds=("vltm",),
+    ),
+    Key(
+        name="controller.lookahead_m",
+        type="number",
+        doc="pure pursuit's look-ahead along the path from the tracked point",
+        default=0.5,
+        unit="m",
+        ge=0.05,
+        le=100.0,
+        kinds=("pursuit_lq",),
+    ),
+    Key(
+        name="controller.lateral_weight",
+        type="number",
+        doc="LQ weight on the tracked point's lateral offset z",
+        default=100.0,
+        unit="1/m²",
+        gt=0.0,
+        le=1e6,
+        kinds=("lq_path",),
+    ),
+    Key(
+        name="controller.heading_weight",
+        type="number",
+        doc="LQ weight on the last trailer's heading error θ̃",
+        default=10.0,
+        unit="1/rad²",
+        ge=0.0,
+        le=1e6,
+        kinds=("lq_path",),
+    ),
+    Key(
+        name="controller.hitch_weight",
+        type="number",
+        doc="LQ weight on each hitch angle's deviation from the steady state φ_i − φ*_i",
+        default=1.0,
+        unit="1/rad²",
+        ge=0.0,
+        le=1e6,
+        kinds=("lq_path", "pursuit_lq"),
+    ),
+    Key(
+        name="controller.input_weight",
+        type="number",
+        doc="LQ weight on the yaw rate per unit speed (larger: gentler steering)",
+        default=1.0,
+        unit="m²",
+        gt=0.0,
+        le=1e6,
+        kinds=("lq_path", "pursuit_lq"),
+    ),
+    Key(
+        name="controller.speed_gain",
+        type="number",
+        doc="along-track feedback: the tracked point speeds up by this times the arc length it lags",
+        default=1.0,
+        unit="1/s",
+        ge=0.0,
+        le=100.0,
+        kinds=("lq_path", "pursuit_lq"),
     ),
     # [path]
     Key(
@@ -877,6 +948,11 @@ RULES: tuple[Rule, ...] = (
         key="duration_s",
         doc="the run's log (one row per control step) must fit in memory: duration × rate × columns ≤ 5e7",
         test=_log_fits,
+    ),
+    Rule(
+        key="controller.direction",
+        doc=f"the reversing controllers ({', '.join(REVERSING_ONLY)}) drive backward only",
+        test=_reversing_controller,
     ),
     Rule(
         key="vehicle.hitch_rear_m",

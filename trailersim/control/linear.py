@@ -1,0 +1,268 @@
+"""What the path-following controllers share: the steady state, the Frenet error model, LQ gains, speed.
+
+The literature's reversing controllers for n-trailers (Evestedt, Ljungqvist and
+Axehill, IV 2016; Ljungqvist et al., JFR 2019) stabilise the train around its
+*equilibrium configuration* for the local curvature of the path, with a
+linear-quadratic (LQ) state feedback designed on the linearised error
+dynamics. This module gives them, for every n and every ``R_i, F_i`` (off-axle
+hitching, backward motion), with the tracked point ``h`` a distance ``L``
+behind the last trailer's axle:
+
+- :func:`equilibrium`: the steady state on a circle of the tracked point (the
+  closed form of :func:`trailersim.kinematics.chain.steady_circle`), per unit
+  speed of ``h``;
+- :func:`frenet_rates`: the nonlinear error dynamics of the train relative to a
+  path of constant curvature, state ``x = (z, θ̃, φ_1..φ_n)`` (lateral offset
+  of ``h``, heading error of the last trailer, hitch angles), input ``ω0`` per
+  unit speed of ``h``; its linearisation at the equilibrium (:func:`linearise`)
+  is what the LQ design uses. Time is the arc length of ``h``, so the gains do
+  not depend on the speed (the kinematics are homogeneous of degree one in
+  ``(v0, ω0)``);
+- :class:`GainSchedule`: LQ gains from the continuous-time Riccati equation,
+  cached per curvature;
+- :func:`project` and :class:`SpeedGovernor`: where ``h`` is along the path, and
+  the speed along it (the reference slows when the commands would exceed the
+  limits, as VLTM's does).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import solve_continuous_are
+
+from trailersim.kinematics.chain import (
+    InfeasibleCircleError,
+    Vehicle,
+    chain_velocities,
+    input_map,
+    steady_circle,
+)
+from trailersim.kinematics.limits import Limits
+from trailersim.kinematics.paths import Path
+
+FD_STEP = 1e-6  # central-difference step of the linearisation
+
+
+class UncontrollableError(ValueError):
+    """The linearised train cannot be stabilised by LQ at this curvature (no stabilising Riccati solution)."""
+
+
+@dataclass(frozen=True)
+class Equilibrium:
+    """The train's steady state on a path of curvature ``κ``, per unit speed of the tracked point.
+
+    Attributes:
+        curvature: ``κ`` of the tracked point's path [1/m], positive turning left in the direction of
+            travel.
+        hitch: ``φ*_1..φ*_n`` [rad].
+        v0, w0: the robot's inputs per unit speed of ``h`` [-, 1/m].
+        heading_offset: the last trailer's direction of travel minus the path heading at ``h`` [rad]
+            (nonzero on a circle: ``h`` lies off the axle).
+    """
+
+    curvature: float
+    hitch: tuple[float, ...]
+    v0: float
+    w0: float
+    heading_offset: float
+
+
+def equilibrium(vehicle: Vehicle, curvature: float, link_m: float) -> Equilibrium:
+    """The steady state on a circle of curvature ``curvature`` of the tracked point, reversing.
+
+    Every body turns about the circle's centre at the same rate ``Ω = κ |ḣ|``; the last axle runs on
+    radius ``ρ_n = sqrt(1/κ² − L²)`` at speed ``ρ_n |κ|`` per unit ``|ḣ|``, and the input map gives the
+    robot's ``(v0, ω0)``.
+
+    Raises:
+        InfeasibleCircleError: the circle is tighter than the links allow.
+    """
+    n = vehicle.trailers
+    if abs(curvature) < 1e-12:
+        v0, w0 = input_map(vehicle, (0.0,) * n, -1.0, 0.0) if n else (-1.0, 0.0)
+        return Equilibrium(0.0, (0.0,) * n, v0, w0, 0.0)
+    # steady_circle's sign is the side of the centre from the body headings; reversing, the headings
+    # point against the direction of travel, so a left turn of the path is a centre on their right
+    steady = steady_circle(vehicle, -1.0 / curvature, link_m, backward=True)
+    axle_speed = abs(steady.axle_radius_m[-1] * curvature)  # ρ_n / R per unit speed of h
+    v0, w0 = input_map(vehicle, steady.hitch_rad, -axle_speed, curvature) if n else (-axle_speed, curvature)
+    # ḣ = v_n e − L ω_n n(θ_n) runs atan(L κ / |v_n|) to the left of the trailer's travel: the trailer
+    # travels that much to the right of the path's heading
+    return Equilibrium(curvature, steady.hitch_rad, v0, w0, -math.atan2(link_m * curvature, axle_speed))
+
+
+def frenet_rates(
+    vehicle: Vehicle, link_m: float, eq: Equilibrium, x: Sequence[float], w0: float
+) -> list[float]:
+    """``dx/ds`` of the error state ``x = (z, θ̃, φ_1..φ_n)`` on a path of curvature ``eq.curvature``.
+
+    ``z`` is the signed distance of ``h`` from the path (positive: left of the direction of travel),
+    ``θ̃`` the last trailer's direction of travel minus the path heading minus ``eq.heading_offset``.
+    The robot moves at ``eq.v0`` and turns at ``w0`` (per unit nominal speed of ``h``). The path is
+    placed with ``h``'s foot point at the origin heading along +x, so ``ż = ḣ_y`` and
+    ``ṡ = ḣ_x / (1 − κ z)``; ``θ̃̇ = ω_n − κ ṡ``; ``φ̇_i = ω_{i−1} − ω_i``.
+    """
+    kappa = eq.curvature
+    z, heading_error, phi = x[0], x[1], list(x[2:])
+    v, w = chain_velocities(vehicle, eq.v0, w0, phi)
+    theta_n = eq.heading_offset + heading_error + math.pi  # the body points against its travel
+    c, s = math.cos(theta_n), math.sin(theta_n)
+    # h = p_n − L e(θ_n): ḣ = v_n e(θ_n) − L ω_n n(θ_n), n(θ) = (−sin θ, cos θ)
+    hx = v[-1] * c + link_m * w[-1] * s
+    hy = v[-1] * s - link_m * w[-1] * c
+    s_rate = hx / (1.0 - kappa * z)
+    return [hy, w[-1] - kappa * s_rate, *(w[i - 1] - w[i] for i in range(1, len(w)))]
+
+
+def linearise(vehicle: Vehicle, link_m: float, eq: Equilibrium) -> tuple[np.ndarray, np.ndarray]:
+    """``(A, B)`` of :func:`frenet_rates` at the equilibrium (central differences), shapes ``(n+2, n+2)``
+    and ``(n+2, 1)``."""
+    x0 = [0.0, 0.0, *eq.hitch]
+    m = len(x0)
+    a = np.empty((m, m))
+    for j in range(m):
+        hi, lo = list(x0), list(x0)
+        hi[j] += FD_STEP
+        lo[j] -= FD_STEP
+        up, down = frenet_rates(vehicle, link_m, eq, hi, eq.w0), frenet_rates(vehicle, link_m, eq, lo, eq.w0)
+        a[:, j] = np.subtract(up, down) / (2 * FD_STEP)
+    b = np.subtract(
+        frenet_rates(vehicle, link_m, eq, x0, eq.w0 + FD_STEP),
+        frenet_rates(vehicle, link_m, eq, x0, eq.w0 - FD_STEP),
+    ) / (2 * FD_STEP)
+    return a, b.reshape(m, 1)
+
+
+def lq_gain(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: float) -> np.ndarray:
+    """The LQ state feedback ``K`` (``u = −K x``) minimising ``∫ xᵀQx + r u² ds``.
+
+    Raises:
+        UncontrollableError: no stabilising solution of the Riccati equation.
+    """
+    try:
+        p = solve_continuous_are(a, b, q, np.array([[r]]))
+    except (np.linalg.LinAlgError, ValueError) as err:
+        raise UncontrollableError(f"no stabilising LQ gain ({err})") from None
+    k = (b.T @ p) / r
+    if not np.all(np.isfinite(k)) or np.max(np.linalg.eigvals(a - b @ k).real) >= 0.0:
+        raise UncontrollableError("the LQ gain does not stabilise the linearised train")
+    return k.ravel()
+
+
+class GainSchedule:
+    """LQ gains of the linearised train per curvature, computed once per curvature bin and cached.
+
+    Args:
+        vehicle, link_m: the train and its tracked point.
+        weights: the diagonal of ``Q`` over ``(z, θ̃, φ_1..φ_n)``.
+        input_weight: ``r``, the weight of ``ω0`` per unit speed.
+        states: which states feed back: ``slice(0, None)`` (all) or ``slice(2, None)`` (the hitch
+            angles only, the inner loop of a cascade).
+        step: curvature bin width [1/m] (the gain varies smoothly with curvature).
+    """
+
+    def __init__(
+        self,
+        vehicle: Vehicle,
+        link_m: float,
+        weights: Sequence[float],
+        input_weight: float,
+        states: slice,
+        step: float = 0.01,
+    ) -> None:
+        self.vehicle, self.link_m = vehicle, link_m
+        self.q = np.diag(np.asarray(weights, dtype=float)[states])
+        self.r = input_weight
+        self.states = states
+        self.step = step
+        self._gains: dict[int, list[float]] = {}
+
+    def gain(self, curvature: float) -> list[float]:
+        """``K`` for the curvature's bin (over the states fed back)."""
+        if not self.q.size:  # nothing fed back (no trailers in a hitch-only loop)
+            return []
+        key = round(curvature / self.step)
+        gain = self._gains.get(key)
+        if gain is None:
+            eq = equilibrium(self.vehicle, key * self.step, self.link_m)
+            a, b = linearise(self.vehicle, self.link_m, eq)
+            s = self.states
+            gain = lq_gain(a[s, s], b[s], self.q, self.r).tolist()
+            self._gains[key] = gain
+        return gain
+
+
+def max_curvature(vehicle: Vehicle, link_m: float, hitch_max_rad: float) -> float:
+    """The largest ``|κ|`` of the tracked point's path with every steady ``|φ*_i| < hitch_max_rad``."""
+    lo, hi = 0.0, 1.0 / max(link_m, 1e-3)
+
+    def ok(kappa: float) -> bool:
+        try:
+            eq = equilibrium(vehicle, kappa, link_m)
+        except InfeasibleCircleError:
+            return False
+        return max((abs(p) for p in eq.hitch), default=0.0) < hitch_max_rad
+
+    if ok(hi):
+        return hi
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+    return lo
+
+
+def project(path: Path, s_guess: float, point: Sequence[float]) -> tuple[float, float, float, float]:
+    """The foot point of ``point`` on ``path`` near ``s_guess``: ``(s, z, ψ, κ)``.
+
+    ``z`` is the signed distance (positive: left of the path's direction). Three Newton steps on the
+    tangential offset are enough within the distances a run survives (lost_track_m).
+    """
+    s = s_guess
+    for _ in range(3):
+        x, y, psi, kappa = path.evaluate(s)
+        dx, dy = point[0] - x, point[1] - y
+        along = dx * math.cos(psi) + dy * math.sin(psi)
+        lateral = -dx * math.sin(psi) + dy * math.cos(psi)
+        s += along / max(1.0 - kappa * lateral, 0.1)
+    x, y, psi, kappa = path.evaluate(s)
+    dx, dy = point[0] - x, point[1] - y
+    return s, -dx * math.sin(psi) + dy * math.cos(psi), psi, kappa
+
+
+class SpeedGovernor:
+    """The speed of the tracked point for commands ``V · (v0, ω0)``, and the reference speed to propose.
+
+    The reference moves at the planned speed unless the commands at that speed would exceed the
+    speed limits; then it slows to the fastest feasible speed (as VLTM's does). The tracked point's
+    speed adds ``speed_gain`` times the arc length it lags behind the reference.
+
+    Args:
+        limits: input limits.
+        speed_gain: ``k_s`` [1/s] of the along-track feedback.
+    """
+
+    def __init__(self, limits: Limits, speed_gain: float) -> None:
+        self.limits = limits
+        self.speed_gain = speed_gain
+
+    def speeds(
+        self, unit_v0: float, unit_w0: float, lag_m: float, bounds: tuple[float, float]
+    ) -> tuple[float, float]:
+        """``(V, ref_speed)`` for unit commands ``(unit_v0, unit_w0)`` and the arc length ``h`` lags by."""
+        lim = self.limits
+        feasible = min(
+            lim.v_max_mps / abs(unit_v0) if unit_v0 else math.inf,
+            lim.w_max_radps / abs(unit_w0) if unit_w0 else math.inf,
+        )
+        lo, hi = bounds
+        ref_speed = min(max(feasible, lo), hi)
+        return min(max(ref_speed + self.speed_gain * lag_m, 0.0), feasible), ref_speed
+
+
+def wrap(angle: float) -> float:
+    """``angle`` in ``[−π, π)``."""
+    return (angle + math.pi) % (2 * math.pi) - math.pi

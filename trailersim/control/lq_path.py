@@ -1,0 +1,132 @@
+"""LQ path following with curvature feedforward: ``kind = "lq_path"``.
+
+After O. Ljungqvist, N. Evestedt, D. Axehill, M. Cirillo and H. Pettersson,
+"A path planning and path-following control framework for a general 2-trailer
+with a car-like tractor", Journal of Field Robotics 36(8), 2019, Section 5
+(path-following controller). There the path-following error model of the
+reversing train (lateral and heading error of the last trailer, the hitch
+angles) is linearised around the nominal path; the control is the nominal
+(feedforward) input of the path plus an LQ state feedback of the deviation,
+``u = u_r(s) − K x̃``, the gain from the Riccati equation of that linearisation.
+
+Here the model is the one of this package for any n and ``R_i, F_i`` (off-axle,
+backward), the input is the robot's yaw rate per unit speed (a differential
+drive steers by ``ω0``, a car by its steering angle), and the nominal state on a
+path of curvature ``κ`` is the train's steady circle
+(:func:`trailersim.control.linear.equilibrium`), so the gain is scheduled on
+``κ``: the paper computes it on the straight-line linearisation and relies on the
+feedforward for curves. The tracked point is the framework's (``L`` behind the
+last axle; ``L = R_n``: the rear hinge). The state fed back is::
+
+    x̃ = (z, θ̃, φ_1 − φ*_1, ..., φ_n − φ*_n)
+
+``z``: lateral offset of ``h`` from the path; ``θ̃``: heading error of the last
+trailer relative to its heading in the steady state. The speed is governed by
+:class:`trailersim.control.linear.SpeedGovernor` (the paper's controller is
+speed-independent: it regulates the lateral motion only).
+
+Assumptions: backward motion (``controller.direction = "backward"``), off-axle
+hitching (every ``R_0..R_{n−1} > 0``), and a linearisation that LQ can
+stabilise on every curvature of the path (``check`` says when not).
+"""
+
+from __future__ import annotations
+
+import math
+
+from trailersim.control.linear import (
+    Equilibrium,
+    GainSchedule,
+    SpeedGovernor,
+    equilibrium,
+    project,
+    wrap,
+)
+from trailersim.control.protocol import Context, Observation, Proposal
+from trailersim.kinematics.chain import Vehicle, controlled_point, headings_from_hitch
+from trailersim.kinematics.limits import Limits
+from trailersim.kinematics.paths import Path
+
+
+class LQPathController:
+    """LQ path following of the tracked point with the steady-state feedforward.
+
+    Args:
+        vehicle: link geometry (off-axle).
+        limits: input limits.
+        path: the tracked point's path.
+        link_m: ``L`` [m] from the last axle to the tracked point.
+        lateral_weight, heading_weight, hitch_weight: ``Q``'s diagonal for ``z`` [1/m²], ``θ̃`` [1/rad²]
+            and every ``φ_i − φ*_i`` [1/rad²].
+        input_weight: ``r`` for ``ω0`` per unit speed [m²].
+        speed_gain: along-track feedback [1/s].
+    """
+
+    def __init__(
+        self,
+        vehicle: Vehicle,
+        limits: Limits,
+        path: Path,
+        *,
+        link_m: float,
+        lateral_weight: float,
+        heading_weight: float,
+        hitch_weight: float,
+        input_weight: float,
+        speed_gain: float,
+    ) -> None:
+        vehicle.require_input_map()
+        self.vehicle, self.path, self.link_m = vehicle, path, link_m
+        weights = (lateral_weight, heading_weight, *(hitch_weight,) * vehicle.trailers)
+        self.gains = GainSchedule(vehicle, link_m, weights, input_weight, slice(0, None), step=1e-3)
+        self.governor = SpeedGovernor(limits, speed_gain)
+        self._equilibria: dict[float, Equilibrium] = {}
+        self._s: float | None = None  # the tracked point's arc length at the last step
+
+    def equilibrium(self, curvature: float) -> Equilibrium:
+        """The steady state of a curvature of the path (paths have few: cached)."""
+        eq = self._equilibria.get(curvature)
+        if eq is None:
+            eq = self._equilibria[curvature] = equilibrium(self.vehicle, curvature, self.link_m)
+        return eq
+
+    def step(self, obs: Observation) -> Proposal:
+        """The command: steady-state feedforward minus the LQ feedback, at the governed speed."""
+        x0, y0, theta0 = obs.pose
+        phi = obs.hitch
+        thetas = headings_from_hitch(theta0, phi)
+        h = controlled_point(self.vehicle, x0, y0, thetas, self.link_m, True)
+        s, z, psi, kappa = project(self.path, obs.ref_s if self._s is None else self._s, h)
+        self._s = s
+        eq = self.equilibrium(kappa)
+        heading_error = wrap(thetas[-1] + math.pi - psi - eq.heading_offset)
+        k = self.gains.gain(kappa)
+        feedback = k[0] * z + k[1] * heading_error
+        for gain, p, p_eq in zip(k[2:], phi, eq.hitch, strict=True):
+            feedback += gain * (p - p_eq)
+        unit_w0 = eq.w0 - feedback
+        speed, ref_speed = self.governor.speeds(eq.v0, unit_w0, obs.ref_s - s, obs.ref_speed_bounds)
+        return Proposal(speed * eq.v0, speed * unit_w0, ref_speed)
+
+
+def make(context: Context) -> LQPathController:
+    """The factory of ``kind = "lq_path"`` (its keys: see ``docs/scenario.md``).
+
+    Raises:
+        UncontrollableError: LQ cannot stabilise the train on one of the path's curvatures.
+    """
+    p = context.params
+    controller = LQPathController(
+        context.vehicle,
+        context.limits,
+        context.path,
+        link_m=context.point_link_m,
+        lateral_weight=p["lateral_weight"],
+        heading_weight=p["heading_weight"],
+        hitch_weight=p["hitch_weight"],
+        input_weight=p["input_weight"],
+        speed_gain=p["speed_gain"],
+    )
+    for piece in context.path.pieces:  # every gain the run needs, so that a failure shows now
+        controller.gains.gain(piece.curvature)
+    return controller
