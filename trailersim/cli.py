@@ -1,4 +1,4 @@
-"""Command line: ``trailersim run | batch | check | model`` (also ``python -m trailersim``).
+"""Command line: ``trailersim run | batch | compare | check | model | controllers``.
 
 Exit status: 0 on success (a run that ends in a jackknife is a result), 2 on
 bad input (one line on stderr naming the file and the problem), 1 on an
@@ -34,6 +34,7 @@ examples:
   trailersim run scenarios/line_offset.toml --engine kinematic --duration 60
   trailersim batch scenarios/ --workers 2 --out out/all
   trailersim batch sweeps/noise_vs_trailers.toml --out out/noise
+  trailersim compare scenarios/ --controllers vltm,lq_path,pursuit_lq --out out/league
   trailersim model --trailers 3 --out psr2_3.xml
 """
 
@@ -112,7 +113,45 @@ def _parser() -> argparse.ArgumentParser:
         metavar="METRIC:KEY",
         help="plot a metric column against a swept key (default: tracking.settled_rms_m against the first)",
     )
+    batch.add_argument(
+        "--map",
+        metavar="KEY_X,KEY_Y",
+        help=(
+            "draw survival maps (status and settled RMS) over two swept keys, one per controller "
+            "(default: when a sweep has exactly two swept keys besides controller.kind)"
+        ),
+    )
     batch.add_argument("--quiet", action="store_true", help="no progress bar and no table")
+
+    compare = sub.add_parser(
+        "compare",
+        help="run a league: every scenario with every controller; write the table and a picture",
+        description=(
+            "Run every scenario (files, folders, sweep files) with every controller of --controllers, "
+            "the same seeds for all, through the batch machinery. Writes DIR/league.parquet, "
+            "DIR/league.csv and DIR/league.png (one row per scenario, engine and controller), and "
+            "DIR/results.* with every run. A scenario outside a controller's coverage is a cell "
+            "marked unsupported, not run."
+        ),
+    )
+    compare.add_argument("inputs", nargs="+", metavar="SCENARIO_OR_DIR_OR_SWEEP")
+    compare.add_argument(
+        "--controllers",
+        required=True,
+        metavar="A,B,...",
+        help="controller kinds, comma-separated (`trailersim controllers` lists the built-ins)",
+    )
+    compare.add_argument("--engine", choices=ENGINE_CHOICES, help="override the engines")
+    compare.add_argument(
+        "--workers", type=int, metavar="N", help="local worker processes (default: all cores)"
+    )
+    compare.add_argument("--backend", choices=("process", "ray"), default="process", help="default: process")
+    compare.add_argument("--address", help="Ray cluster address (default: start a local Ray instance)")
+    compare.add_argument("--timeout", type=float, metavar="S", help="per-run wall-clock limit [s]")
+    compare.add_argument(
+        "--out", metavar="DIR", default="out/league", help="output folder (default: out/league)"
+    )
+    compare.add_argument("--quiet", action="store_true", help="no progress bar and no table")
 
     sub.add_parser(
         "controllers",
@@ -212,14 +251,12 @@ def _cmd_batch(args: argparse.Namespace) -> int:
     from trailersim.runs.batch import run_batch
     from trailersim.runs.sweep import collect_runs
 
-    if args.workers is not None and args.workers < 1:
-        raise BadInput(f"--workers: expected an integer >= 1, got {args.workers}")
-    if args.timeout is not None and not args.timeout > 0:
-        raise BadInput(f"--timeout: expected a number of seconds > 0, got {args.timeout}")
+    _check_pool_arguments(args)
     engines = None if args.engine is None else engines_of(args.engine)
     from trailersim.outputs.files import writable_folder
 
     specs = collect_runs(args.inputs, engines)
+    map_keys = _map_keys(args.map, specs)
     plot = None
     if args.plot:
         metric, sep, key = args.plot.partition(":")
@@ -245,11 +282,68 @@ def _cmd_batch(args: argparse.Namespace) -> int:
     )
     if plot:
         plot_metric(out, result.rows, *plot)
+    if map_keys:
+        from trailersim.outputs.plots import plot_survival_maps
+
+        plot_survival_maps(out, result.rows, *map_keys)
     if not args.quiet:
         print(format_batch_table(result.rows))
         done = f" ({result.skipped} reused, {result.recomputed} recomputed: their inputs changed)"
         done = done if result.skipped or result.recomputed else ""
         print(f"{len(specs)} runs{done}; wrote {out}/results.parquet and {out}/results.csv")
+    return EXIT_OK
+
+
+def _check_pool_arguments(args: argparse.Namespace) -> None:
+    if args.workers is not None and args.workers < 1:
+        raise BadInput(f"--workers: expected an integer >= 1, got {args.workers}")
+    if args.timeout is not None and not args.timeout > 0:
+        raise BadInput(f"--timeout: expected a number of seconds > 0, got {args.timeout}")
+
+
+def _map_keys(option: str | None, specs) -> tuple[str, str] | None:
+    """The survival maps' keys: ``--map X,Y``, or the only two swept keys besides the controller."""
+    swept = list(dict.fromkeys(k for s in specs for k in s.swept if k != "controller.kind"))
+    if option is None:
+        return (swept[0], swept[1]) if len(swept) == 2 else None
+    keys = [k.strip() for k in option.split(",")]
+    if len(keys) != 2 or not all(keys) or keys[0] == keys[1]:
+        raise BadInput(f"--map: expected two different swept keys KEY_X,KEY_Y, got {option!r}")
+    for key in keys:
+        if key not in swept:
+            raise BadInput(
+                f"--map: {key!r} is not a swept key of this batch (swept: {', '.join(swept) or 'none'})"
+            )
+    return keys[0], keys[1]
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from trailersim.engines import engines_of
+    from trailersim.outputs.files import writable_folder
+    from trailersim.outputs.plots import plot_league
+    from trailersim.outputs.tables import write_tables
+    from trailersim.runs.batch import run_batch
+    from trailersim.runs.league import format_league, league_runs, league_table
+
+    _check_pool_arguments(args)
+    engines = None if args.engine is None else engines_of(args.engine)
+    league = league_runs(args.inputs, [k.strip() for k in args.controllers.split(",")], engines)
+    out = writable_folder(args.out)  # checked before any run
+    result = run_batch(
+        league.specs,
+        out,
+        workers=args.workers,
+        backend=args.backend,
+        address=args.address,
+        timeout_s=args.timeout,
+        progress=not args.quiet,
+    )
+    table = league_table([*result.rows, *league.unsupported], league.controllers)
+    write_tables(out, table, stem="league")
+    plot_league(out, table, league.controllers)
+    if not args.quiet:
+        print(format_league(table, league.controllers))
+        print(f"{len(league.specs)} runs; wrote {out}/league.parquet, league.csv, league.png and results.*")
     return EXIT_OK
 
 
@@ -310,6 +404,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "check": _cmd_check,
         "model": _cmd_model,
         "controllers": _cmd_controllers,
+        "compare": _cmd_compare,
     }[args.command]
     try:
         return handler(args)

@@ -27,13 +27,15 @@ ENGINES: tuple[Engine, ...] = tuple(Engine)
 
 
 class Status(StrEnum):
-    """How a run ended: ``ok``, a physical failure, or (in a batch) an error of the program."""
+    """How a run ended: ``ok``, a physical failure, or (in a batch) an error of the program; in a league,
+    ``unsupported`` marks a scenario outside a controller's coverage (not run)."""
 
     OK = "ok"
     JACKKNIFE = "jackknife"
     DIVERGED = "diverged"
     LOST_TRACK = "lost_track"
     ERROR = "error"
+    UNSUPPORTED = "unsupported"
 
 
 def engines_of(choice: str) -> tuple[Engine, ...]:

@@ -8,6 +8,7 @@ is used, so plotting needs no display.
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -166,3 +167,174 @@ def plot_metric(out: Path, rows: Sequence[Mapping[str, Any]], metric: str, key: 
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+FAILURE_MARK = {"jackknife": "J", "lost_track": "L", "diverged": "D", "error": "E", "unsupported": "–"}
+
+
+def _heatmap(
+    ax,
+    values: np.ndarray,
+    marks: list[list[str]],
+    *,
+    cmap: str,
+    norm,
+    xticks,
+    yticks,
+    label: str,
+    origin="lower",
+):
+    """A grid of cells coloured by ``values`` (NaN: grey) with a text mark in each (white on dark cells)."""
+    colours = plt.get_cmap(cmap).copy()
+    colours.set_bad("0.85")
+    image = ax.imshow(np.ma.masked_invalid(values), cmap=colours, norm=norm, aspect="auto", origin=origin)
+    for i, row in enumerate(marks):
+        for j, mark in enumerate(row):
+            if mark:
+                v = values[i, j]
+                dark = math.isfinite(v) and norm is not None and sum(colours(norm(v))[:3]) < 1.5
+                ax.text(j, i, mark, ha="center", va="center", fontsize=8, color="white" if dark else "black")
+    ax.set_xticks(range(len(xticks)), xticks, rotation=30, ha="right")
+    ax.set_yticks(range(len(yticks)), yticks)
+    ax.figure.colorbar(image, ax=ax, label=label, shrink=0.9)
+
+
+def _rms_norm(values: np.ndarray):
+    finite = values[np.isfinite(values) & (values > 0)]
+    if not finite.size:
+        return None
+    lo, hi = float(finite.min()), float(finite.max())
+    return matplotlib.colors.LogNorm(vmin=lo, vmax=max(hi, lo * 1.01))
+
+
+def plot_league(out: Path, table: Sequence[Mapping[str, Any]], controllers: Sequence[str]) -> Path:
+    """``league.png``: settled RMS by scenario (rows) and controller (columns), a panel per engine;
+    a failed cell is grey with its status's letter (J jackknife, L lost track, D diverged, E error,
+    – not covered)."""
+    engines = sorted({r["engine"] for r in table})
+    scenarios = sorted({r["scenario"] for r in table})
+    fig, axes = plt.subplots(
+        1,
+        len(engines),
+        figsize=(2.2 + 1.3 * len(controllers) * len(engines), 1.2 + 0.42 * len(scenarios)),
+        squeeze=False,
+    )
+    for ax, engine in zip(axes[0], engines, strict=True):
+        values = np.full((len(scenarios), len(controllers)), np.nan)
+        marks = [[""] * len(controllers) for _ in scenarios]
+        for r in table:
+            if r["engine"] != engine or r["controller"] not in controllers:
+                continue
+            i, j = scenarios.index(r["scenario"]), list(controllers).index(r["controller"])
+            if r["status"] == "ok" and r["settled_rms_m"] is not None:
+                values[i, j] = 1e3 * r["settled_rms_m"]
+                marks[i][j] = f"{values[i, j]:.3g}"
+            else:
+                marks[i][j] = FAILURE_MARK.get(r["status"], "?")
+        _heatmap(
+            ax,
+            values,
+            marks,
+            cmap="viridis",
+            norm=_rms_norm(values),
+            xticks=list(controllers),
+            yticks=scenarios,
+            label="settled RMS [mm]",
+            origin="upper",
+        )
+        ax.set_title(engine)
+    fig.suptitle("settled tracking error by controller\nJ jackknife, L lost track, D diverged, – not covered")
+    return _save(fig, out / "league.png")
+
+
+def _axis_values(rows: Sequence[Mapping[str, Any]], key: str) -> list:
+    values = {json.dumps(r[f"swept.{key}"]) for r in rows if f"swept.{key}" in r}
+    decoded = [json.loads(v) for v in values]
+    numeric = all(isinstance(v, int | float) for v in decoded)
+    return sorted(decoded) if numeric else sorted(decoded, key=json.dumps)
+
+
+def plot_survival_maps(
+    out: Path,
+    rows: Sequence[Mapping[str, Any]],
+    x_key: str,
+    y_key: str,
+    metric: str = "tracking.settled_rms_m",
+) -> list[Path]:
+    """Survival maps of a sweep over two keys: ``map_CONTROLLER.png`` (``map.png`` when the controller is
+    not swept), a row per engine with two panels: the share of seeds that ended ``ok`` (the letter of the
+    most frequent failure in the cell), and the median ``metric`` over those that did."""
+    by_controller: dict[str, list[Mapping[str, Any]]] = {}
+    for r in rows:
+        by_controller.setdefault(str(r.get("swept.controller.kind", "")), []).append(r)
+    xs, ys = _axis_values(rows, x_key), _axis_values(rows, y_key)
+    paths = []
+    for kind, group in sorted(by_controller.items()):
+        engines = sorted({r["engine"] for r in group})
+        fig, axes = plt.subplots(
+            len(engines),
+            2,
+            figsize=(4.0 + 1.1 * len(xs) * 2, 0.8 + (1.0 + 0.45 * len(ys)) * len(engines)),
+            squeeze=False,
+        )
+        for (ax_ok, ax_metric), engine in zip(axes, engines, strict=True):
+            survival = np.full((len(ys), len(xs)), np.nan)
+            value = np.full((len(ys), len(xs)), np.nan)
+            marks_ok = [[""] * len(xs) for _ in ys]
+            marks_metric = [[""] * len(xs) for _ in ys]
+            cells: dict[tuple[int, int], list[Mapping[str, Any]]] = {}
+            for r in group:
+                if r["engine"] == engine and f"swept.{x_key}" in r and f"swept.{y_key}" in r:
+                    cells.setdefault(
+                        (ys.index(r[f"swept.{y_key}"]), xs.index(r[f"swept.{x_key}"])), []
+                    ).append(r)
+            for (i, j), runs in cells.items():
+                ok = [r for r in runs if r.get("status") == "ok"]
+                survival[i, j] = len(ok) / len(runs)
+                failures = [r["status"] for r in runs if r.get("status") != "ok"]
+                if failures:
+                    marks_ok[i][j] = FAILURE_MARK.get(max(set(failures), key=failures.count), "?")
+                finite = [
+                    r[metric]
+                    for r in ok
+                    if isinstance(r.get(metric), int | float) and math.isfinite(r[metric])
+                ]
+                if finite:
+                    value[i, j] = float(np.median(finite))
+                    marks_metric[i][j] = f"{value[i, j]:.2g}"
+            ticks = {"xticks": [json_label(x) for x in xs], "yticks": [json_label(y) for y in ys]}
+            _heatmap(
+                ax_ok,
+                survival,
+                marks_ok,
+                cmap="RdYlGn",
+                norm=matplotlib.colors.Normalize(0.0, 1.0),
+                label="share of seeds ok",
+                **ticks,
+            )
+            _heatmap(
+                ax_metric, value, marks_metric, cmap="viridis", norm=_rms_norm(value), label=metric, **ticks
+            )
+            for ax in (ax_ok, ax_metric):
+                ax.set_xlabel(x_key)
+                ax.set_ylabel(y_key)
+            ax_ok.set_title(f"{engine}: survival")
+            ax_metric.set_title(f"{engine}: median {metric.split('.')[-1]} (ok runs)")
+        title = f"controller {kind}: " if kind else ""
+        fig.suptitle(f"{title}survival over {x_key} × {y_key}\nJ jackknife, L lost track, D diverged")
+        name = (
+            f"map_{''.join(c if c.isalnum() or c in '._-' else '_' for c in kind)}.png" if kind else "map.png"
+        )
+        paths.append(_save(fig, out / name))
+    return paths
+
+
+def json_label(value: Any) -> str:
+    """A swept value as an axis label."""
+    return (
+        f"{value:g}"
+        if isinstance(value, float)
+        else json.dumps(value)
+        if isinstance(value, list)
+        else str(value)
+    )

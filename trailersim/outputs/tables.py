@@ -27,8 +27,8 @@ def table_columns(rows: Iterable[Mapping[str, Any]]) -> list[str]:
     return [c for c in first if c in seen] + swept + [c for c in seen if c not in first and c not in swept]
 
 
-def write_tables(out: Path, rows: list[dict]) -> list[Path]:
-    """``results.parquet`` and ``results.csv`` of the rows (missing values are null)."""
+def write_tables(out: Path, rows: list[dict], stem: str = "results") -> list[Path]:
+    """``STEM.parquet`` and ``STEM.csv`` of the rows (missing values are null)."""
     import pyarrow as pa
     import pyarrow.csv as pa_csv
     import pyarrow.parquet as pq
@@ -45,7 +45,7 @@ def write_tables(out: Path, rows: list[dict]) -> list[Path]:
             values = [None if v is None else json_text(v) for v in values]
         data[c] = values
     table = pa.table(data)
-    parquet, csv = out / "results.parquet", out / "results.csv"
+    parquet, csv = out / f"{stem}.parquet", out / f"{stem}.csv"
     write_whole(parquet, lambda tmp: pq.write_table(table, tmp))
     write_whole(csv, lambda tmp: pa_csv.write_csv(table, tmp))
     return [parquet, csv]
