@@ -161,7 +161,10 @@ def plot_metric(out: Path, rows: Sequence[Mapping[str, Any]], metric: str, key: 
     ax.set_ylabel(metric)
     ax.set_title(f"{metric} against {key} (line: mean; band: min-max)")
     ax.grid(alpha=0.3)
-    ax.legend()
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend()
+    else:  # no run gave a finite value (every run failed, or none reached the settled window)
+        ax.text(0.5, 0.5, f"no finite {metric}", ha="center", va="center", transform=ax.transAxes)
     fig.tight_layout()
     path = out / f"plot_{metric.replace('.', '_')}_vs_{key.replace('.', '_')}.png"
     fig.savefig(path, dpi=110)
@@ -185,8 +188,7 @@ def _heatmap(
     origin="lower",
 ):
     """A grid of cells coloured by ``values`` (NaN: grey) with a text mark in each (white on dark cells)."""
-    colours = plt.get_cmap(cmap).copy()
-    colours.set_bad("0.85")
+    colours = plt.get_cmap(cmap).with_extremes(bad="0.85")
     image = ax.imshow(np.ma.masked_invalid(values), cmap=colours, norm=norm, aspect="auto", origin=origin)
     for i, row in enumerate(marks):
         for j, mark in enumerate(row):
@@ -203,8 +205,9 @@ def _rms_norm(values: np.ndarray):
     finite = values[np.isfinite(values) & (values > 0)]
     if not finite.size:
         return None
-    lo, hi = float(finite.min()), float(finite.max())
-    return matplotlib.colors.LogNorm(vmin=lo, vmax=max(hi, lo * 1.01))
+    hi = float(finite.max())
+    lo = max(float(finite.min()), hi * 1e-4)  # four decades: an exact run's 1e-14 would flatten the rest
+    return matplotlib.colors.LogNorm(vmin=lo, vmax=max(hi, lo * 1.01), clip=True)
 
 
 def plot_league(out: Path, table: Sequence[Mapping[str, Any]], controllers: Sequence[str]) -> Path:
