@@ -219,7 +219,7 @@ def plot_league(out: Path, table: Sequence[Mapping[str, Any]], controllers: Sequ
     fig, axes = plt.subplots(
         1,
         len(engines),
-        figsize=(2.2 + 1.3 * len(controllers) * len(engines), 1.2 + 0.42 * len(scenarios)),
+        figsize=(2.2 + 1.3 * len(controllers) * len(engines), 2.4 + 0.42 * len(scenarios)),
         squeeze=False,
     )
     for ax, engine in zip(axes[0], engines, strict=True):
