@@ -226,3 +226,12 @@ def test_axle_of_the_pursuit_frame_is_the_chain_axle():
     h = controlled_point(vehicle, 1.0, 2.0, thetas, 0.52, True)
     travel = thetas[-1] + math.pi
     assert h == pytest.approx((axle[0] + 0.52 * math.cos(travel), axle[1] + 0.52 * math.sin(travel)))
+
+
+@pytest.mark.parametrize("kind", LITERATURE)
+def test_a_circle_without_a_steady_state_is_a_result_not_an_error(kind):
+    """R = 0.5 m is tighter than the links allow: `check` calls the path infeasible, the run is a result."""
+    _, r = _run("circle_r2", kind, "kinematic", duration_s=60.0, **{"path.radius_m": 0.5})
+    assert not r.summary["reference"]["feasible"]
+    assert r.summary["status"] in ("ok", "jackknife", "lost_track"), r.summary["reason"]
+    assert np.all(np.isfinite(r.trace.data))

@@ -39,6 +39,7 @@ from trailersim.control.linear import (
     GainSchedule,
     SpeedGovernor,
     equilibrium,
+    max_curvature,
     project,
     wrap,
 )
@@ -80,11 +81,20 @@ class LQPathController:
         weights = (lateral_weight, heading_weight, *(hitch_weight,) * vehicle.trailers)
         self.gains = GainSchedule(vehicle, link_m, weights, input_weight, slice(0, None), step=1e-3)
         self.governor = SpeedGovernor(limits, speed_gain)
+        self.max_curvature = max_curvature(vehicle, link_m, limits.hitch_max_rad)
         self._equilibria: dict[float, Equilibrium] = {}
         self._s: float | None = None  # the tracked point's arc length at the last step
 
+    def nominal_curvature(self, curvature: float) -> float:
+        """The path's curvature, capped where the steady hitch angles reach ``limits.hitch_max_rad``.
+
+        A tighter piece has no steady state inside the limit (``check`` reports the path infeasible);
+        the controller then aims at the tightest one that has.
+        """
+        return max(-self.max_curvature, min(self.max_curvature, curvature))
+
     def equilibrium(self, curvature: float) -> Equilibrium:
-        """The steady state of a curvature of the path (paths have few: cached)."""
+        """The steady state of a (capped) curvature of the path (paths have few: cached)."""
         eq = self._equilibria.get(curvature)
         if eq is None:
             eq = self._equilibria[curvature] = equilibrium(self.vehicle, curvature, self.link_m)
@@ -98,6 +108,7 @@ class LQPathController:
         h = controlled_point(self.vehicle, x0, y0, thetas, self.link_m, True)
         s, z, psi, kappa = project(self.path, obs.ref_s if self._s is None else self._s, h)
         self._s = s
+        kappa = self.nominal_curvature(kappa)
         eq = self.equilibrium(kappa)
         heading_error = wrap(thetas[-1] + math.pi - psi - eq.heading_offset)
         k = self.gains.gain(kappa)
@@ -128,5 +139,5 @@ def make(context: Context) -> LQPathController:
         speed_gain=p["speed_gain"],
     )
     for piece in context.path.pieces:  # every gain the run needs, so that a failure shows now
-        controller.gains.gain(piece.curvature)
+        controller.gains.gain(controller.nominal_curvature(piece.curvature))
     return controller
