@@ -168,3 +168,14 @@ def test_maps_and_metric_plots_draw_failed_grids_too(tmp_path):
     ]
     assert [p.name for p in plot_survival_maps(tmp_path, rows, "a", "b")] == ["map.png"]
     assert plot_metric(tmp_path, rows, "tracking.settled_rms_m", "a").is_file()
+
+
+def test_the_league_does_not_depend_on_the_number_of_workers(tmp_path, inputs):
+    tables = []
+    for workers in ("1", "2"):
+        out = tmp_path / f"w{workers}"
+        args = ["compare", str(inputs[0]), "--controllers", "vltm,pursuit_lq", "--engine", "kinematic"]
+        assert main([*args, "--workers", workers, "--out", str(out), "--quiet"]) == 0
+        rows = pq.read_table(out / "league.parquet").to_pylist()
+        tables.append([{k: v for k, v in r.items() if k != "wall_time_s"} for r in rows])
+    assert tables[0] == tables[1]
