@@ -100,13 +100,7 @@ def _parser() -> argparse.ArgumentParser:
             "again with the same --out skips what is done."
         ),
     )
-    batch.add_argument("inputs", nargs="+", metavar="SCENARIO_OR_DIR_OR_SWEEP")
-    batch.add_argument("--out", metavar="DIR", default="out/batch", help="output folder (default: out/batch)")
-    batch.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: all cores)")
-    batch.add_argument("--backend", choices=("process", "ray"), default="process", help="default: process")
-    batch.add_argument("--address", help="Ray cluster address (default: start a local Ray instance)")
-    batch.add_argument("--engine", choices=ENGINE_CHOICES, help="override the engines")
-    batch.add_argument("--timeout", type=float, metavar="S", help="per-run wall-clock limit [s]")
+    _add_batch_arguments(batch, "out/batch")
     batch.add_argument("--per-run", action="store_true", help="also write each run's summary and CSVs")
     batch.add_argument(
         "--plot",
@@ -134,22 +128,12 @@ def _parser() -> argparse.ArgumentParser:
             "marked unsupported, not run."
         ),
     )
-    compare.add_argument("inputs", nargs="+", metavar="SCENARIO_OR_DIR_OR_SWEEP")
+    _add_batch_arguments(compare, "out/league")
     compare.add_argument(
         "--controllers",
         required=True,
         metavar="A,B,...",
         help="controller kinds, comma-separated (`trailersim controllers` lists the built-ins)",
-    )
-    compare.add_argument("--engine", choices=ENGINE_CHOICES, help="override the engines")
-    compare.add_argument(
-        "--workers", type=int, metavar="N", help="local worker processes (default: all cores)"
-    )
-    compare.add_argument("--backend", choices=("process", "ray"), default="process", help="default: process")
-    compare.add_argument("--address", help="Ray cluster address (default: start a local Ray instance)")
-    compare.add_argument("--timeout", type=float, metavar="S", help="per-run wall-clock limit [s]")
-    compare.add_argument(
-        "--out", metavar="DIR", default="out/league", help="output folder (default: out/league)"
     )
     compare.add_argument("--quiet", action="store_true", help="no progress bar and no table")
 
@@ -178,6 +162,21 @@ def _parser() -> argparse.ArgumentParser:
     model.add_argument("--out", metavar="FILE", help="output file (default: standard output)")
     model.add_argument("--scene", action="store_true", help="also write scene_FILE beside --out FILE")
     return parser
+
+
+def _add_batch_arguments(parser: argparse.ArgumentParser, default_out: str) -> None:
+    """The inputs, output folder, engines and pool options that ``batch`` and ``compare`` share."""
+    parser.add_argument("inputs", nargs="+", metavar="SCENARIO_OR_DIR_OR_SWEEP")
+    parser.add_argument(
+        "--out", metavar="DIR", default=default_out, help=f"output folder (default: {default_out})"
+    )
+    parser.add_argument(
+        "--workers", type=int, metavar="N", help="local worker processes (default: all cores)"
+    )
+    parser.add_argument("--backend", choices=("process", "ray"), default="process", help="default: process")
+    parser.add_argument("--address", help="Ray cluster address (default: start a local Ray instance)")
+    parser.add_argument("--engine", choices=ENGINE_CHOICES, help="override the engines")
+    parser.add_argument("--timeout", type=float, metavar="S", help="per-run wall-clock limit [s]")
 
 
 def _overrides(args: argparse.Namespace) -> dict[str, Any]:
