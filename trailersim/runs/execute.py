@@ -38,8 +38,9 @@ def _identity(spec: RunSpec) -> dict[str, Any]:
     }
 
 
-def error_rows(spec: RunSpec, message: str) -> list[dict[str, Any]]:
-    """The rows of a run that did not finish: one per engine, status ``error``, with ``message``.
+def error_rows(spec: RunSpec, message: str, status: Status = Status.ERROR) -> list[dict[str, Any]]:
+    """The rows of a run that did not finish (or, ``unsupported``, was not run): one per engine, with
+    ``status`` and ``message``.
 
     They carry the run's identity, scenario and seed like a finished run's rows.
     """
@@ -49,7 +50,7 @@ def error_rows(spec: RunSpec, message: str) -> list[dict[str, Any]]:
             "scenario": Path(spec.scenario).stem,
             "seed": spec.overrides.get("seed"),
             "engine": e.value,
-            "status": Status.ERROR.value,
+            "status": status.value,
             "reason": message,
         }
         for e in spec.engines

@@ -12,7 +12,6 @@ controller that covers no scenario at all is bad input.
 
 from __future__ import annotations
 
-import hashlib
 import statistics
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
@@ -20,7 +19,8 @@ from pathlib import Path
 from typing import Any
 
 from trailersim.engines import Engine, Status
-from trailersim.runs.sweep import RunSpec, collect_runs
+from trailersim.runs.execute import error_rows
+from trailersim.runs.sweep import RunSpec, collect_runs, safe_name
 from trailersim.scenario import ScenarioError, load_scenario
 
 KIND = "controller.kind"
@@ -49,11 +49,6 @@ class League:
     controllers: tuple[str, ...]
 
 
-def _suffix(kind: str) -> str:
-    safe = "".join(c if c.isalnum() or c in "._=-" else "_" for c in kind)
-    return safe if safe == kind else f"{safe[:40]}_{hashlib.sha1(kind.encode()).hexdigest()[:8]}"
-
-
 def league_runs(
     inputs: Sequence[str | Path], controllers: Sequence[str], engines: Sequence[Engine] | None = None
 ) -> League:
@@ -79,7 +74,7 @@ def league_runs(
             overrides = {**spec.overrides, KIND: kind}
             run = replace(
                 spec,
-                run_id=f"{spec.run_id}__{_suffix(kind)}",
+                run_id=f"{spec.run_id}__{safe_name(kind)}",
                 overrides=overrides,
                 swept={KIND: kind, **spec.swept},
             )
@@ -87,29 +82,13 @@ def league_runs(
                 sc = load_scenario(spec.scenario, overrides)
             except ScenarioError as err:
                 first_error.setdefault(kind, err)
-                unsupported.extend(_unsupported_rows(run, str(err)))
+                unsupported.extend(error_rows(run, str(err).split(": ", 1)[-1], Status.UNSUPPORTED))
                 continue
             specs.append(replace(run, fingerprint=sc.fingerprint))
     for kind in kinds:
         if base and not any(s.overrides[KIND] == kind for s in specs):
             raise first_error[kind]
     return League(specs=specs, unsupported=unsupported, controllers=kinds)
-
-
-def _unsupported_rows(spec: RunSpec, message: str) -> list[dict[str, Any]]:
-    return [
-        {
-            "run_id": spec.run_id,
-            "scenario": Path(spec.scenario).stem,
-            "scenario_file": spec.scenario,
-            **{f"swept.{k}": v for k, v in spec.swept.items()},
-            "seed": spec.overrides.get("seed"),
-            "engine": e.value,
-            "status": Status.UNSUPPORTED.value,
-            "reason": message.split(": ", 1)[-1],
-        }
-        for e in spec.engines
-    ]
 
 
 def league_table(rows: Sequence[Mapping[str, Any]], controllers: Sequence[str]) -> list[dict[str, Any]]:

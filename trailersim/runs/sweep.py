@@ -70,13 +70,18 @@ class RunSpec:
         return hashlib.sha256(text.encode()).hexdigest()
 
 
-def _run_id(stem: str, swept: Mapping[str, Any], seed_index: int) -> str:
-    parts = [stem] + [f"{k.split('.')[-1]}={json_text(v)}" for k, v in swept.items()] + [f"seed{seed_index}"]
-    text = "__".join(parts)
+def safe_name(text: str) -> str:
+    """``text`` as a file name: other characters than letters, digits and ``._=-`` replaced, and a hash
+    of ``text`` appended when anything was replaced or the name is long (so names stay unambiguous)."""
     safe = "".join(c if c.isalnum() or c in "._=-" else "_" for c in text)
-    if len(safe) > 120 or safe != text:  # keep names short and unambiguous
+    if len(safe) > 120 or safe != text:
         safe = f"{safe[:100]}_{hashlib.sha1(text.encode()).hexdigest()[:10]}"
     return safe
+
+
+def _run_id(stem: str, swept: Mapping[str, Any], seed_index: int) -> str:
+    parts = [stem] + [f"{k.split('.')[-1]}={json_text(v)}" for k, v in swept.items()] + [f"seed{seed_index}"]
+    return safe_name("__".join(parts))
 
 
 def derived_seeds(base_seed: int, count: int) -> list[int]:
