@@ -34,6 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import solve_continuous_are
 
+from trailersim.control.protocol import Proposal
 from trailersim.kinematics.chain import (
     InfeasibleCircleError,
     Vehicle,
@@ -215,6 +216,21 @@ def max_curvature(vehicle: Vehicle, link_m: float, hitch_max_rad: float) -> floa
     return lo
 
 
+class FootPoint:
+    """The tracked point's foot point on the path, followed from step to step (each search starts at the
+    last one; the first at the reference's arc length)."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.s: float | None = None
+
+    def locate(self, point: Sequence[float], ref_s: float) -> tuple[float, float, float, float]:
+        """``(s, z, ψ, κ)`` of ``point`` (see :func:`project`)."""
+        found = project(self.path, ref_s if self.s is None else self.s, point)
+        self.s = found[0]
+        return found
+
+
 def project(path: Path, s_guess: float, point: Sequence[float]) -> tuple[float, float, float, float]:
     """The foot point of ``point`` on ``path`` near ``s_guess``: ``(s, z, ψ, κ)``.
 
@@ -249,6 +265,14 @@ class SpeedGovernor:
         self.limits = limits
         self.speed_gain = speed_gain
 
+    def propose(
+        self, eq: Equilibrium, feedback: float, lag_m: float, bounds: tuple[float, float]
+    ) -> Proposal:
+        """The command ``V · (v0*, ω0* − feedback)`` at the governed speed ``V``, and the reference speed."""
+        unit_w0 = eq.w0 - feedback
+        speed, ref_speed = self.speeds(eq.v0, unit_w0, lag_m, bounds)
+        return Proposal(speed * eq.v0, speed * unit_w0, ref_speed)
+
     def speeds(
         self, unit_v0: float, unit_w0: float, lag_m: float, bounds: tuple[float, float]
     ) -> tuple[float, float]:
@@ -261,6 +285,16 @@ class SpeedGovernor:
         lo, hi = bounds
         ref_speed = min(max(feasible, lo), hi)
         return min(max(ref_speed + self.speed_gain * lag_m, 0.0), feasible), ref_speed
+
+
+def hitch_feedback(
+    gains: Sequence[float], phi: Sequence[float], eq: Equilibrium, start: float = 0.0
+) -> float:
+    """``start + Σ K_i (φ_i − φ*_i)``: the LQ feedback of the hitch deviations."""
+    feedback = start
+    for gain, p, p_eq in zip(gains, phi, eq.hitch, strict=True):
+        feedback += gain * (p - p_eq)
+    return feedback
 
 
 def wrap(angle: float) -> float:

@@ -36,11 +36,12 @@ import math
 
 from trailersim.control.linear import (
     Equilibrium,
+    FootPoint,
     GainSchedule,
     SpeedGovernor,
     equilibrium,
+    hitch_feedback,
     max_curvature,
-    project,
     wrap,
 )
 from trailersim.control.protocol import Context, Observation, Proposal
@@ -83,7 +84,7 @@ class LQPathController:
         self.governor = SpeedGovernor(limits, speed_gain)
         self.max_curvature = max_curvature(vehicle, link_m, limits.hitch_max_rad)
         self._equilibria: dict[float, Equilibrium] = {}
-        self._s: float | None = None  # the tracked point's arc length at the last step
+        self.foot = FootPoint(path)
 
     def nominal_curvature(self, curvature: float) -> float:
         """The path's curvature, capped where the steady hitch angles reach ``limits.hitch_max_rad``.
@@ -106,18 +107,13 @@ class LQPathController:
         phi = obs.hitch
         thetas = headings_from_hitch(theta0, phi)
         h = controlled_point(self.vehicle, x0, y0, thetas, self.link_m, True)
-        s, z, psi, kappa = project(self.path, obs.ref_s if self._s is None else self._s, h)
-        self._s = s
+        s, z, psi, kappa = self.foot.locate(h, obs.ref_s)
         kappa = self.nominal_curvature(kappa)
         eq = self.equilibrium(kappa)
         heading_error = wrap(thetas[-1] + math.pi - psi - eq.heading_offset)
         k = self.gains.gain(kappa)
-        feedback = k[0] * z + k[1] * heading_error
-        for gain, p, p_eq in zip(k[2:], phi, eq.hitch, strict=True):
-            feedback += gain * (p - p_eq)
-        unit_w0 = eq.w0 - feedback
-        speed, ref_speed = self.governor.speeds(eq.v0, unit_w0, obs.ref_s - s, obs.ref_speed_bounds)
-        return Proposal(speed * eq.v0, speed * unit_w0, ref_speed)
+        feedback = hitch_feedback(k[2:], phi, eq, start=k[0] * z + k[1] * heading_error)
+        return self.governor.propose(eq, feedback, obs.ref_s - s, obs.ref_speed_bounds)
 
 
 def make(context: Context) -> LQPathController:

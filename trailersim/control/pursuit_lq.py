@@ -39,7 +39,14 @@ from __future__ import annotations
 
 import math
 
-from trailersim.control.linear import GainSchedule, SpeedGovernor, equilibrium, max_curvature, project
+from trailersim.control.linear import (
+    FootPoint,
+    GainSchedule,
+    SpeedGovernor,
+    equilibrium,
+    hitch_feedback,
+    max_curvature,
+)
 from trailersim.control.protocol import Context, Observation, Proposal
 from trailersim.kinematics.chain import Vehicle, axle_positions, headings_from_hitch
 from trailersim.kinematics.limits import Limits
@@ -81,7 +88,7 @@ class PursuitLQController:
         self.gains = GainSchedule(vehicle, link_m, weights, input_weight, slice(2, None), step=0.01)
         self.governor = SpeedGovernor(limits, speed_gain)
         self.max_curvature = max_curvature(vehicle, link_m, HITCH_MARGIN * limits.hitch_max_rad)
-        self._s: float | None = None
+        self.foot = FootPoint(path)
 
     def pursuit_curvature(self, axle: tuple[float, float], travel: float, goal: tuple[float, float]) -> float:
         """The curvature of the tracked point's circle that reaches ``goal`` [1/m], capped."""
@@ -105,17 +112,12 @@ class PursuitLQController:
         axle = axle_positions(self.vehicle, x0, y0, thetas)[-1]
         travel = thetas[-1] + math.pi  # reversing: the trailer moves against its heading
         h = (axle[0] + self.link_m * math.cos(travel), axle[1] + self.link_m * math.sin(travel))
-        s, _, _, _ = project(self.path, obs.ref_s if self._s is None else self._s, h)
-        self._s = s
+        s, _, _, _ = self.foot.locate(h, obs.ref_s)
         gx, gy, _, _ = self.path.evaluate(s + self.lookahead_m)
         curvature = self.pursuit_curvature(axle, travel, (gx, gy))
         eq = equilibrium(self.vehicle, curvature, self.link_m)
-        feedback = 0.0
-        for gain, p, p_eq in zip(self.gains.gain(curvature), phi, eq.hitch, strict=True):
-            feedback += gain * (p - p_eq)
-        unit_w0 = eq.w0 - feedback
-        speed, ref_speed = self.governor.speeds(eq.v0, unit_w0, obs.ref_s - s, obs.ref_speed_bounds)
-        return Proposal(speed * eq.v0, speed * unit_w0, ref_speed)
+        feedback = hitch_feedback(self.gains.gain(curvature), phi, eq)
+        return self.governor.propose(eq, feedback, obs.ref_s - s, obs.ref_speed_bounds)
 
 
 def make(context: Context) -> PursuitLQController:
