@@ -32,6 +32,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from scipy.linalg import solve_continuous_are
 
 from trailersim.control.protocol import Proposal
@@ -39,11 +40,12 @@ from trailersim.kinematics.chain import (
     InfeasibleCircleError,
     Vehicle,
     chain_velocities,
-    input_map,
+    input_map_kernel,
     steady_circle,
+    steady_kernel,
 )
 from trailersim.kinematics.limits import Limits
-from trailersim.kinematics.paths import Path
+from trailersim.kinematics.paths import Path, evaluate_kernel
 
 FD_STEP = 1e-6  # central-difference step of the linearisation
 
@@ -72,6 +74,32 @@ class Equilibrium:
     heading_offset: float
 
 
+@njit(cache=True)
+def equilibrium_kernel(rear, front, curvature, link_m):
+    """:func:`equilibrium` over arrays: ``(feasible, φ*_1..φ*_n, v0, ω0, heading_offset)``."""
+    n = front.shape[0]
+    if abs(curvature) < 1e-12:
+        phi = np.zeros(n)
+        if n == 0:
+            return True, phi, -1.0, 0.0, 0.0
+        a, b, c, d = input_map_kernel(rear, front, phi)
+        return True, phi, a * -1.0 + b * 0.0, c * -1.0 + d * 0.0, 0.0
+    # steady_circle's sign is the side of the centre from the body headings; reversing, the headings
+    # point against the direction of travel, so a left turn of the path is a centre on their right
+    feasible, radii, phi, _ = steady_kernel(rear, front, -1.0 / curvature, link_m, True)
+    if not feasible:
+        return False, phi, math.nan, math.nan, math.nan
+    axle_speed = abs(radii[n] * curvature)  # ρ_n / R per unit speed of h
+    if n == 0:
+        v0, w0 = -axle_speed, curvature
+    else:
+        a, b, c, d = input_map_kernel(rear, front, phi)
+        v0, w0 = a * -axle_speed + b * curvature, c * -axle_speed + d * curvature
+    # ḣ = v_n e − L ω_n n(θ_n) runs atan(L κ / |v_n|) to the left of the trailer's travel: the trailer
+    # travels that much to the right of the path's heading
+    return True, phi, v0, w0, -math.atan2(link_m * curvature, axle_speed)
+
+
 def equilibrium(vehicle: Vehicle, curvature: float, link_m: float) -> Equilibrium:
     """The steady state on a circle of curvature ``curvature`` of the tracked point, reversing.
 
@@ -82,18 +110,10 @@ def equilibrium(vehicle: Vehicle, curvature: float, link_m: float) -> Equilibriu
     Raises:
         InfeasibleCircleError: the circle is tighter than the links allow.
     """
-    n = vehicle.trailers
-    if abs(curvature) < 1e-12:
-        v0, w0 = input_map(vehicle, (0.0,) * n, -1.0, 0.0) if n else (-1.0, 0.0)
-        return Equilibrium(0.0, (0.0,) * n, v0, w0, 0.0)
-    # steady_circle's sign is the side of the centre from the body headings; reversing, the headings
-    # point against the direction of travel, so a left turn of the path is a centre on their right
-    steady = steady_circle(vehicle, -1.0 / curvature, link_m, backward=True)
-    axle_speed = abs(steady.axle_radius_m[-1] * curvature)  # ρ_n / R per unit speed of h
-    v0, w0 = input_map(vehicle, steady.hitch_rad, -axle_speed, curvature) if n else (-axle_speed, curvature)
-    # ḣ = v_n e − L ω_n n(θ_n) runs atan(L κ / |v_n|) to the left of the trailer's travel: the trailer
-    # travels that much to the right of the path's heading
-    return Equilibrium(curvature, steady.hitch_rad, v0, w0, -math.atan2(link_m * curvature, axle_speed))
+    feasible, phi, v0, w0, offset = equilibrium_kernel(vehicle.rear, vehicle.front, float(curvature), float(link_m))
+    if not feasible:
+        steady_circle(vehicle, -1.0 / curvature, link_m, backward=True)  # raises, with the reason
+    return Equilibrium(0.0 if abs(curvature) < 1e-12 else curvature, tuple(phi.tolist()), v0, w0, offset)
 
 
 def frenet_rates(
@@ -216,19 +236,49 @@ def max_curvature(vehicle: Vehicle, link_m: float, hitch_max_rad: float) -> floa
     return lo
 
 
+@njit(cache=True)
+def project_kernel(path, s_guess, px, py):
+    """:func:`project` of the point ``(px, py)`` on a :class:`~trailersim.kinematics.paths.PathArrays`."""
+    s = s_guess
+    for _ in range(3):
+        x, y, psi, kappa = evaluate_kernel(path, s)
+        dx, dy = px - x, py - y
+        along = dx * math.cos(psi) + dy * math.sin(psi)
+        lateral = -dx * math.sin(psi) + dy * math.cos(psi)
+        s += along / max(1.0 - kappa * lateral, 0.1)
+    x, y, psi, kappa = evaluate_kernel(path, s)
+    dx, dy = px - x, py - y
+    return s, -dx * math.sin(psi) + dy * math.cos(psi), psi, kappa
+
+
+@njit(cache=True)
+def locate_kernel(path, state, ref_s, px, py):
+    """:meth:`FootPoint.locate` with the foot point's state ``(s, started)`` (shape ``(2,)``) in place."""
+    found = project_kernel(path, ref_s if state[1] == 0.0 else state[0], px, py)
+    state[0], state[1] = found[0], 1.0
+    return found
+
+
 class FootPoint:
     """The tracked point's foot point on the path, followed from step to step (each search starts at the
-    last one; the first at the reference's arc length)."""
+    last one; the first at the reference's arc length).
+
+    Attributes:
+        state: ``(s, started)``, shape ``(2,)``.
+    """
 
     def __init__(self, path: Path) -> None:
         self.path = path
-        self.s: float | None = None
+        self.state = np.zeros(2)
+
+    @property
+    def s(self) -> float | None:
+        """The last foot point's arc length [m] (None before the first search)."""
+        return float(self.state[0]) if self.state[1] else None
 
     def locate(self, point: Sequence[float], ref_s: float) -> tuple[float, float, float, float]:
         """``(s, z, ψ, κ)`` of ``point`` (see :func:`project`)."""
-        found = project(self.path, ref_s if self.s is None else self.s, point)
-        self.s = found[0]
-        return found
+        return locate_kernel(self.path.arrays, self.state, float(ref_s), float(point[0]), float(point[1]))
 
 
 def project(path: Path, s_guess: float, point: Sequence[float]) -> tuple[float, float, float, float]:
@@ -237,16 +287,38 @@ def project(path: Path, s_guess: float, point: Sequence[float]) -> tuple[float, 
     ``z`` is the signed distance (positive: left of the path's direction). Three Newton steps on the
     tangential offset are enough within the distances a run survives (lost_track_m).
     """
-    s = s_guess
-    for _ in range(3):
-        x, y, psi, kappa = path.evaluate(s)
-        dx, dy = point[0] - x, point[1] - y
-        along = dx * math.cos(psi) + dy * math.sin(psi)
-        lateral = -dx * math.sin(psi) + dy * math.cos(psi)
-        s += along / max(1.0 - kappa * lateral, 0.1)
-    x, y, psi, kappa = path.evaluate(s)
-    dx, dy = point[0] - x, point[1] - y
-    return s, -dx * math.sin(psi) + dy * math.cos(psi), psi, kappa
+    return project_kernel(path.arrays, float(s_guess), float(point[0]), float(point[1]))
+
+
+@njit(cache=True)
+def speeds_kernel(v_max, w_max, speed_gain, unit_v0, unit_w0, lag_m, lo, hi):
+    """:meth:`SpeedGovernor.speeds`: ``(V, ref_speed)``."""
+    feasible = min(v_max / abs(unit_v0) if unit_v0 else math.inf, w_max / abs(unit_w0) if unit_w0 else math.inf)
+    ref_speed = min(max(feasible, lo), hi)
+    return min(max(ref_speed + speed_gain * lag_m, 0.0), feasible), ref_speed
+
+
+@njit(cache=True)
+def propose_kernel(v_max, w_max, speed_gain, eq_v0, eq_w0, feedback, lag_m, lo, hi):
+    """:meth:`SpeedGovernor.propose`: ``(v0, ω0, ref_speed)``."""
+    unit_w0 = eq_w0 - feedback
+    speed, ref_speed = speeds_kernel(v_max, w_max, speed_gain, eq_v0, unit_w0, lag_m, lo, hi)
+    return speed * eq_v0, speed * unit_w0, ref_speed
+
+
+@njit(cache=True)
+def hitch_feedback_kernel(gains, phi, phi_eq, start):
+    """``start + Σ K_i (φ_i − φ*_i)``."""
+    feedback = start
+    for i in range(gains.shape[0]):
+        feedback += gains[i] * (phi[i] - phi_eq[i])
+    return feedback
+
+
+@njit(cache=True)
+def wrap_kernel(angle):
+    """``angle`` in ``[−π, π)``."""
+    return (angle + math.pi) % (2 * math.pi) - math.pi
 
 
 class SpeedGovernor:
@@ -269,34 +341,36 @@ class SpeedGovernor:
         self, eq: Equilibrium, feedback: float, lag_m: float, bounds: tuple[float, float]
     ) -> Proposal:
         """The command ``V · (v0*, ω0* − feedback)`` at the governed speed ``V``, and the reference speed."""
-        unit_w0 = eq.w0 - feedback
-        speed, ref_speed = self.speeds(eq.v0, unit_w0, lag_m, bounds)
-        return Proposal(speed * eq.v0, speed * unit_w0, ref_speed)
+        lim = self.limits
+        return Proposal(
+            *propose_kernel(
+                lim.v_max_mps, lim.w_max_radps, float(self.speed_gain), eq.v0, eq.w0, float(feedback),
+                float(lag_m), float(bounds[0]), float(bounds[1]),
+            )
+        )
 
     def speeds(
         self, unit_v0: float, unit_w0: float, lag_m: float, bounds: tuple[float, float]
     ) -> tuple[float, float]:
         """``(V, ref_speed)`` for unit commands ``(unit_v0, unit_w0)`` and the arc length ``h`` lags by."""
         lim = self.limits
-        feasible = min(
-            lim.v_max_mps / abs(unit_v0) if unit_v0 else math.inf,
-            lim.w_max_radps / abs(unit_w0) if unit_w0 else math.inf,
+        return speeds_kernel(
+            lim.v_max_mps, lim.w_max_radps, float(self.speed_gain), float(unit_v0), float(unit_w0),
+            float(lag_m), float(bounds[0]), float(bounds[1]),
         )
-        lo, hi = bounds
-        ref_speed = min(max(feasible, lo), hi)
-        return min(max(ref_speed + self.speed_gain * lag_m, 0.0), feasible), ref_speed
 
 
 def hitch_feedback(
     gains: Sequence[float], phi: Sequence[float], eq: Equilibrium, start: float = 0.0
 ) -> float:
     """``start + Σ K_i (φ_i − φ*_i)``: the LQ feedback of the hitch deviations."""
-    feedback = start
-    for gain, p, p_eq in zip(gains, phi, eq.hitch, strict=True):
-        feedback += gain * (p - p_eq)
-    return feedback
+    if len(gains) != len(phi) or len(phi) != len(eq.hitch):
+        raise ValueError("gains, hitch angles and the equilibrium must have one entry per trailer")
+    arr = np.asarray
+    return hitch_feedback_kernel(arr(gains, dtype=float), arr(phi, dtype=float), arr(eq.hitch, dtype=float),
+                                 float(start))
 
 
 def wrap(angle: float) -> float:
     """``angle`` in ``[−π, π)``."""
-    return (angle + math.pi) % (2 * math.pi) - math.pi
+    return wrap_kernel(float(angle))

@@ -34,20 +34,55 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+from numba import njit
+
 from trailersim.control.linear import (
     Equilibrium,
     FootPoint,
     GainSchedule,
     SpeedGovernor,
     equilibrium,
-    hitch_feedback,
+    hitch_feedback_kernel,
+    locate_kernel,
     max_curvature,
-    wrap,
+    propose_kernel,
+    wrap_kernel,
 )
 from trailersim.control.protocol import Context, Observation, Proposal
-from trailersim.kinematics.chain import Vehicle, controlled_point, headings_from_hitch
+from trailersim.kinematics.chain import Vehicle, headings_into, point_kernel
 from trailersim.kinematics.limits import Limits
 from trailersim.kinematics.paths import Path
+
+
+@njit(cache=True)
+def lq_path_kernel(prm, table, state, rear, front, path, pose, phi, ref_s, lo, hi):
+    """One step of :class:`LQPathController`: ``(v0, ω0, ref_speed)``.
+
+    ``prm`` is ``(L, κ_max, v_max, ω_max, k_s)``; ``table`` has a row per curvature of the path
+    (:meth:`LQPathController.row`); ``state`` is the foot point's (``FootPoint.state``). A curvature
+    without a row gives NaN (the loop ends the run as diverged).
+    """
+    L, max_curvature, v_max, w_max, speed_gain = prm[0], prm[1], prm[2], prm[3], prm[4]
+    n = phi.shape[0]
+    thetas = np.empty(n + 1)
+    headings_into(pose[2], phi, thetas)
+    hx, hy = point_kernel(rear, front, pose[0], pose[1], thetas, L, True)
+    s, z, psi, kappa = locate_kernel(path, state, ref_s, hx, hy)
+    kappa = max(-max_curvature, min(max_curvature, kappa))
+    row = -1
+    for r in range(table.shape[0]):
+        if table[r, 0] == kappa:
+            row = r
+            break
+    if row < 0:
+        return math.nan, math.nan, math.nan
+    eq_v0, eq_w0, offset = table[row, 1], table[row, 2], table[row, 3]
+    heading_error = wrap_kernel(thetas[n] + math.pi - psi - offset)
+    k = table[row, 4 + n :]
+    start = k[0] * z + k[1] * heading_error
+    feedback = hitch_feedback_kernel(k[2:], phi, table[row, 4 : 4 + n], start)
+    return propose_kernel(v_max, w_max, speed_gain, eq_v0, eq_w0, feedback, ref_s - s, lo, hi)
 
 
 class LQPathController:
@@ -62,7 +97,12 @@ class LQPathController:
             and every ``φ_i − φ*_i`` [1/rad²].
         input_weight: ``r`` for ``ω0`` per unit speed [m²].
         speed_gain: along-track feedback [1/s].
+
+    Attributes:
+        prm, table, state: what the compiled loops need (:mod:`trailersim.control.compiled`); the
+            table, filled by :meth:`prepare`, holds the equilibrium and gain of each curvature of the path.
     """
+
 
     def __init__(
         self,
@@ -85,6 +125,22 @@ class LQPathController:
         self.max_curvature = max_curvature(vehicle, link_m, limits.hitch_max_rad)
         self._equilibria: dict[float, Equilibrium] = {}
         self.foot = FootPoint(path)
+        self.prm = np.array([link_m, self.max_curvature, limits.v_max_mps, limits.w_max_radps, speed_gain])
+        self.table = np.zeros((0, 2 * vehicle.trailers + 6))
+        self.state = self.foot.state
+
+    def prepare(self) -> None:
+        """Fill :attr:`table`: the equilibrium and gain of every (capped) curvature of the path.
+
+        Raises:
+            UncontrollableError: LQ cannot stabilise the train on one of them.
+        """
+        rows = {}
+        for piece in self.path.pieces:
+            kappa = self.nominal_curvature(piece.curvature)
+            eq = self.equilibrium(kappa)
+            rows[kappa] = [kappa, eq.v0, eq.w0, eq.heading_offset, *eq.hitch, *self.gains.gain(kappa)]
+        self.table = np.array(list(rows.values()), dtype=float).reshape(len(rows), -1)
 
     def nominal_curvature(self, curvature: float) -> float:
         """The path's curvature, capped where the steady hitch angles reach ``limits.hitch_max_rad``.
@@ -103,17 +159,17 @@ class LQPathController:
 
     def step(self, obs: Observation) -> Proposal:
         """The command: steady-state feedforward minus the LQ feedback, at the governed speed."""
-        x0, y0, theta0 = obs.pose
-        phi = obs.hitch
-        thetas = headings_from_hitch(theta0, phi)
-        h = controlled_point(self.vehicle, x0, y0, thetas, self.link_m, True)
-        s, z, psi, kappa = self.foot.locate(h, obs.ref_s)
-        kappa = self.nominal_curvature(kappa)
-        eq = self.equilibrium(kappa)
-        heading_error = wrap(thetas[-1] + math.pi - psi - eq.heading_offset)
-        k = self.gains.gain(kappa)
-        feedback = hitch_feedback(k[2:], phi, eq, start=k[0] * z + k[1] * heading_error)
-        return self.governor.propose(eq, feedback, obs.ref_s - s, obs.ref_speed_bounds)
+        if not len(self.table):
+            self.prepare()
+        v = self.vehicle
+        lo, hi = obs.ref_speed_bounds
+        return Proposal(
+            *lq_path_kernel(
+                self.prm, self.table, self.state, v.rear, v.front, self.path.arrays,
+                np.asarray(obs.pose, dtype=float), np.asarray(obs.hitch, dtype=float), float(obs.ref_s),
+                float(lo), float(hi),
+            )
+        )
 
 
 def make(context: Context) -> LQPathController:
@@ -134,6 +190,5 @@ def make(context: Context) -> LQPathController:
         input_weight=p["input_weight"],
         speed_gain=p["speed_gain"],
     )
-    for piece in context.path.pieces:  # every gain the run needs, so that a failure shows now
-        controller.gains.gain(controller.nominal_curvature(piece.curvature))
+    controller.prepare()  # every gain the run needs, so that a failure shows now
     return controller

@@ -39,20 +39,68 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+from numba import njit
+
 from trailersim.control.linear import (
     FootPoint,
     GainSchedule,
     SpeedGovernor,
-    equilibrium,
-    hitch_feedback,
+    UncontrollableError,
+    equilibrium_kernel,
+    hitch_feedback_kernel,
+    locate_kernel,
     max_curvature,
+    propose_kernel,
 )
 from trailersim.control.protocol import Context, Observation, Proposal
-from trailersim.kinematics.chain import Vehicle, axle_positions, headings_from_hitch
+from trailersim.kinematics.chain import Vehicle, axle_kernel, headings_into
 from trailersim.kinematics.limits import Limits
-from trailersim.kinematics.paths import Path
+from trailersim.kinematics.paths import Path, evaluate_kernel
 
 HITCH_MARGIN = 0.9  # the pursued curvature keeps the steady hitch angles within this share of the limit
+GAIN_STEP = 0.01  # [1/m] curvature bin of the gain schedule
+
+
+@njit(cache=True)
+def pursuit_curvature_kernel(link_m, max_curvature, ax, ay, travel, gx, gy):
+    """:meth:`PursuitLQController.pursuit_curvature` of the axle ``(ax, ay)`` and the goal ``(gx, gy)``."""
+    c, s = math.cos(travel), math.sin(travel)
+    dx, dy = gx - ax, gy - ay
+    gx, gy = dx * c + dy * s, -dx * s + dy * c
+    denominator = gx * gx + gy * gy - link_m**2
+    if denominator <= 1e-9:  # the goal is behind the tracked point: turn as hard as allowed
+        return math.copysign(max_curvature, gy)
+    axle_curvature = 2.0 * gy / denominator
+    if axle_curvature == 0.0:
+        return 0.0
+    curvature = math.copysign(1.0 / math.hypot(1.0 / axle_curvature, link_m), axle_curvature)
+    return max(-max_curvature, min(max_curvature, curvature))
+
+
+@njit(cache=True)
+def pursuit_kernel(prm, table, state, rear, front, path, pose, phi, ref_s, lo, hi):
+    """One step of :class:`PursuitLQController`: ``(v0, ω0, ref_speed)``.
+
+    ``prm`` is ``(L, κ_max, v_max, ω_max, k_s, look-ahead, bins below 0)``; row ``j`` of ``table`` is the
+    gain of curvature ``(j − bins below 0) · GAIN_STEP``; ``state`` is the foot point's.
+    """
+    L, max_curvature, v_max, w_max, speed_gain, lookahead = prm[0], prm[1], prm[2], prm[3], prm[4], prm[5]
+    below = int(prm[6])
+    n = phi.shape[0]
+    thetas = np.empty(n + 1)
+    headings_into(pose[2], phi, thetas)
+    ax, ay = axle_kernel(rear, front, pose[0], pose[1], thetas, n)
+    travel = thetas[n] + math.pi  # reversing: the trailer moves against its heading
+    s = locate_kernel(path, state, ref_s, ax + L * math.cos(travel), ay + L * math.sin(travel))[0]
+    gx, gy, _, _ = evaluate_kernel(path, s + lookahead)
+    curvature = pursuit_curvature_kernel(L, max_curvature, ax, ay, travel, gx, gy)
+    feasible, phi_eq, eq_v0, eq_w0, _ = equilibrium_kernel(rear, front, curvature, L)
+    row = round(curvature / GAIN_STEP) + below
+    if not feasible or row < 0 or row >= table.shape[0]:
+        return math.nan, math.nan, math.nan
+    feedback = hitch_feedback_kernel(table[row], phi, phi_eq, 0.0)
+    return propose_kernel(v_max, w_max, speed_gain, eq_v0, eq_w0, feedback, ref_s - s, lo, hi)
 
 
 class PursuitLQController:
@@ -67,7 +115,13 @@ class PursuitLQController:
         hitch_weight: ``Q = hitch_weight · I`` on ``φ − φ*`` [1/rad²].
         input_weight: ``r`` for ``ω0`` per unit speed [m²].
         speed_gain: along-track feedback [1/s].
+
+    Attributes:
+        prm, table, state: what the compiled loops need (:mod:`trailersim.control.compiled`); the
+            table holds the gain of every curvature bin up to the cap (a bin LQ cannot stabilise is NaN:
+            a run that needs it ends as diverged).
     """
+
 
     def __init__(
         self,
@@ -85,39 +139,41 @@ class PursuitLQController:
         self.vehicle, self.path, self.link_m = vehicle, path, link_m
         self.lookahead_m = lookahead_m
         weights = (0.0, 0.0, *(hitch_weight,) * vehicle.trailers)
-        self.gains = GainSchedule(vehicle, link_m, weights, input_weight, slice(2, None), step=0.01)
+        self.gains = GainSchedule(vehicle, link_m, weights, input_weight, slice(2, None), step=GAIN_STEP)
         self.governor = SpeedGovernor(limits, speed_gain)
         self.max_curvature = max_curvature(vehicle, link_m, HITCH_MARGIN * limits.hitch_max_rad)
         self.foot = FootPoint(path)
+        below = round(self.max_curvature / GAIN_STEP) + 1
+        self.prm = np.array(
+            [link_m, self.max_curvature, limits.v_max_mps, limits.w_max_radps, speed_gain, lookahead_m, below]
+        )
+        self.table = np.array([self._gain_row(j * GAIN_STEP, vehicle.trailers) for j in range(-below, below + 1)])
+        self.state = self.foot.state
+
+    def _gain_row(self, curvature: float, n: int) -> list[float]:
+        try:
+            return self.gains.gain(curvature)
+        except UncontrollableError:
+            return [math.nan] * n
 
     def pursuit_curvature(self, axle: tuple[float, float], travel: float, goal: tuple[float, float]) -> float:
         """The curvature of the tracked point's circle that reaches ``goal`` [1/m], capped."""
-        c, s = math.cos(travel), math.sin(travel)
-        dx, dy = goal[0] - axle[0], goal[1] - axle[1]
-        gx, gy = dx * c + dy * s, -dx * s + dy * c
-        denominator = gx * gx + gy * gy - self.link_m**2
-        if denominator <= 1e-9:  # the goal is behind the tracked point: turn as hard as allowed
-            return math.copysign(self.max_curvature, gy)
-        axle_curvature = 2.0 * gy / denominator
-        if axle_curvature == 0.0:
-            return 0.0
-        curvature = math.copysign(1.0 / math.hypot(1.0 / axle_curvature, self.link_m), axle_curvature)
-        return max(-self.max_curvature, min(self.max_curvature, curvature))
+        return pursuit_curvature_kernel(
+            float(self.link_m), self.max_curvature, float(axle[0]), float(axle[1]), float(travel),
+            float(goal[0]), float(goal[1]),
+        )
 
     def step(self, obs: Observation) -> Proposal:
         """The command: the equilibrium input of the pursued curvature minus the LQ hitch feedback."""
-        x0, y0, theta0 = obs.pose
-        phi = obs.hitch
-        thetas = headings_from_hitch(theta0, phi)
-        axle = axle_positions(self.vehicle, x0, y0, thetas)[-1]
-        travel = thetas[-1] + math.pi  # reversing: the trailer moves against its heading
-        h = (axle[0] + self.link_m * math.cos(travel), axle[1] + self.link_m * math.sin(travel))
-        s, _, _, _ = self.foot.locate(h, obs.ref_s)
-        gx, gy, _, _ = self.path.evaluate(s + self.lookahead_m)
-        curvature = self.pursuit_curvature(axle, travel, (gx, gy))
-        eq = equilibrium(self.vehicle, curvature, self.link_m)
-        feedback = hitch_feedback(self.gains.gain(curvature), phi, eq)
-        return self.governor.propose(eq, feedback, obs.ref_s - s, obs.ref_speed_bounds)
+        v = self.vehicle
+        lo, hi = obs.ref_speed_bounds
+        return Proposal(
+            *pursuit_kernel(
+                self.prm, self.table, self.state, v.rear, v.front, self.path.arrays,
+                np.asarray(obs.pose, dtype=float), np.asarray(obs.hitch, dtype=float), float(obs.ref_s),
+                float(lo), float(hi),
+            )
+        )
 
 
 def make(context: Context) -> PursuitLQController:

@@ -10,6 +10,9 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+import numpy as np
+from numba import njit
+
 from trailersim.kinematics.limits import Limits
 
 
@@ -30,35 +33,52 @@ class Limited(NamedTuple):
     rate_limited: bool
 
 
+@njit(cache=True)
+def limit_kernel(v_max, w_max, dv, dw, last, v, w):
+    """The safety layer on a proposal ``(v, w)``: ``(v0, ω0, saturated, speed_limited, rate_limited)``.
+
+    ``dv``, ``dw`` are the changes allowed per period; ``last`` (shape ``(2,)``) is the last command,
+    replaced by this one.
+    """
+    pv, pw = last[0], last[1]
+    scale = min(1.0, v_max / abs(v) if v else math.inf, w_max / abs(w) if w else math.inf)
+    vs, ws = v * scale, w * scale
+    v_cmd = min(max(vs, pv - dv), pv + dv)
+    w_cmd = min(max(ws, pw - dw), pw + dw)
+    saturated = abs(v_cmd - v) > 1e-12 or abs(w_cmd - w) > 1e-12
+    speed_limited = abs(vs - v) > 1e-12 or abs(ws - w) > 1e-12
+    rate_limited = abs(v_cmd - vs) > 1e-12 or abs(w_cmd - ws) > 1e-12
+    last[0], last[1] = v_cmd, w_cmd
+    return v_cmd, w_cmd, saturated, speed_limited, rate_limited
+
+
 class SafetyLayer:
     """Speed scaling and rate limiting of ``(v0, ω0)`` proposals.
 
     Args:
         limits: the input limits.
         period_s: control period [s] (the rate limits allow this much change per step).
+
+    Attributes:
+        settings: ``(v_max, ω_max, Δv, Δω)``: the speed limits and the changes allowed per period.
+        state: the last command ``(v0, ω0)``, shape ``(2,)`` (the robot starts at rest).
     """
 
     def __init__(self, limits: Limits, period_s: float) -> None:
         self.limits = limits
-        self._dv = limits.dv_max_mps2 * period_s
-        self._dw = limits.dw_max_radps2 * period_s
-        self.last = (0.0, 0.0)  # the robot starts at rest
+        self.settings = (
+            limits.v_max_mps,
+            limits.w_max_radps,
+            limits.dv_max_mps2 * period_s,
+            limits.dw_max_radps2 * period_s,
+        )
+        self.state = np.zeros(2)
+
+    @property
+    def last(self) -> tuple[float, float]:
+        """The last command ``(v0, ω0)``."""
+        return float(self.state[0]), float(self.state[1])
 
     def apply(self, v: float, w: float) -> Limited:
         """The command for a proposal ``(v [m/s], w [rad/s])``; it becomes :attr:`last`."""
-        lim = self.limits
-        pv, pw = self.last
-        dv, dw = self._dv, self._dw
-        scale = min(
-            1.0,
-            lim.v_max_mps / abs(v) if v else math.inf,
-            lim.w_max_radps / abs(w) if w else math.inf,
-        )
-        vs, ws = v * scale, w * scale
-        v_cmd = min(max(vs, pv - dv), pv + dv)
-        w_cmd = min(max(ws, pw - dw), pw + dw)
-        saturated = abs(v_cmd - v) > 1e-12 or abs(w_cmd - w) > 1e-12
-        speed_limited = abs(vs - v) > 1e-12 or abs(ws - w) > 1e-12
-        rate_limited = abs(v_cmd - vs) > 1e-12 or abs(w_cmd - ws) > 1e-12
-        self.last = (v_cmd, w_cmd)
-        return Limited(v_cmd, w_cmd, saturated, speed_limited, rate_limited)
+        return Limited(*limit_kernel(*self.settings, self.state, float(v), float(w)))

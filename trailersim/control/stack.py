@@ -1,16 +1,14 @@
 """The control stack of one run: estimators → controller → safety layer, and the framework's reference.
 
-Each control step the engine's loop hands over the raw measurements (the
-potentiometer readings, a localisation fix or None, the odometry of the last
-period) and the command applied over it: :meth:`ControlStack.observe` updates
-the estimators and returns what a controller sees, :meth:`ControlStack.decide`
-asks the controller, and :meth:`ControlStack.apply` moves the reference on and
-passes the command through the safety layer.
+The engine's loop (:mod:`trailersim.engines.loop`) steps the estimators with
+the raw measurements and the applied command, asks the controller
+(:meth:`ControlStack.decide`, or the controller's compiled kernel), moves the
+reference on and passes the command through the safety layer; the stack holds
+the components and their state.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from typing import NamedTuple, Protocol
 
@@ -89,31 +87,6 @@ class ControlStack:
         self.period_s = period_s
         self.kind = kind
 
-    def observe(
-        self,
-        t: float,
-        readings: Sequence[float],
-        fix: Sequence[float] | None,
-        odometry: tuple[float, float] | None,
-        applied: tuple[float, float],
-    ) -> Observation:
-        """Update the estimators with this step's measurements; what a controller sees now.
-
-        Args:
-            t: time [s].
-            readings: potentiometer readings ``φ_1..φ_n`` [rad].
-            fix: a localisation fix ``(x0, y0, θ0)``, or None between fixes.
-            odometry: ``(v0, ω0)`` measured over the last period, or None (at the start).
-            applied: the command applied over the last period.
-        """
-        dt = self.period_s
-        self.hitch.predict(applied[0], applied[1], dt)
-        phi = self.hitch.update(readings)
-        self.pose.predict(odometry, dt)
-        pose = self.pose.update(fix)
-        ref = self.reference
-        return Observation(t, pose, phi, list(readings), ref.point(), ref.s, ref.speed_bounds(dt))
-
     def decide(self, obs: Observation) -> tuple[float, float, float | None]:
         """The controller's ``(v0, w0, ref_speed or None)`` for an observation.
 
@@ -125,14 +98,6 @@ class ControlStack:
             return float(out[0]), float(out[1]), getattr(out, "ref_speed", None)
         except Exception as err:
             raise ControllerError(_describe(self.kind, obs.t, err)) from err
-
-    def apply(self, obs: Observation, v: float, w: float, ref_speed: float | None = None) -> StepRecord:
-        """Move the reference on and pass ``(v [m/s], w [rad/s])`` through the safety layer."""
-        lo, hi = obs.ref_speed_bounds
-        speed = hi if ref_speed is None or not math.isfinite(ref_speed) else min(max(ref_speed, lo), hi)
-        self.reference.advance(speed, self.period_s)
-        cmd = self.safety.apply(v, w)
-        return StepRecord(obs.ref[0], obs.ref[1], speed, obs.pose, obs.hitch, *cmd)
 
 
 def _describe(kind: str, t: float, err: Exception) -> str:

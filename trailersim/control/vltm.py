@@ -23,19 +23,65 @@ passes the safety layer before the plant.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+
+import numpy as np
+from numba import njit
 
 from trailersim.control.protocol import Context, Observation, Proposal
-from trailersim.kinematics.chain import Vehicle, controlled_point, headings_from_hitch, input_map_matrix
+from trailersim.kinematics.chain import Vehicle, headings_into, input_map_kernel, point_kernel
 from trailersim.kinematics.limits import Limits
 
 
-def _interval(a: float, b: float, lo: float, hi: float) -> tuple[float, float]:
+@njit(cache=True)
+def interval(a, b, lo, hi):
     """Set of x with ``lo ≤ a x + b ≤ hi`` as an interval (possibly empty: first > second)."""
     if a == 0.0:
         return (-math.inf, math.inf) if lo <= b <= hi else (math.inf, -math.inf)
     x1, x2 = (lo - b) / a, (hi - b) / a
     return (x1, x2) if a > 0 else (x2, x1)
+
+
+@njit(cache=True)
+def vltm_kernel(prm, rear, front, pose, phi, rx, ry, psi, lo, hi):
+    """One VLTM step (see :meth:`VLTMController.step`): ``(v0, ω0, ref_speed)``.
+
+    ``prm`` is :attr:`VLTMController.prm`; ``pose`` (shape ``(3,)``) and ``phi`` (shape ``(n,)``) the
+    estimates; ``(rx, ry, psi)`` the reference point and heading; ``(lo, hi)`` the reference speeds
+    allowed.
+    """
+    L, gain, feedforward, backward, v_max, w_max = prm[0], prm[1], prm[2] != 0.0, prm[3] != 0.0, prm[4], prm[5]
+    n = phi.shape[0]
+    thetas = np.empty(n + 1)
+    headings_into(pose[2], phi, thetas)
+    hx, hy = point_kernel(rear, front, pose[0], pose[1], thetas, L, backward)
+    # the linear map from the controlled point's velocity u to (v0, ω0), as (a, b, c, d)
+    if not backward:  # (v0, ω0) = (e·u, n·u / L) on the robot
+        co, si = math.cos(thetas[0]), math.sin(thetas[0])
+        a, b, c, d = co, si, -si / L, co / L
+    else:  # (v_n, ω_n) = (e·u, −n·u / L) on the last trailer, then the input map
+        co, si = math.cos(thetas[n]), math.sin(thetas[n])
+        a0, b0, c0, d0 = input_map_kernel(rear, front, phi)
+        a, b, c, d = a0 * co + b0 * si / L, a0 * si - b0 * co / L, c0 * co + d0 * si / L, c0 * si - d0 * co / L
+    ex, ey = gain * (rx - hx), gain * (ry - hy)
+    fb0, fb1 = a * ex + b * ey, c * ex + d * ey
+    tx, ty = (math.cos(psi), math.sin(psi)) if feedforward else (0.0, 0.0)
+    ff0, ff1 = a * tx + b * ty, c * tx + d * ty
+
+    # Fastest admissible reference speed: commands ff·ṡ + fb inside the speed limits.
+    # (The rate limits are left to the safety layer: sensor noise moves fb from
+    # step to step, and no choice of ṡ can undo that.)
+    f_lo, f_hi = lo, hi
+    i_lo, i_hi = interval(ff0, fb0, -v_max, v_max)
+    f_lo, f_hi = max(f_lo, i_lo), min(f_hi, i_hi)
+    i_lo, i_hi = interval(ff1, fb1, -w_max, w_max)
+    f_lo, f_hi = max(f_lo, i_lo), min(f_hi, i_hi)
+    if f_lo <= f_hi:
+        speed = f_hi
+    elif f_lo > hi:  # only a faster reference would do: as fast as allowed
+        speed = hi
+    else:  # no speed would do: as slow as allowed, the safety layer scales
+        speed = lo
+    return ff0 * speed + fb0, ff1 * speed + fb1, speed
 
 
 class VLTMController:
@@ -48,7 +94,12 @@ class VLTMController:
         link_m: ``L`` [m], from the leading axle to the controlled point.
         gain: ``k`` [1/s] of the hinge error feedback.
         feedforward: add ``ṗ_d`` to the feedback.
+
+    Attributes:
+        prm, table, state: what the compiled loops need (:mod:`trailersim.control.compiled`):
+            ``(L, k, feedforward, backward, v_max, ω_max)``; no table, no state.
     """
+
 
     def __init__(
         self,
@@ -68,46 +119,31 @@ class VLTMController:
         self.link_m = link_m
         self.gain = gain
         self.feedforward = feedforward
-
-    def _velocity_map(self, thetas: Sequence[float], phi: Sequence[float]) -> tuple[float, ...]:
-        """The linear map from the controlled point's velocity ``u`` to ``(v0, ω0)``, as ``(a, b, c, d)``."""
-        L = self.link_m
-        if not self.backward:  # (v0, ω0) = (e·u, n·u / L) on the robot
-            co, si = math.cos(thetas[0]), math.sin(thetas[0])
-            return co, si, -si / L, co / L
-        # (v_n, ω_n) = (e·u, −n·u / L) on the last trailer, then the input map
-        co, si = math.cos(thetas[-1]), math.sin(thetas[-1])
-        a, b, c, d = input_map_matrix(self.vehicle, phi)
-        return (a * co + b * si / L, a * si - b * co / L, c * co + d * si / L, c * si - d * co / L)
+        self.prm = np.array(
+            [link_m, gain, float(feedforward), float(backward), limits.v_max_mps, limits.w_max_radps]
+        )
+        self.table = np.zeros((0, 0))
+        self.state = np.zeros(0)
 
     def step(self, obs: Observation) -> Proposal:
         """The proposal for the next control period, with the reference speed chosen for it."""
-        lim = self.limits
-        pose, phi = obs.pose, obs.hitch
-        thetas = headings_from_hitch(pose[2], phi)
-        hx, hy = controlled_point(self.vehicle, pose[0], pose[1], thetas, self.link_m, self.backward)
         rx, ry, psi, _ = obs.ref
-        a, b, c, d = self._velocity_map(thetas, phi)
-        ex, ey = self.gain * (rx - hx), self.gain * (ry - hy)
-        fb = (a * ex + b * ey, c * ex + d * ey)
-        tx, ty = (math.cos(psi), math.sin(psi)) if self.feedforward else (0.0, 0.0)
-        ff = (a * tx + b * ty, c * tx + d * ty)
-
-        # Fastest admissible reference speed: commands ff·ṡ + fb inside the speed limits.
-        # (The rate limits are left to the safety layer: sensor noise moves fb from
-        # step to step, and no choice of ṡ can undo that.)
         lo, hi = obs.ref_speed_bounds
-        f_lo, f_hi = lo, hi
-        for a, b, bound in ((ff[0], fb[0], lim.v_max_mps), (ff[1], fb[1], lim.w_max_radps)):
-            i_lo, i_hi = _interval(a, b, -bound, bound)
-            f_lo, f_hi = max(f_lo, i_lo), min(f_hi, i_hi)
-        if f_lo <= f_hi:
-            speed = f_hi
-        elif f_lo > hi:  # only a faster reference would do: as fast as allowed
-            speed = hi
-        else:  # no speed would do: as slow as allowed, the safety layer scales
-            speed = lo
-        return Proposal(ff[0] * speed + fb[0], ff[1] * speed + fb[1], speed)
+        v = self.vehicle
+        return Proposal(
+            *vltm_kernel(
+                self.prm,
+                v.rear,
+                v.front,
+                np.asarray(obs.pose, dtype=float),
+                np.asarray(obs.hitch, dtype=float),
+                float(rx),
+                float(ry),
+                float(psi),
+                float(lo),
+                float(hi),
+            )
+        )
 
 
 def make(context: Context) -> VLTMController:

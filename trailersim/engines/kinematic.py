@@ -10,32 +10,89 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from trailersim.kinematics.chain import Vehicle, state_derivative
+import numpy as np
+from numba import njit
+
+from trailersim.engines.loop import CONTINUE, PLANT_DIVERGED, Buffers, compiled_step, stepped
+from trailersim.kinematics.chain import Vehicle, derivative_into
 from trailersim.kinematics.drive import wheel_speeds
 
 MAX_SUBSTEP_S = 0.0025  # [s] RK4 substep bound
+DIVERGED_WHY = "non-finite kinematic state"
 
 
-def rk4_step(vehicle: Vehicle, q: Sequence[float], v0: float, w0: float, h: float) -> list[float]:
-    """One classical Runge-Kutta step of length ``h`` [s] of the chain ODE."""
-    k1 = state_derivative(vehicle, q, v0, w0)
-    k2 = state_derivative(vehicle, [a + 0.5 * h * b for a, b in zip(q, k1, strict=True)], v0, w0)
-    k3 = state_derivative(vehicle, [a + 0.5 * h * b for a, b in zip(q, k2, strict=True)], v0, w0)
-    k4 = state_derivative(vehicle, [a + h * b for a, b in zip(q, k3, strict=True)], v0, w0)
-    return [
-        a + h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
-        for a, b1, b2, b3, b4 in zip(q, k1, k2, k3, k4, strict=True)
-    ]
+@njit(cache=True)
+def integrate_into(rear, front, q, v0, w0, dt):
+    """Hold ``(v0, ω0)`` for ``dt`` [s]: ``q`` (shape ``(n + 3,)``) advanced in place by RK4 substeps."""
+    substeps = max(1, math.ceil(dt / MAX_SUBSTEP_S - 1e-9))
+    h = dt / substeps
+    m = q.shape[0]
+    k1, k2, k3, k4, tmp = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
+    for _ in range(substeps):
+        derivative_into(rear, front, q, v0, w0, k1)
+        for j in range(m):
+            tmp[j] = q[j] + 0.5 * h * k1[j]
+        derivative_into(rear, front, tmp, v0, w0, k2)
+        for j in range(m):
+            tmp[j] = q[j] + 0.5 * h * k2[j]
+        derivative_into(rear, front, tmp, v0, w0, k3)
+        for j in range(m):
+            tmp[j] = q[j] + h * k3[j]
+        derivative_into(rear, front, tmp, v0, w0, k4)
+        for j in range(m):
+            q[j] = q[j] + h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
 
 
 def integrate(vehicle: Vehicle, q: Sequence[float], v0: float, w0: float, dt: float) -> list[float]:
-    """Configuration after holding ``(v0, ω0)`` for ``dt`` seconds (RK4 substeps)."""
-    substeps = max(1, math.ceil(dt / MAX_SUBSTEP_S - 1e-9))
-    h = dt / substeps
-    q = list(q)
-    for _ in range(substeps):
-        q = rk4_step(vehicle, q, v0, w0, h)
-    return q
+    """Configuration after holding ``(v0, ω0)`` for ``dt`` seconds (classical RK4 substeps)."""
+    out = np.array(q, dtype=float)
+    integrate_into(vehicle.rear, vehicle.front, out, float(v0), float(w0), float(dt))
+    return out.tolist()
+
+
+@njit(cache=True)
+def kinematic_read(q, angles, buffers):
+    """The kinematic plant's state ``q = (x0, y0, θ0..θn)`` and wheel angles into ``buffers``."""
+    true, sensed, wheels = buffers[0], buffers[1], buffers[2]
+    true[0], true[1], true[2] = q[0], q[1], q[2]
+    for i in range(3, true.shape[0]):
+        true[i] = q[i - 1] - q[i]  # φ_i = θ_{i−1} − θ_i
+    sensed[:] = true  # ideal sensors: the models in trailersim.sensors add the error
+    wheels[:] = angles
+
+
+@njit(cache=True)
+def kinematic_advance(rear, front, wheel, q, angles, v0, w0, dt):
+    """Hold ``(v0, ω0)`` for ``dt`` [s]: the wheels turn at the commanded speeds, the chain by RK4.
+
+    Returns whether the state stayed finite.
+    """
+    left, right = wheel_speeds(v0, w0, wheel[0], wheel[1])
+    angles[0], angles[1] = angles[0] + left * dt, angles[1] + right * dt
+    integrate_into(rear, front, q, v0, w0, dt)
+    for x in q:
+        if not math.isfinite(x):
+            return False
+    return True
+
+
+@njit(cache=True)
+def kinematic_kernel(geom, checks, pot, loc, enc, hitch, pose, ref, safety, ctrl, lstate, obs, meas, fix, trace,
+                     rng_pot, rng_loc, buffers, wheel, q, angles, until):
+    """The kinematic engine's whole loop, compiled, from step ``lstate[0]`` to at most step ``until``.
+
+    Returns :data:`CONTINUE` when it stopped at ``until``, else how the run ended.
+    """
+    while lstate[0] < until:
+        kinematic_read(q, angles, buffers)
+        what, v0, w0 = compiled_step(geom, checks, pot, loc, enc, hitch, pose, ref, safety, ctrl, lstate, obs,
+                                     meas, fix, trace, rng_pot, rng_loc, buffers)
+        if what != CONTINUE:
+            return what
+        if not kinematic_advance(geom[0], geom[1], wheel, q, angles, v0, w0, geom[2]):
+            return PLANT_DIVERGED
+        stepped(lstate)
+    return CONTINUE
 
 
 class KinematicPlant:
@@ -48,37 +105,47 @@ class KinematicPlant:
         vehicle: link geometry.
         q0: initial configuration ``(x0, y0, θ0..θn)``, shape ``(n + 3,)``.
         wheel_radius_m, track_m: the robot's driven wheels (for :meth:`wheel_angles`).
+
+    Attributes:
+        q: the configuration, shape ``(n + 3,)`` (float64, advanced in place).
+        angles: the driven wheels' angles (left, right) [rad], shape ``(2,)``.
     """
 
     extra_columns: tuple[str, ...] = ()
 
     def __init__(self, vehicle: Vehicle, q0: Sequence[float], wheel_radius_m: float, track_m: float) -> None:
         self.vehicle = vehicle
-        self.q = list(q0)
-        self._wheel = (wheel_radius_m, track_m)
-        self._angles = (0.0, 0.0)
+        self.q = np.array(q0, dtype=float)
+        self.wheel = np.array([wheel_radius_m, track_m], dtype=float)
+        self.angles = np.zeros(2)
 
     def pose(self) -> tuple[float, float, float]:
-        return self.q[0], self.q[1], self.q[2]
+        return float(self.q[0]), float(self.q[1]), float(self.q[2])
 
     def hitch(self) -> list[float]:
         th = self.q[2:]
-        return [th[i - 1] - th[i] for i in range(1, len(th))]
+        return (th[:-1] - th[1:]).tolist()
 
     sensed_pose = pose  # ideal sensors: the models in trailersim.sensors add the error
     sensed_hitch = hitch
 
     def wheel_angles(self) -> tuple[float, float]:
         """Angles [rad] the driven wheels (left, right) have turned at the commanded speeds."""
-        return self._angles
+        return float(self.angles[0]), float(self.angles[1])
+
+    def read_into(self, buffers: Buffers) -> None:
+        kinematic_read(self.q, self.angles, buffers)
 
     def advance(self, v0: float, w0: float, dt: float) -> str | None:
-        left, right = wheel_speeds(v0, w0, *self._wheel)
-        self._angles = (self._angles[0] + left * dt, self._angles[1] + right * dt)
-        self.q = integrate(self.vehicle, self.q, v0, w0, dt)
-        if not all(math.isfinite(x) for x in self.q):
-            return "non-finite kinematic state"
+        v = self.vehicle
+        if not kinematic_advance(v.rear, v.front, self.wheel, self.q, self.angles, float(v0), float(w0), float(dt)):
+            return DIVERGED_WHY
         return None
 
     def extra(self) -> list[float]:
         return []
+
+    def run_compiled(self, args: tuple, until: int) -> tuple[int, str | None]:
+        """The whole loop compiled up to step ``until`` (``args``: :meth:`ClosedLoop.packed`)."""
+        what = kinematic_kernel(*args, self.wheel, self.q, self.angles, until)
+        return what, DIVERGED_WHY if what == PLANT_DIVERGED else None

@@ -28,8 +28,10 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 from dm_control import mjcf
+from numba import njit
 
-from trailersim.engines.loop import PlantError
+from trailersim.engines.loop import CONTINUE, PLANT_DIVERGED, Buffers, PlantError, compiled_step
+from trailersim.kinematics.angles import remainder
 from trailersim.kinematics.drive import wheel_speeds
 from trailersim.mjcf.params import ModelParams
 from trailersim.mjcf.pose import HITCH_SIGN, Poser
@@ -56,9 +58,52 @@ def _log_mujoco_warning(text: str) -> None:
 mujoco.set_mju_user_warning(_log_mujoco_warning)
 
 
-def _yaw(w: float, x: float, y: float, z: float) -> float:
+@njit(cache=True)
+def _yaw(w, x, y, z):
     """Heading [rad] of a unit quaternion ``(w, x, y, z)``."""
     return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+@njit(cache=True)
+def read_kernel(qpos, sensordata, adr, theta, radius_m, buffers):
+    """The true state from ``qpos`` and the sensors from ``sensordata`` (MuJoCo's arrays, read in place).
+
+    ``adr`` (int64) is ``(root qpos, pose position, pose quaternion, left and right encoder, n hitch
+    qpos, n potentiometers, the lateral velocimeters, the wheels' rim and centre speeds)``, the sensors'
+    addresses; ``theta`` (shape ``(1,)``) the last true heading, kept continuous across ±π.
+    """
+    true, sensed, wheels, extra = buffers[0], buffers[1], buffers[2], buffers[3]
+    n = true.shape[0] - 3
+    a, p, q = adr[0], adr[1], adr[2]
+    theta[0] = theta[0] + remainder(_yaw(qpos[a + 3], qpos[a + 4], qpos[a + 5], qpos[a + 6]) - theta[0], 2 * math.pi)
+    true[0], true[1], true[2] = qpos[a], qpos[a + 1], theta[0]
+    sensed[0], sensed[1] = sensordata[p], sensordata[p + 1]
+    yaw = _yaw(sensordata[q], sensordata[q + 1], sensordata[q + 2], sensordata[q + 3])
+    sensed[2] = theta[0] + remainder(yaw - theta[0], 2 * math.pi)
+    wheels[0], wheels[1] = sensordata[adr[3]], sensordata[adr[4]]
+    for i in range(n):
+        true[3 + i] = HITCH_SIGN * qpos[adr[5 + i]]
+        sensed[3 + i] = HITCH_SIGN * sensordata[adr[5 + n + i]]
+    k = extra.shape[0] - 2  # the lateral velocities, then the two wheels' slip
+    base = 5 + 2 * n
+    for i in range(k):
+        extra[i] = sensordata[adr[base + i]]
+    rim, centre = base + k, base + k + 2
+    extra[k] = radius_m * sensordata[adr[rim]] - sensordata[adr[centre]]
+    extra[k + 1] = radius_m * sensordata[adr[rim + 1]] - sensordata[adr[centre + 1]]
+
+
+@njit(cache=True)
+def period_kernel(geom, checks, pot, loc, enc, hitch, pose, ref, safety, ctrl, lstate, obs, meas, fix, trace,
+                  rng_pot, rng_loc, buffers, qpos, sensordata, ctrl_out, adr, theta, wheel, actuators):
+    """One control period's work before ``mj_step``: read MuJoCo, the whole compiled step, the wheel speeds
+    into ``ctrl_out``. Returns what the checks found (:data:`~trailersim.engines.loop.CONTINUE`: step)."""
+    read_kernel(qpos, sensordata, adr, theta, wheel[0], buffers)
+    what, v0, w0 = compiled_step(geom, checks, pot, loc, enc, hitch, pose, ref, safety, ctrl, lstate, obs, meas,
+                                 fix, trace, rng_pot, rng_loc, buffers)
+    if what == CONTINUE:
+        ctrl_out[actuators[0]], ctrl_out[actuators[1]] = wheel_speeds(v0, w0, wheel[0], wheel[1])
+    return what
 
 
 class PhysicsPlant:
@@ -109,7 +154,14 @@ class PhysicsPlant:
         centre = [int(bind(s).adr) for s in vm.wheel_centre_sensors]  # velocimeter x: forward
         self._extra_idx = np.array(lat + wheel + centre)
         self._n_lat = len(lat)
-        self._theta0 = q0[2]
+        self.adr = np.array(
+            [self._root_qpos, self._pos_adr, self._quat_adr, *self._encoder_adr, *self._hitch_qpos, *self._pot_adr,
+             *lat, *wheel, *centre],
+            dtype=np.int64,
+        )
+        self.wheel = np.array([params.robot.wheel_radius_m, params.robot.track_m], dtype=float)
+        self.theta = np.array([float(q0[2])])  # the last true heading, continued across ±π
+        self._actuator_ids = np.array(self.actuators, dtype=np.int64)
         thetas = q0[2:]
         phi = [thetas[i - 1] - thetas[i] for i in range(1, len(thetas))]
         self._poser.set(self.data.qpos, q0[0], q0[1], q0[2], phi)
@@ -125,53 +177,65 @@ class PhysicsPlant:
         robot = self.params.robot
         return wheel_speeds(v0, w0, robot.wheel_radius_m, robot.track_m)
 
+    def read_into(self, buffers: Buffers) -> None:
+        """The true state and the sensors now (see :func:`read_kernel`)."""
+        read_kernel(self.data.qpos, self.data.sensordata, self.adr, self.theta, float(self.wheel[0]), buffers)
+
+    def _read(self) -> Buffers:
+        n = self.params.vehicle.trailers
+        buffers = Buffers(np.zeros(n + 3), np.zeros(n + 3), np.zeros(2), np.zeros(len(self.extra_columns)))
+        self.read_into(buffers)
+        return buffers
+
     def pose(self) -> tuple[float, float, float]:
-        """True pose from the free joint (the robot frame is its axle midpoint)."""
-        q = self.data.qpos
-        a = self._root_qpos
-        # keep θ0 continuous across ±π, like the kinematic engine's
-        self._theta0 = self._continued(_yaw(q[a + 3], q[a + 4], q[a + 5], q[a + 6]))
-        return float(q[a]), float(q[a + 1]), self._theta0
+        """True pose from the free joint (the robot frame is its axle midpoint; θ0 continuous)."""
+        return tuple(self._read().true[:3].tolist())
 
     def hitch(self) -> list[float]:
-        q = self.data.qpos
-        return [HITCH_SIGN * float(q[a]) for a in self._hitch_qpos]
+        return self._read().true[3:].tolist()
 
     def sensed_hitch(self) -> list[float]:
         """The potentiometers' ``jointpos`` readings as ``φ_1..φ_n`` [rad]."""
-        sd = self.data.sensordata
-        return [HITCH_SIGN * float(sd[a]) for a in self._pot_adr]
+        return self._read().sensed[3:].tolist()
 
     def sensed_pose(self) -> tuple[float, float, float]:
         """The pose sensors' reading ``(x0, y0, θ0)`` (θ0 continued from the true heading)."""
-        sd = self.data.sensordata
-        p, q = self._pos_adr, self._quat_adr
-        return float(sd[p]), float(sd[p + 1]), self._continued(_yaw(sd[q], sd[q + 1], sd[q + 2], sd[q + 3]))
+        return tuple(self._read().sensed[:3].tolist())
 
     def wheel_angles(self) -> tuple[float, float]:
         """The driven wheels' ``jointpos`` sensors (left, right) [rad]: what the encoders count."""
-        sd = self.data.sensordata
-        return float(sd[self._encoder_adr[0]]), float(sd[self._encoder_adr[1]])
-
-    def _continued(self, yaw: float) -> float:
-        """``yaw`` shifted by whole turns to lie within π of the last true heading."""
-        return self._theta0 + math.remainder(yaw - self._theta0, 2.0 * math.pi)
+        return tuple(self._read().wheels.tolist())
 
     def advance(self, v0: float, w0: float, dt: float, steps: int | None = None) -> str | None:
         """Drive the wheels at the speeds of ``(v0, ω0)`` for one control period."""
         ctrl = self.data.ctrl
         ctrl[self.actuators[0]], ctrl[self.actuators[1]] = self.wheel_speeds(v0, w0)
         mujoco.mj_step(self.model, self.data, nstep=steps or self.nstep)
-        # Every warning is fatal: the first one ends the run. MuJoCo checks qpos, qvel and qacc
-        # for NaN and huge values at each step, so a non-finite state shows up here too (and the
-        # loop also checks the state it reads).
+        return self.warning()
+
+    def extra(self) -> list[float]:
+        return self._read().extra.tolist()
+
+    def warning(self) -> str | None:
+        """Every MuJoCo warning is fatal: the first one ends the run. MuJoCo checks qpos, qvel and qacc for
+        NaN and huge values at each step, so a non-finite state shows up here too (and the loop also checks
+        the state it reads)."""
         if self._warnings.any():
             names = [mujoco.mjtWarning(i).name for i, c in enumerate(self._warnings) if c]
             return "MuJoCo warning " + ", ".join(names)
         return None
 
-    def extra(self) -> list[float]:
-        vals = self.data.sensordata[self._extra_idx]
-        k = self._n_lat
-        r = self.params.robot.wheel_radius_m
-        return [*vals[:k].tolist(), r * vals[k] - vals[k + 2], r * vals[k + 1] - vals[k + 3]]
+    def run_compiled(self, args: tuple, until: int) -> tuple[int, str | None]:
+        """Control periods up to step ``until``: one compiled call each, then ``mj_step`` for the period."""
+        m, d, nstep, lstate = self.model, self.data, self.nstep, args[10]
+        plant = (d.qpos, d.sensordata, d.ctrl, self.adr, self.theta, self.wheel, self._actuator_ids)
+        warnings, step = self._warnings, mujoco.mj_step
+        while lstate[0] < until:
+            what = period_kernel(*args, *plant)
+            if what != CONTINUE:
+                return what, None
+            step(m, d, nstep)
+            if warnings.any():
+                return PLANT_DIVERGED, self.warning()
+            lstate[0] += 1
+        return CONTINUE, None

@@ -11,9 +11,11 @@ adjacent bodies (the paper's Eq. 1b is only right for i = 1)::
     v_i = v_{i-1} cos φ_i + R_{i-1} ω_{i-1} sin φ_i
     ω_i = (v_{i-1} sin φ_i − R_{i-1} ω_{i-1} cos φ_i) / F_i
 
-The functions work on plain Python floats: they run once per control step in
-both engines, where ``math`` on a handful of scalars is several times faster
-than small NumPy arrays.
+The per-step work is in compiled kernels (numba, ``@njit(cache=True)``) over
+float64 arrays and scalars: ``rear`` is ``R_0..R_n`` (:attr:`Vehicle.rear`),
+``front`` is ``F_1..F_n`` (:attr:`Vehicle.front`). The engines' compiled loops
+call them directly; the Python functions below are thin wrappers of the same
+kernels for everything else.
 """
 
 from __future__ import annotations
@@ -21,6 +23,10 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+from numba import njit
 
 Point = tuple[float, float]
 
@@ -52,6 +58,16 @@ class Vehicle:
         if any(r < 0.0 for r in self.hitch_rear_m):
             raise ValueError("every rear length R_i must be >= 0")
 
+    @cached_property
+    def rear(self) -> np.ndarray:
+        """``R_0..R_n`` [m] as a float64 array, shape ``(n + 1,)`` (what the kernels take)."""
+        return np.array(self.hitch_rear_m, dtype=float)
+
+    @cached_property
+    def front(self) -> np.ndarray:
+        """``F_1..F_n`` [m] as a float64 array, shape ``(n,)``."""
+        return np.array(self.hitch_front_m, dtype=float)
+
     @property
     def trailers(self) -> int:
         """Number of trailers n."""
@@ -74,23 +90,96 @@ class Vehicle:
 
 def headings_from_hitch(theta0: float, phi: Sequence[float]) -> list[float]:
     """Absolute headings ``θ_0..θ_n`` from the robot heading and ``φ_1..φ_n``."""
-    thetas = [theta0]
-    for p in phi:
-        thetas.append(thetas[-1] - p)
-    return thetas
+    thetas = np.empty(len(phi) + 1)
+    headings_into(float(theta0), _array(phi), thetas)
+    return thetas.tolist()
+
+
+@njit(cache=True)
+def velocities_into(rear, front, v0, w0, phi, v, w):
+    """Forward recursion into ``v`` and ``w``, shapes ``(n + 1,)``: body speeds [m/s] and yaw rates [rad/s]."""
+    v[0], w[0] = v0, w0
+    for i in range(1, phi.shape[0] + 1):
+        c, s = math.cos(phi[i - 1]), math.sin(phi[i - 1])
+        r_prev = rear[i - 1]
+        v[i] = v[i - 1] * c + r_prev * w[i - 1] * s
+        w[i] = (v[i - 1] * s - r_prev * w[i - 1] * c) / front[i - 1]
+
+
+@njit(cache=True)
+def input_map_kernel(rear, front, phi):
+    """:func:`input_map_matrix` over arrays."""
+    a, b, c, d = 1.0, 0.0, 0.0, 1.0  # rows: (v_i, ω_i) in terms of (v_n, ω_n)
+    for i in range(phi.shape[0], 0, -1):
+        co, si = math.cos(phi[i - 1]), math.sin(phi[i - 1])
+        f, r = front[i - 1], rear[i - 1]
+        a, b, c, d = (
+            a * co + f * c * si,
+            b * co + f * d * si,
+            (a * si - f * c * co) / r,
+            (b * si - f * d * co) / r,
+        )
+    return a, b, c, d
+
+
+@njit(cache=True)
+def derivative_into(rear, front, q, v0, w0, out):
+    """``dq/dt`` of ``q = (x0, y0, θ0..θn)`` under ``(v0, ω0)`` into ``out``, shape ``(n + 3,)``."""
+    out[0] = v0 * math.cos(q[2])
+    out[1] = v0 * math.sin(q[2])
+    out[2] = w0
+    v, w = v0, w0
+    for i in range(1, q.shape[0] - 2):
+        p = q[i + 1] - q[i + 2]  # φ_i = θ_{i−1} − θ_i
+        c, s = math.cos(p), math.sin(p)
+        r_prev = rear[i - 1]
+        v, w = v * c + r_prev * w * s, (v * s - r_prev * w * c) / front[i - 1]
+        out[i + 2] = w
+
+
+@njit(cache=True)
+def headings_into(theta0, phi, thetas):
+    """Absolute headings ``θ_0..θ_n`` into ``thetas``, shape ``(n + 1,)``, from ``θ0`` and ``φ_1..φ_n``."""
+    thetas[0] = theta0
+    for i in range(phi.shape[0]):
+        thetas[i + 1] = thetas[i] - phi[i]
+
+
+@njit(cache=True)
+def axle_kernel(rear, front, x0, y0, thetas, i):
+    """Axle midpoint ``p_i`` [m] of body i: ``p_j = p_{j-1} − R_{j-1} e(θ_{j-1}) − F_j e(θ_j)``."""
+    x, y = x0, y0
+    for j in range(1, i + 1):
+        r, f = rear[j - 1], front[j - 1]
+        x, y = (
+            x - r * math.cos(thetas[j - 1]) - f * math.cos(thetas[j]),
+            y - r * math.sin(thetas[j - 1]) - f * math.sin(thetas[j]),
+        )
+    return x, y
+
+
+@njit(cache=True)
+def point_kernel(rear, front, x0, y0, thetas, link_m, backward):
+    """:func:`controlled_point` over arrays."""
+    if not backward:
+        return x0 + link_m * math.cos(thetas[0]), y0 + link_m * math.sin(thetas[0])
+    n = thetas.shape[0] - 1
+    xn, yn = axle_kernel(rear, front, x0, y0, thetas, n)
+    return xn - link_m * math.cos(thetas[n]), yn - link_m * math.sin(thetas[n])
+
+
+def _array(values: Sequence[float]) -> np.ndarray:
+    return np.asarray(values, dtype=float)
 
 
 def chain_velocities(
     vehicle: Vehicle, v0: float, w0: float, phi: Sequence[float]
 ) -> tuple[list[float], list[float]]:
     """Forward recursion: body speeds ``v_0..v_n`` [m/s] and yaw rates ``ω_0..ω_n`` [rad/s]."""
-    v, w = [v0], [w0]
-    for i, p in enumerate(phi, start=1):
-        c, s = math.cos(p), math.sin(p)
-        r_prev = vehicle.hitch_rear_m[i - 1]
-        v.append(v[-1] * c + r_prev * w[-1] * s)
-        w.append((v[-2] * s - r_prev * w[-1] * c) / vehicle.hitch_front_m[i - 1])
-    return v, w
+    n = vehicle.trailers
+    v, w = np.empty(n + 1), np.empty(n + 1)
+    velocities_into(vehicle.rear, vehicle.front, float(v0), float(w0), _array(phi), v, w)
+    return v.tolist(), w.tolist()
 
 
 def input_map_matrix(vehicle: Vehicle, phi: Sequence[float]) -> tuple[float, float, float, float]:
@@ -105,18 +194,7 @@ def input_map_matrix(vehicle: Vehicle, phi: Sequence[float]) -> tuple[float, flo
     both columns. The caller guarantees every ``R_{i-1} > 0``
     (:meth:`Vehicle.require_input_map`).
     """
-    a, b, c, d = 1.0, 0.0, 0.0, 1.0  # rows: (v_i, ω_i) in terms of (v_n, ω_n)
-    front, rear = vehicle.hitch_front_m, vehicle.hitch_rear_m
-    for i in range(len(phi), 0, -1):
-        co, si = math.cos(phi[i - 1]), math.sin(phi[i - 1])
-        f, r = front[i - 1], rear[i - 1]
-        a, b, c, d = (
-            a * co + f * c * si,
-            b * co + f * d * si,
-            (a * si - f * c * co) / r,
-            (b * si - f * d * co) / r,
-        )
-    return a, b, c, d
+    return input_map_kernel(vehicle.rear, vehicle.front, _array(phi))
 
 
 def input_map(vehicle: Vehicle, phi: Sequence[float], v_n: float, w_n: float) -> tuple[float, float]:
@@ -127,25 +205,17 @@ def input_map(vehicle: Vehicle, phi: Sequence[float], v_n: float, w_n: float) ->
 
 def state_derivative(vehicle: Vehicle, q: Sequence[float], v0: float, w0: float) -> list[float]:
     """``dq/dt`` of the configuration ``q = (x0, y0, θ0..θn)`` under inputs ``(v0, ω0)``."""
-    thetas = q[2:]
-    phi = [thetas[i - 1] - thetas[i] for i in range(1, len(thetas))]
-    _, w = chain_velocities(vehicle, v0, w0, phi)
-    return [v0 * math.cos(q[2]), v0 * math.sin(q[2]), *w]
+    q = _array(q)
+    out = np.empty_like(q)
+    derivative_into(vehicle.rear, vehicle.front, q, float(v0), float(w0), out)
+    return out.tolist()
 
 
 def axle_positions(vehicle: Vehicle, x0: float, y0: float, thetas: Sequence[float]) -> list[Point]:
     """Axle midpoints ``p_0..p_n`` [m]: ``p_i = p_{i-1} − R_{i-1} e(θ_{i-1}) − F_i e(θ_i)``."""
-    pts = [(x0, y0)]
-    for i in range(1, len(thetas)):
-        r, f = vehicle.hitch_rear_m[i - 1], vehicle.hitch_front_m[i - 1]
-        x, y = pts[-1]
-        pts.append(
-            (
-                x - r * math.cos(thetas[i - 1]) - f * math.cos(thetas[i]),
-                y - r * math.sin(thetas[i - 1]) - f * math.sin(thetas[i]),
-            )
-        )
-    return pts
+    th = _array(thetas)
+    rear, front, x0, y0 = vehicle.rear, vehicle.front, float(x0), float(y0)
+    return [axle_kernel(rear, front, x0, y0, th, i) for i in range(len(th))]
 
 
 def controlled_point(
@@ -162,10 +232,7 @@ def controlled_point(
     ``link_m = R_n`` the physical rear hinge). Forward: ``link_m`` ahead of the
     robot's axle.
     """
-    if not backward:
-        return (x0 + link_m * math.cos(thetas[0]), y0 + link_m * math.sin(thetas[0]))
-    xn, yn = axle_positions(vehicle, x0, y0, thetas)[-1]
-    return (xn - link_m * math.cos(thetas[-1]), yn - link_m * math.sin(thetas[-1]))
+    return point_kernel(vehicle.rear, vehicle.front, float(x0), float(y0), _array(thetas), float(link_m), backward)
 
 
 def train_from_point(
@@ -221,6 +288,29 @@ class InfeasibleCircleError(ValueError):
     """No steady state exists: the circle is tighter than the links allow."""
 
 
+@njit(cache=True)
+def steady_kernel(rear, front, point_radius_m, link_m, backward):
+    """:func:`steady_circle` over arrays: ``(feasible, axle radii ρ_0..ρ_n, φ_1..φ_n, |v0| / |ḣ|)``."""
+    n = front.shape[0]
+    sign = 1.0 if point_radius_m > 0 else -1.0
+    r_sq = np.zeros(n + 1)
+    anchor = n if backward else 0
+    r_sq[anchor] = point_radius_m**2 - link_m**2
+    if backward:
+        for i in range(n, 0, -1):
+            r_sq[i - 1] = r_sq[i] + front[i - 1] ** 2 - rear[i - 1] ** 2
+    else:
+        for i in range(1, n + 1):
+            r_sq[i] = r_sq[i - 1] + rear[i - 1] ** 2 - front[i - 1] ** 2
+    phi = np.zeros(n)
+    if r_sq.min() <= 0.0:
+        return False, r_sq, phi, math.nan
+    r = np.sqrt(r_sq)
+    for i in range(1, n + 1):
+        phi[i - 1] = sign * (math.atan(rear[i - 1] / r[i - 1]) + math.atan(front[i - 1] / r[i]))
+    return True, sign * r, phi, r[0] / abs(point_radius_m)
+
+
 def steady_circle(
     vehicle: Vehicle, point_radius_m: float, link_m: float, backward: bool = True
 ) -> SteadyCircle:
@@ -235,31 +325,12 @@ def steady_circle(
     Raises:
         InfeasibleCircleError: if some radius would be imaginary.
     """
-    sign = 1.0 if point_radius_m > 0 else -1.0
-    rho_point_sq = point_radius_m**2
-    n = vehicle.trailers
-    r_sq = [0.0] * (n + 1)
-    anchor = n if backward else 0
-    r_sq[anchor] = rho_point_sq - link_m**2
-    if backward:
-        for i in range(n, 0, -1):
-            r_sq[i - 1] = r_sq[i] + vehicle.hitch_front_m[i - 1] ** 2 - vehicle.hitch_rear_m[i - 1] ** 2
-    else:
-        for i in range(1, n + 1):
-            r_sq[i] = r_sq[i - 1] + vehicle.hitch_rear_m[i - 1] ** 2 - vehicle.hitch_front_m[i - 1] ** 2
-    if min(r_sq) <= 0.0:
+    feasible, radii, phi, ratio = steady_kernel(
+        vehicle.rear, vehicle.front, float(point_radius_m), float(link_m), backward
+    )
+    if not feasible:
         raise InfeasibleCircleError(
             f"no steady state on a circle of radius {abs(point_radius_m):.3g} m: "
             "it is tighter than the links allow"
         )
-    r = [math.sqrt(x) for x in r_sq]
-    phi = tuple(
-        sign
-        * (math.atan(vehicle.hitch_rear_m[i - 1] / r[i - 1]) + math.atan(vehicle.hitch_front_m[i - 1] / r[i]))
-        for i in range(1, n + 1)
-    )
-    return SteadyCircle(
-        axle_radius_m=tuple(sign * x for x in r),
-        hitch_rad=phi,
-        robot_speed_ratio=r[0] / abs(point_radius_m),
-    )
+    return SteadyCircle(axle_radius_m=tuple(radii.tolist()), hitch_rad=tuple(phi.tolist()), robot_speed_ratio=ratio)

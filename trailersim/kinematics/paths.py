@@ -2,17 +2,19 @@
 
 Every path is a chain of pieces of constant curvature (lines and arcs) with a
 continuous heading. Queries take the arc length ``s`` [m] from the start;
-closed paths wrap, open paths clamp to their ends.
+closed paths wrap, open paths clamp to their ends. The compiled loops evaluate a
+path through :func:`evaluate_kernel` on its :attr:`Path.arrays`.
 """
 
 from __future__ import annotations
 
-import bisect
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
+from numba import njit
 
 
 class PathError(ValueError):
@@ -21,6 +23,15 @@ class PathError(ValueError):
     def __init__(self, key: str, message: str) -> None:
         super().__init__(message)
         self.key = key
+
+
+@njit(cache=True)
+def piece_at(x, y, heading, curvature, u):
+    """Point and heading ``(x, y, ψ)`` at arc length ``u`` along a line or arc starting at ``(x, y)``."""
+    h = heading + curvature * u
+    if curvature == 0.0:
+        return x + u * math.cos(h), y + u * math.sin(h), h
+    return x + (math.sin(h) - math.sin(heading)) / curvature, y - (math.cos(h) - math.cos(heading)) / curvature, h
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -42,18 +53,36 @@ class Piece:
 
     def at(self, u: float) -> tuple[float, float, float]:
         """Point and heading ``(x, y, ψ)`` at arc length ``u`` into the piece."""
-        k = self.curvature
-        h = self.heading + k * u
-        if k == 0.0:
-            return self.x + u * math.cos(h), self.y + u * math.sin(h), h
-        return (
-            self.x + (math.sin(h) - math.sin(self.heading)) / k,
-            self.y - (math.cos(h) - math.cos(self.heading)) / k,
-            h,
-        )
+        return piece_at(self.x, self.y, self.heading, self.curvature, float(u))
 
     def end(self) -> tuple[float, float, float]:
         return self.at(self.length)
+
+
+class PathArrays(NamedTuple):
+    """A path packed for the compiled kernels.
+
+    Attributes:
+        pieces: per piece ``(x, y, heading, length, curvature)``, shape ``(m, 5)``.
+        starts: arc length at the start of each piece and the total length, shape ``(m + 1,)``.
+        closed: whether ``s`` wraps.
+    """
+
+    pieces: np.ndarray
+    starts: np.ndarray
+    closed: bool
+
+
+@njit(cache=True)
+def evaluate_kernel(path, s):
+    """``(x, y, ψ, κ)`` at arc length ``s`` of a :class:`PathArrays` (see :meth:`Path.evaluate`)."""
+    starts, pieces = path.starts, path.pieces
+    m = pieces.shape[0]
+    length = starts[m]
+    s = s % length if path.closed else min(max(s, 0.0), length)
+    i = min(np.searchsorted(starts, s, side="right") - 1, m - 1)
+    x, y, h = piece_at(pieces[i, 0], pieces[i, 1], pieces[i, 2], pieces[i, 4], s - starts[i])
+    return x, y, h, pieces[i, 4]
 
 
 class Path:
@@ -74,20 +103,12 @@ class Path:
             starts.append(starts[-1] + p.length)
         self._starts = starts
         self.length = starts[-1]
-
-    def _locate(self, s: float) -> tuple[Piece, float]:
-        if self.closed:
-            s = s % self.length
-        else:
-            s = min(max(s, 0.0), self.length)
-        i = min(bisect.bisect_right(self._starts, s) - 1, len(self.pieces) - 1)
-        return self.pieces[i], s - self._starts[i]
+        table = [(p.x, p.y, p.heading, p.length, p.curvature) for p in self.pieces]
+        self.arrays = PathArrays(np.array(table, dtype=float).reshape(-1, 5), np.array(starts), bool(closed))
 
     def evaluate(self, s: float) -> tuple[float, float, float, float]:
         """``(x, y, ψ, κ)`` at arc length ``s``: point [m], tangent heading [rad], curvature [1/m]."""
-        piece, u = self._locate(s)
-        x, y, h = piece.at(u)
-        return x, y, h, piece.curvature
+        return evaluate_kernel(self.arrays, float(s))
 
     def sample(self, s: np.ndarray) -> np.ndarray:
         """Vectorised :meth:`evaluate`: ``s`` shape ``(m,)`` → array ``(m, 4)`` of ``x, y, ψ, κ``."""

@@ -20,11 +20,11 @@ robot never has to exceed its limits:
 
 from __future__ import annotations
 
-import bisect
 import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from trailersim.kinematics.chain import InfeasibleCircleError, Vehicle, steady_circle
 from trailersim.kinematics.limits import Limits
@@ -32,6 +32,33 @@ from trailersim.kinematics.paths import Path
 
 PLAN_MARGIN = 0.8  # fraction of each limit the nominal plan may use; the rest is feedback headroom
 GRID_STEP_M = 0.01  # [m] planning grid (the paper samples its trajectories every 0.01 m)
+
+
+@njit(cache=True)
+def cap_kernel(grid, speed, closed, s):
+    """:meth:`SpeedProfile.cap` over its grid ``s_m`` and caps ``speed_mps``."""
+    last = grid.shape[0] - 1
+    s = s % grid[last] if closed else min(max(s, 0.0), grid[last])
+    j = min(np.searchsorted(grid, s, side="right"), last)
+    s0, s1 = grid[j - 1], grid[j]
+    return speed[j - 1] + (speed[j] - speed[j - 1]) * (s - s0) / (s1 - s0)
+
+
+@njit(cache=True)
+def bounds_kernel(grid, speed, closed, length, accel, state, dt):
+    """:meth:`Reference.speed_bounds` of a reference whose ``state`` is ``(s, ṡ)``."""
+    if not closed and state[0] >= length:
+        return 0.0, 0.0
+    return 0.0, min(cap_kernel(grid, speed, closed, state[0]), state[1] + accel * dt)
+
+
+@njit(cache=True)
+def advance_kernel(closed, length, state, speed, dt):
+    """:meth:`Reference.advance` of a reference whose ``state`` is ``(s, ṡ)``."""
+    state[1] = speed
+    state[0] += speed * dt
+    if not closed:
+        state[0] = min(state[0], length)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -57,18 +84,9 @@ class SpeedProfile:
     feasible: bool
     reason: str
 
-    def __post_init__(self) -> None:
-        # plain lists for the per-step look-up (np.interp on a scalar costs microseconds)
-        object.__setattr__(self, "_s", self.s_m.tolist())
-        object.__setattr__(self, "_v", self.speed_mps.tolist())
-
     def cap(self, s: float) -> float:
         """Planned speed cap at arc length ``s`` [m/s] (linear interpolation)."""
-        grid, speed = self._s, self._v
-        s = s % grid[-1] if self.closed else min(max(s, 0.0), grid[-1])
-        j = min(bisect.bisect_right(grid, s), len(grid) - 1)
-        s0, s1 = grid[j - 1], grid[j]
-        return speed[j - 1] + (speed[j] - speed[j - 1]) * (s - s0) / (s1 - s0)
+        return cap_kernel(self.s_m, self.speed_mps, self.closed, float(s))
 
     @property
     def planned_duration_s(self) -> float:
@@ -150,27 +168,38 @@ def plan_speed_profile(
 
 
 class Reference:
-    """The moving reference point ``p_d(t)``: arc length ``s`` and speed ``ṡ`` along the path."""
+    """The moving reference point ``p_d(t)``: arc length ``s`` and speed ``ṡ`` along the path.
+
+    Attributes:
+        state: ``(s [m], ṡ [m/s])``, shape ``(2,)``, what the compiled loops update in place; ``s`` is
+            unbounded on closed paths (laps = s / length). Both start at 0: the reference starts at
+            rest, like the robot.
+    """
 
     def __init__(self, path: Path, profile: SpeedProfile) -> None:
         self.path = path
         self.profile = profile
-        self.s = 0.0  # [m], unbounded on closed paths (laps = s / length)
-        self.speed = 0.0  # [m/s] the reference starts at rest, like the robot
+        self.state = np.zeros(2)
+
+    @property
+    def s(self) -> float:
+        """Arc length [m]."""
+        return float(self.state[0])
+
+    @property
+    def speed(self) -> float:
+        """Speed ``ṡ`` over the last period [m/s]."""
+        return float(self.state[1])
 
     def point(self) -> tuple[float, float, float, float]:
         """``(x, y, ψ, κ)`` of the reference now."""
-        return self.path.evaluate(self.s)
+        return self.path.evaluate(self.state[0])
 
     def speed_bounds(self, dt: float) -> tuple[float, float]:
         """Admissible ``ṡ`` for the next period: any braking, acceleration up to the plan's."""
-        if not self.path.closed and self.s >= self.path.length:
-            return 0.0, 0.0
-        return 0.0, min(self.profile.cap(self.s), self.speed + self.profile.accel_mps2 * dt)
+        p = self.profile
+        return bounds_kernel(p.s_m, p.speed_mps, p.closed, self.path.length, p.accel_mps2, self.state, float(dt))
 
     def advance(self, speed: float, dt: float) -> None:
         """Move on at ``speed`` [m/s] for ``dt`` [s]."""
-        self.speed = speed
-        self.s += speed * dt
-        if not self.path.closed:
-            self.s = min(self.s, self.path.length)
+        advance_kernel(self.path.closed, self.path.length, self.state, float(speed), float(dt))

@@ -90,7 +90,7 @@ def make_stack(sc: Scenario, profile: SpeedProfile) -> ControlStack:
     """
     c, e = sc.controller, sc.estimator
     if e.hitch == "raw":
-        hitch = RawHitch()
+        hitch = RawHitch(sc.vehicle)
     elif e.hitch == "observer":
         hitch = HitchObserver(sc.vehicle, c.period_s, e.hitch_filter_s)
     else:

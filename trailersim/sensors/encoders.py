@@ -14,8 +14,28 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+from numba import njit
 
 from trailersim.sensors.params import SensorParams
+
+
+@njit(cache=True)
+def odometry_kernel(radius_m, track_m, tick, scale, last, started, angles, dt):
+    """:meth:`Encoders.odometry`: ``(due, v0, ω0)``; ``last`` (shape ``(2,)``, the last counted angles) and
+    ``started`` (shape ``(1,)``) are updated in place."""
+    first = started[0] == 0.0
+    started[0] = 1.0
+    rates = np.empty(2)
+    for i in range(2):
+        counted = scale[i] * angles[i]
+        if tick:
+            counted = math.floor(counted / tick) * tick
+        rates[i] = (counted - last[i]) / dt
+        last[i] = counted
+    if first:
+        return False, 0.0, 0.0
+    left, right = rates[0], rates[1]
+    return True, 0.5 * radius_m * (left + right), radius_m * (right - left) / track_m
 
 
 class Encoders:
@@ -30,25 +50,15 @@ class Encoders:
     def __init__(
         self, params: SensorParams, wheel_radius_m: float, track_m: float, rng: np.random.Generator
     ) -> None:
-        self._r = wheel_radius_m
-        self._track = track_m
         ticks = params.encoder_ticks_per_rev
-        self._tick = 2 * math.pi / ticks if ticks else 0.0
         std = params.encoder_scale_std
-        self._scale = (1.0 + rng.normal(0.0, std, 2)).tolist() if std else [1.0, 1.0]
-        self._last: list[float] | None = None
-
-    def _count(self, angles: Sequence[float]) -> list[float]:
-        counted = [s * a for s, a in zip(self._scale, angles, strict=True)]
-        if self._tick:
-            counted = [math.floor(a / self._tick) * self._tick for a in counted]
-        return counted
+        scale = (1.0 + rng.normal(0.0, std, 2)) if std else np.ones(2)
+        self.settings = (wheel_radius_m, track_m, 2 * math.pi / ticks if ticks else 0.0, scale)
+        self.last, self.started = np.zeros(2), np.zeros(1)
 
     def odometry(self, angles: Sequence[float], dt: float) -> tuple[float, float] | None:
         """``(v0, ω0)`` since the last call, from the wheel angles ``(left, right)`` [rad]; None at first."""
-        counted = self._count(angles)
-        last, self._last = self._last, counted
-        if last is None:
-            return None
-        left, right = ((c - p) / dt for c, p in zip(counted, last, strict=True))
-        return 0.5 * self._r * (left + right), self._r * (right - left) / self._track
+        due, v, w = odometry_kernel(
+            *self.settings, self.last, self.started, np.asarray(angles, dtype=float), float(dt)
+        )
+        return (v, w) if due else None

@@ -10,30 +10,40 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+from numba import njit
 
 from trailersim.sensors.params import SensorParams
+
+
+@njit(cache=True)
+def fix_kernel(rate_hz, noise_m, heading_noise_rad, last, rng, t, pose, out):
+    """:meth:`Localisation.fix` into ``out`` (shape ``(3,)``); returns whether a fix was due. ``last``
+    (int64, shape ``(1,)``) is the index of the last fix, updated in place."""
+    index = math.floor(t * rate_hz + 1e-9)
+    if index <= last[0]:
+        return False
+    last[0] = index
+    for i in range(3):
+        out[i] = pose[i]
+    if noise_m:
+        e = rng.normal(0.0, noise_m, 2)
+        out[0] += e[0]
+        out[1] += e[1]
+    if heading_noise_rad:
+        out[2] += rng.normal(0.0, heading_noise_rad)
+    return True
 
 
 class Localisation:
     """Pose fixes ``(x0, y0, θ0)`` at ``loc_rate_hz``, counted from ``t = 0``, with white noise."""
 
     def __init__(self, params: SensorParams, rng: np.random.Generator) -> None:
-        self._p = params
-        self._rng = rng
-        self._last_fix = -1  # index of the last fix
+        self.settings = (params.loc_rate_hz, params.loc_noise_m, params.loc_heading_noise_rad)
+        self.rng = rng
+        self.last = np.full(1, -1, dtype=np.int64)  # index of the last fix
 
     def fix(self, t: float, pose: Sequence[float]) -> list[float] | None:
         """The fix taken at time ``t`` [s] from the true ``pose``, or None when no fix is due."""
-        index = math.floor(t * self._p.loc_rate_hz + 1e-9)
-        if index <= self._last_fix:
-            return None
-        self._last_fix = index
-        p = self._p
-        est = list(pose)
-        if p.loc_noise_m:
-            e = self._rng.normal(0.0, p.loc_noise_m, 2)
-            est[0] += float(e[0])
-            est[1] += float(e[1])
-        if p.loc_heading_noise_rad:
-            est[2] += float(self._rng.normal(0.0, p.loc_heading_noise_rad))
-        return est
+        out = np.empty(3)
+        due = fix_kernel(*self.settings, self.last, self.rng, float(t), np.asarray(pose, dtype=float), out)
+        return out.tolist() if due else None

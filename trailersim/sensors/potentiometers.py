@@ -16,8 +16,41 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+from numba import njit
 
 from trailersim.sensors.params import SensorParams
+
+
+@njit(cache=True)
+def measure_kernel(half_play, lag, noise_std, quantum, half_range, biased, bias, coupler, shaft, started, rng,
+                   phi, out):
+    """:meth:`Potentiometers.measure` into ``out`` (shape ``(n,)``); ``coupler``, ``shaft`` and ``started``
+    (shape ``(1,)``: the first reading initialises them) are the models' state, updated in place."""
+    n = phi.shape[0]
+    for i in range(n):
+        out[i] = phi[i]
+    first = started[0] == 0.0
+    started[0] = 1.0
+    if half_play:
+        for i in range(n):
+            c = out[i] if first else coupler[i]
+            coupler[i] = min(max(c, out[i] - half_play), out[i] + half_play)
+            out[i] = coupler[i]
+    if lag < 1.0:
+        for i in range(n):
+            sh = out[i] if first else shaft[i]
+            shaft[i] = sh + lag * (out[i] - sh)
+            out[i] = shaft[i]
+    if biased:
+        for i in range(n):
+            out[i] = out[i] + bias[i]
+    if noise_std:
+        noise = rng.normal(0.0, noise_std, n)
+        for i in range(n):
+            out[i] = out[i] + noise[i]
+    if quantum:
+        for i in range(n):
+            out[i] = min(max(round(out[i] / quantum) * quantum, -half_range), half_range)
 
 
 class Potentiometers:
@@ -33,37 +66,24 @@ class Potentiometers:
     def __init__(
         self, params: SensorParams, trailers: int, rng: np.random.Generator, period_s: float
     ) -> None:
-        self._p = params
-        self._rng = rng
-        self._bias = list(params.pot_bias_rad) or [0.0] * trailers
-        self._biased = any(self._bias)
-        self._half_play = 0.5 * params.pot_backlash_rad
+        self.rng = rng
+        bias = list(params.pot_bias_rad) or [0.0] * trailers
         tau = params.pot_compliance_s
-        self._lag = 1.0 - math.exp(-period_s / tau) if tau > 0 else 1.0  # shaft's step towards the coupler
-        self._quantum = params.pot_range_rad / 2**params.adc_bits if params.adc_bits else 0.0
-        self._half_range = 0.5 * params.pot_range_rad
-        self._coupler: list[float] | None = None
-        self._shaft: list[float] | None = None
+        self.settings = (
+            0.5 * params.pot_backlash_rad,  # half the coupler's dead band
+            1.0 - math.exp(-period_s / tau) if tau > 0 else 1.0,  # the shaft's step towards the coupler
+            params.pot_noise_rad,
+            params.pot_range_rad / 2**params.adc_bits if params.adc_bits else 0.0,  # ADC quantum
+            0.5 * params.pot_range_rad,
+            any(bias),
+            np.array(bias, dtype=float),
+        )
+        self.coupler, self.shaft, self.started = np.zeros(trailers), np.zeros(trailers), np.zeros(1)
 
     def measure(self, phi: Sequence[float]) -> list[float]:
         """Measured ``φ_1..φ_n`` [rad] from the true ones."""
-        h = self._half_play
-        if h:
-            if self._coupler is None:
-                self._coupler = list(phi)
-            self._coupler = [min(max(c, x - h), x + h) for c, x in zip(self._coupler, phi, strict=True)]
-            phi = self._coupler
-        if self._lag < 1.0:
-            if self._shaft is None:
-                self._shaft = list(phi)
-            a = self._lag
-            self._shaft = [s + a * (c - s) for s, c in zip(self._shaft, phi, strict=True)]
-            phi = self._shaft
-        out = [c + b for c, b in zip(phi, self._bias, strict=True)] if self._biased else list(phi)
-        if self._p.pot_noise_rad:
-            noise = self._rng.normal(0.0, self._p.pot_noise_rad, len(out))
-            out = [o + float(e) for o, e in zip(out, noise, strict=True)]
-        q, r = self._quantum, self._half_range
-        if q:
-            out = [min(max(round(o / q) * q, -r), r) for o in out]
-        return out
+        out = np.empty(len(phi))
+        measure_kernel(
+            *self.settings, self.coupler, self.shaft, self.started, self.rng, np.asarray(phi, dtype=float), out
+        )
+        return out.tolist()

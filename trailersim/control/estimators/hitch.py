@@ -17,29 +17,199 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+from numba import njit
 
-from trailersim.kinematics.chain import Vehicle, chain_velocities
+from trailersim.control.estimators.linalg import mat_mul, mat_mul_t, solve_into
+from trailersim.kinematics.chain import Vehicle, velocities_into
+
+RAW, OBSERVER, KALMAN = 0, 1, 2  # the kernels' codes of the estimators
+FD_STEP_RAD = 1e-7  # finite-difference step of the Kalman filter's Jacobian
 
 
-class RawHitch:
+@njit(cache=True)
+def rates_into(rear, front, v0, w0, phi, out):
+    """``dφ_i/dt = ω_{i−1} − ω_i`` [rad/s] under ``(v0, ω0)`` into ``out``, shape ``(n,)``."""
+    n = phi.shape[0]
+    v, w = np.empty(n + 1), np.empty(n + 1)
+    velocities_into(rear, front, v0, w0, phi, v, w)
+    for i in range(n):
+        out[i] = w[i] - w[i + 1]
+
+
+@njit(cache=True)
+def jacobian_kernel(rear, front, v0, w0, phi):
+    """``∂φ̇/∂φ`` [1/s], shape ``(n, n)``, by forward differences of step :data:`FD_STEP_RAD`."""
+    n = phi.shape[0]
+    base, shifted_rates, jac = np.empty(n), np.empty(n), np.empty((n, n))
+    rates_into(rear, front, v0, w0, phi, base)
+    for j in range(n):
+        shifted = phi.copy()
+        shifted[j] += FD_STEP_RAD
+        rates_into(rear, front, v0, w0, shifted, shifted_rates)
+        for i in range(n):
+            jac[i, j] = (shifted_rates[i] - base[i]) / FD_STEP_RAD
+    return jac
+
+
+@njit(cache=True)
+def hitch_predict(kind, rear, front, prm, x, P, started, v0, w0, dt):
+    """Propagate a hitch estimator over ``dt`` [s] under the applied ``(v0, ω0)``.
+
+    ``prm`` is :attr:`HitchEstimatorBase.prm`; ``x`` (shape ``(3n,)``, ``φ̂`` first), ``P`` (shape
+    ``(3n, 3n)``, the Kalman filter's) and ``started`` (shape ``(1,)``) its state, updated in place.
+    """
+    n = front.shape[0]
+    if kind == RAW or started[0] == 0.0 or n == 0:
+        return
+    phi = x[:n].copy()
+    rates = np.empty(n)
+    rates_into(rear, front, v0, w0, phi, rates)
+    if kind == OBSERVER:
+        for i in range(n):
+            x[i] = phi[i] + rates[i] * dt
+        return
+    a = prm[1]
+    q_phi, q_bias = prm[3], prm[4]
+    jac = jacobian_kernel(rear, front, v0, w0, phi)
+    m = 3 * n
+    f = np.eye(m)
+    for i in range(n):
+        x[i] += dt * rates[i]
+    for i in range(n):
+        x[n + i] += a * (x[i] - x[n + i])
+    for i in range(n):
+        for j in range(n):
+            a_phi = (1.0 if i == j else 0.0) + dt * jac[i, j]
+            f[i, j] = a_phi
+            f[n + i, j] = a * a_phi
+        f[n + i, n + i] = 1.0 - a
+    new = mat_mul_t(mat_mul(f, P), f)
+    # process noise: the angles' (reaching the shafts through the lag) and the offsets' random walk
+    for i in range(n):
+        new[i, i] += q_phi * dt * 1.0
+        new[i, n + i] += q_phi * dt * a
+        new[n + i, i] += q_phi * dt * a
+        new[n + i, n + i] += q_phi * dt * (a * a)
+        new[2 * n + i, 2 * n + i] += q_bias * dt * 1.0
+    P[:, :] = new
+
+
+@njit(cache=True)
+def hitch_update(kind, prm, x, P, started, z):
+    """Take the readings ``z`` (shape ``(n,)``) [rad]; the estimate is then ``x[:n]``."""
+    n = z.shape[0]
+    alpha, r2, bias_var = prm[0], prm[2], prm[5]
+    if kind == RAW or started[0] == 0.0:
+        started[0] = 1.0
+        x[:] = 0.0
+        x[:n] = z
+        if kind == KALMAN:  # φ = s = z − b at the start
+            x[n : 2 * n] = z
+            vs, sb = r2 + bias_var, bias_var
+            P[:, :] = 0.0
+            for i in range(n):
+                for bi in range(3):
+                    for bj in range(3):
+                        P[bi * n + i, bj * n + i] = (-sb if (bi == 2) != (bj == 2) else (sb if bi == 2 else vs))
+        return
+    if kind == OBSERVER:
+        for i in range(n):
+            x[i] = x[i] + alpha * (z[i] - x[i])
+        return
+    if n == 0:
+        return
+    m = 3 * n
+    # h = [0 I I]: the reading is shaft plus offset
+    ph = np.empty((m, n))
+    for i in range(m):
+        for j in range(n):
+            ph[i, j] = P[i, n + j] + P[i, 2 * n + j]
+    s = np.empty((n, n))
+    for i in range(n):
+        for j in range(n):
+            s[i, j] = ph[n + i, j] + ph[2 * n + i, j]
+        s[i, i] += r2
+    k = solve_into(s, ph.T.copy()).T.copy()  # K = P hᵀ S⁻¹
+    innovation = np.empty(n)
+    for i in range(n):
+        innovation[i] = z[i] - (x[n + i] + x[2 * n + i])
+    for i in range(m):
+        acc = 0.0
+        for j in range(n):
+            acc += k[i, j] * innovation[j]
+        x[i] += acc
+    ikh = np.eye(m)
+    for i in range(m):
+        for j in range(n):
+            ikh[i, n + j] -= k[i, j]
+            ikh[i, 2 * n + j] -= k[i, j]
+    new = mat_mul_t(mat_mul(ikh, P), ikh)  # Joseph form: stays symmetric positive
+    kk = mat_mul_t(k, k)
+    for i in range(m):
+        for j in range(m):
+            P[i, j] = new[i, j] + r2 * kk[i, j]
+
+
+class HitchEstimatorBase:
+    """What the three hitch estimators share: their state for the kernels, ``predict`` and ``update``.
+
+    Attributes:
+        kind: the kernels' code (:data:`RAW`, :data:`OBSERVER`, :data:`KALMAN`).
+        prm: ``(α, lag, r², q_φ, q_b, σ_b²)``, shape ``(6,)``: the observer's correction step, the
+            Kalman filter's shaft lag, reading variance, process and offset-walk intensities and prior
+            offset variance.
+        x: the state, shape ``(3n,)``: ``φ̂`` (then, for the Kalman filter, shafts and offsets).
+        P: the Kalman filter's covariance, shape ``(3n, 3n)`` (unused by the others).
+        started: ``(1,)`` once the first reading arrived.
+    """
+
+    kind = RAW
+
+    def __init__(self, vehicle: Vehicle | None, prm: Sequence[float] = (0.0,) * 6) -> None:
+        self.vehicle = vehicle
+        n = vehicle.trailers if vehicle is not None else 0
+        self.n = n
+        self.prm = np.array(prm, dtype=float)
+        self.x = np.zeros(3 * n)
+        self.P = np.zeros((3 * n, 3 * n))
+        self.started = np.zeros(1)
+
+    @property
+    def phi(self) -> list[float] | None:
+        """The angle estimate ``φ̂`` [rad], None before the first reading."""
+        return self.x[: self.n].tolist() if self.started[0] else None
+
+    def predict(self, v0: float, w0: float, dt: float) -> None:
+        """Propagate the estimate over ``dt`` [s] under the applied ``(v0 [m/s], ω0 [rad/s])``."""
+        if self.vehicle is None:  # a raw estimator: nothing to propagate
+            return
+        v = self.vehicle
+        hitch_predict(self.kind, v.rear, v.front, self.prm, self.x, self.P, self.started, float(v0), float(w0),
+                      float(dt))
+
+    def update(self, readings: Sequence[float]) -> list[float]:
+        """Take the readings ``φ_1..φ_n`` [rad]; the first initialises. Returns ``φ̂``."""
+        if self.vehicle is None and not self.started[0]:  # a raw estimator made without the train
+            self.n = len(readings)
+            self.x, self.P = np.zeros(3 * self.n), np.zeros((3 * self.n, 3 * self.n))
+        hitch_update(self.kind, self.prm, self.x, self.P, self.started, np.asarray(readings, dtype=float))
+        return self.phi
+
+
+class RawHitch(HitchEstimatorBase):
     """The readings as they are.
 
     Assumptions: the readings are exact. Kept as the baseline (and to show why
     it is not enough).
     """
 
-    def __init__(self) -> None:
-        self.phi: list[float] | None = None
+    kind = RAW
 
-    def predict(self, v0: float, w0: float, dt: float) -> None:
-        """Nothing to propagate."""
-
-    def update(self, readings: Sequence[float]) -> list[float]:
-        self.phi = list(readings)
-        return self.phi
+    def __init__(self, vehicle: Vehicle | None = None) -> None:
+        super().__init__(vehicle)
 
 
-class HitchObserver:
+class HitchObserver(HitchEstimatorBase):
     """A complementary filter: the chain model predicts ``φ``, the readings pull it back.
 
     Assumptions: the command applied over the last period is known exactly (no
@@ -50,40 +220,22 @@ class HitchObserver:
         vehicle: link geometry (for the chain model).
         period_s: control period [s] (the step of the discrete correction).
         time_constant_s: correction time constant [s]; 0 follows the readings.
-
-    Attributes:
-        phi: the estimate ``φ_1..φ_n`` [rad], None before the first reading.
     """
 
+    kind = OBSERVER
+
     def __init__(self, vehicle: Vehicle, period_s: float, time_constant_s: float) -> None:
-        self.vehicle = vehicle
-        self._alpha = period_s / (time_constant_s + period_s)
-        self.phi: list[float] | None = None
-
-    def predict(self, v0: float, w0: float, dt: float) -> None:
-        """Propagate the estimate over ``dt`` [s] under the applied ``(v0 [m/s], ω0 [rad/s])``."""
-        if self.phi is None:
-            return
-        _, w = chain_velocities(self.vehicle, v0, w0, self.phi)
-        self.phi = [p + (w[i] - w[i + 1]) * dt for i, p in enumerate(self.phi)]
-
-    def update(self, readings: Sequence[float]) -> list[float]:
-        """Correct towards the readings ``φ_1..φ_n`` [rad]; the first reading initialises."""
-        if self.phi is None:
-            self.phi = list(readings)
-        else:
-            a = self._alpha
-            self.phi = [p + a * (m - p) for p, m in zip(self.phi, readings, strict=True)]
-        return self.phi
+        super().__init__(vehicle, (period_s / (time_constant_s + period_s), 0.0, 0.0, 0.0, 0.0, 0.0))
 
 
 def hitch_rates(vehicle: Vehicle, v0: float, w0: float, phi: Sequence[float]) -> np.ndarray:
     """``dφ_i/dt = ω_{i−1} − ω_i`` [rad/s] under ``(v0, ω0)``, shape ``(n,)``."""
-    _, w = chain_velocities(vehicle, v0, w0, phi)
-    return np.asarray(w[:-1]) - np.asarray(w[1:])
+    out = np.empty(len(phi))
+    rates_into(vehicle.rear, vehicle.front, float(v0), float(w0), np.asarray(phi, dtype=float), out)
+    return out
 
 
-class HitchKalman:
+class HitchKalman(HitchEstimatorBase):
     """An extended Kalman filter on the chain model and the potentiometer shafts, offsets as states.
 
     State ``x = (φ_1..φ_n, s_1..s_n, b_1..b_n)``, shape ``(3n,)``: the hitch
@@ -116,7 +268,8 @@ class HitchKalman:
         period_s: control period [s] (the step of the lag).
     """
 
-    FD_STEP_RAD = 1e-7  # finite-difference step of the Jacobian
+    kind = KALMAN
+    FD_STEP_RAD = FD_STEP_RAD
 
     def __init__(
         self,
@@ -129,74 +282,15 @@ class HitchKalman:
         compliance_s: float = 0.0,
         period_s: float = 0.01,
     ) -> None:
-        self.vehicle = vehicle
-        n = vehicle.trailers
-        self.n = n
-        self._lag = 1.0 - math.exp(-period_s / compliance_s) if compliance_s > 0 else 1.0
-        self._r2 = meas_std**2
-        self._q_phi = process_std**2
-        self._q_bias = bias_walk_std**2
-        self._bias_var = bias_prior_std**2
-        self.x: np.ndarray | None = None
-        self.P: np.ndarray | None = None
-
-    @property
-    def phi(self) -> list[float] | None:
-        """The angle estimate ``φ̂`` [rad]."""
-        return None if self.x is None else self.x[: self.n].tolist()
+        lag = 1.0 - math.exp(-period_s / compliance_s) if compliance_s > 0 else 1.0
+        super().__init__(vehicle, (0.0, lag, meas_std**2, process_std**2, bias_walk_std**2, bias_prior_std**2))
 
     @property
     def bias(self) -> list[float] | None:
         """The offset estimate ``b̂`` [rad]."""
-        return None if self.x is None else self.x[2 * self.n :].tolist()
+        return self.x[2 * self.n :].tolist() if self.started[0] else None
 
     def jacobian(self, v0: float, w0: float, phi: Sequence[float]) -> np.ndarray:
         """``∂φ̇/∂φ`` [1/s], shape ``(n, n)``, by forward differences."""
-        n, h = self.n, self.FD_STEP_RAD
-        base = hitch_rates(self.vehicle, v0, w0, phi)
-        jac = np.empty((n, n))
-        for j in range(n):
-            shifted = list(phi)
-            shifted[j] += h
-            jac[:, j] = (hitch_rates(self.vehicle, v0, w0, shifted) - base) / h
-        return jac
-
-    def predict(self, v0: float, w0: float, dt: float) -> None:
-        """Propagate state and covariance over ``dt`` [s] under the applied command."""
-        if self.x is None or not self.n:
-            return
-        n, a = self.n, self._lag
-        phi = self.x[:n].tolist()
-        a_phi = np.eye(n) + dt * self.jacobian(v0, w0, phi)
-        self.x[:n] += dt * hitch_rates(self.vehicle, v0, w0, phi)
-        self.x[n : 2 * n] += a * (self.x[:n] - self.x[n : 2 * n])
-        f = np.eye(3 * n)
-        f[:n, :n] = a_phi
-        f[n : 2 * n, :n] = a * a_phi
-        f[n : 2 * n, n : 2 * n] = (1.0 - a) * np.eye(n)
-        g = np.vstack([np.eye(n), a * np.eye(n)])  # the angles' process noise reaches the shafts too
-        q = np.zeros((3 * n, 3 * n))
-        q[: 2 * n, : 2 * n] = self._q_phi * dt * (g @ g.T)
-        q[2 * n :, 2 * n :] = self._q_bias * dt * np.eye(n)
-        self.P = f @ self.P @ f.T + q
-
-    def update(self, readings: Sequence[float]) -> list[float]:
-        """Take the readings ``z`` [rad]; returns ``φ̂``."""
-        n = self.n
-        z = np.asarray(readings, dtype=float)
-        if self.x is None:
-            self.x = np.concatenate([z, z, np.zeros(n)])
-            vs, sb = self._r2 + self._bias_var, self._bias_var
-            block = np.array([[vs, vs, -sb], [vs, vs, -sb], [-sb, -sb, sb]])
-            self.P = np.kron(block, np.eye(n))  # φ = s = z − b at the start
-            return self.phi
-        if not n:
-            return []
-        h = np.hstack([np.zeros((n, n)), np.eye(n), np.eye(n)])
-        ph = self.P @ h.T
-        s = h @ ph + np.eye(n) * self._r2
-        k = np.linalg.solve(s, ph.T).T
-        self.x += k @ (z - h @ self.x)
-        ikh = np.eye(3 * n) - k @ h
-        self.P = ikh @ self.P @ ikh.T + self._r2 * (k @ k.T)  # Joseph form: stays symmetric positive
-        return self.phi
+        v = self.vehicle
+        return jacobian_kernel(v.rear, v.front, float(v0), float(w0), np.asarray(phi, dtype=float))

@@ -13,55 +13,139 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+from numba import njit
 
-from trailersim.kinematics.drive import unicycle_step
+from trailersim.control.estimators.linalg import mat_mul, mat_mul_t, solve_into
+from trailersim.kinematics.angles import wrap_pi
+from trailersim.kinematics.drive import unicycle_kernel
 
 Odometry = tuple[float, float] | None
+RAW, DEAD_RECKONING, EKF = 0, 1, 2  # the kernels' codes of the estimators
 
 
-class RawPose:
+@njit(cache=True)
+def pose_predict(kind, prm, x, P, started, has_odometry, v, w, dt):
+    """Propagate a pose estimator over ``dt`` [s] with the odometry ``(v, ω)`` (when ``has_odometry``).
+
+    ``prm`` is :attr:`PoseEstimatorBase.prm`; ``x`` (shape ``(3,)``), ``P`` (shape ``(3, 3)``, the EKF's)
+    and ``started`` (shape ``(1,)``) its state, updated in place.
+    """
+    if kind == RAW or started[0] == 0.0 or not has_odometry:
+        return
+    th = x[2]
+    if kind == EKF:
+        mid = th + 0.5 * w * dt
+        # Jacobians of the step w.r.t. the state and the odometry (midpoint form: exact to O(w dt)²)
+        f = np.eye(3)
+        f[0, 2] = -v * dt * math.sin(mid)
+        f[1, 2] = v * dt * math.cos(mid)
+        g = np.zeros((3, 2))
+        g[0, 0], g[0, 1] = dt * math.cos(mid), -0.5 * v * dt * dt * math.sin(mid)
+        g[1, 0], g[1, 1] = dt * math.sin(mid), 0.5 * v * dt * dt * math.cos(mid)
+        g[2, 1] = dt
+        m = np.zeros((2, 2))
+        m[0, 0], m[1, 1] = prm[3], prm[4]
+        fp = mat_mul_t(mat_mul(f, P), f)
+        gm = mat_mul_t(mat_mul(g, m), g)
+        for i in range(3):
+            for j in range(3):
+                P[i, j] = fp[i, j] + gm[i, j]
+    x[0], x[1], x[2] = unicycle_kernel(x[0], x[1], th, v, w, dt)
+
+
+@njit(cache=True)
+def pose_update(kind, prm, x, P, started, has_fix, fix):
+    """Take a fix ``(x0, y0, θ0)`` (when ``has_fix``); the estimate is then ``x``."""
+    if not has_fix:
+        return
+    if kind != EKF or started[0] == 0.0:
+        started[0] = 1.0
+        x[:] = fix
+        P[:, :] = 0.0
+        for i in range(3):
+            P[i, i] = prm[i]
+        return
+    y = fix - x
+    y[2] = wrap_pi(y[2])
+    s = P.copy()
+    for i in range(3):
+        s[i, i] += prm[i]
+    k = solve_into(s, P.copy()).T.copy()  # P S⁻¹ (both symmetric)
+    for i in range(3):
+        acc = 0.0
+        for j in range(3):
+            acc += k[i, j] * y[j]
+        x[i] = x[i] + acc
+    ikh = -k
+    for i in range(3):
+        ikh[i, i] += 1.0
+    r = np.zeros((3, 3))
+    for i in range(3):
+        r[i, i] = prm[i]
+    new = mat_mul_t(mat_mul(ikh, P), ikh)
+    krk = mat_mul_t(mat_mul(k, r), k)
+    for i in range(3):
+        for j in range(3):
+            P[i, j] = new[i, j] + krk[i, j]
+
+
+class PoseEstimatorBase:
+    """What the three pose estimators share: their state for the kernels, ``predict`` and ``update``.
+
+    Attributes:
+        kind: the kernels' code (:data:`RAW`, :data:`DEAD_RECKONING`, :data:`EKF`).
+        prm: the EKF's ``(σ_x², σ_y², σ_θ², σ_v², σ_ω²)`` of fixes and odometry, shape ``(5,)``.
+        x: the estimate ``(x̂0, ŷ0, θ̂0)``, shape ``(3,)``.
+        P: the EKF's covariance, shape ``(3, 3)``.
+        started: ``(1,)`` once the first fix arrived.
+    """
+
+    kind = RAW
+
+    def __init__(self, prm: Sequence[float] = (0.0,) * 5) -> None:
+        self.prm = np.array(prm, dtype=float)
+        self.x = np.zeros(3)
+        self.P = np.zeros((3, 3))
+        self.started = np.zeros(1)
+
+    @property
+    def pose(self) -> list[float] | None:
+        """The estimate ``(x̂0, ŷ0, θ̂0)``, None before the first fix."""
+        return self.x.tolist() if self.started[0] else None
+
+    def predict(self, odometry: Odometry, dt: float) -> None:
+        """Propagate over ``dt`` [s] with the odometry ``(v0, ω0)`` of the period (or None)."""
+        v, w = odometry if odometry is not None else (0.0, 0.0)
+        pose_predict(self.kind, self.prm, self.x, self.P, self.started, odometry is not None, float(v), float(w),
+                     float(dt))
+
+    def update(self, fix: Sequence[float] | None) -> list[float] | None:
+        """Take a fix ``(x0, y0, θ0)`` (or None between fixes); returns the estimate."""
+        z = np.zeros(3) if fix is None else np.asarray(fix, dtype=float)
+        pose_update(self.kind, self.prm, self.x, self.P, self.started, fix is not None, z)
+        return self.pose
+
+
+class RawPose(PoseEstimatorBase):
     """The last fix, held until the next one.
 
     Assumptions: fixes are exact and the robot barely moves between them.
     """
 
-    def __init__(self) -> None:
-        self.pose: list[float] | None = None
-
-    def predict(self, odometry: Odometry, dt: float) -> None:
-        """Nothing to propagate: the fix is held."""
-
-    def update(self, fix: Sequence[float] | None) -> list[float]:
-        if fix is not None:
-            self.pose = list(fix)
-        return list(self.pose)
+    kind = RAW
 
 
-class DeadReckoning:
+class DeadReckoning(PoseEstimatorBase):
     """Each fix resets the estimate; between fixes the odometry carries it (exact unicycle steps).
 
     Assumptions: fixes are exact; the odometry is exact over the time between
     two fixes. A noisy fix passes straight into the estimate.
     """
 
-    def __init__(self) -> None:
-        self.pose: list[float] | None = None
-
-    def predict(self, odometry: Odometry, dt: float) -> None:
-        if self.pose is not None and odometry is not None:
-            self.pose = unicycle_step(self.pose, odometry[0], odometry[1], dt)
-
-    def update(self, fix: Sequence[float] | None) -> list[float]:
-        if fix is not None:
-            self.pose = list(fix)
-        return list(self.pose)
+    kind = DEAD_RECKONING
 
 
-def _wrap(a: float) -> float:
-    return math.remainder(a, 2.0 * math.pi)
-
-
-class PoseEKF:
+class PoseEKF(PoseEstimatorBase):
     """An extended Kalman filter fusing the fixes with the wheel odometry.
 
     State ``x = (x0, y0, θ0)`` [m, m, rad], covariance ``P`` (3 × 3). Prediction:
@@ -81,50 +165,9 @@ class PoseEKF:
         odometry_w_std: odometry yaw-rate error std [rad/s].
     """
 
+    kind = EKF
+
     def __init__(
         self, *, fix_std: float, fix_heading_std: float, odometry_v_std: float, odometry_w_std: float
     ) -> None:
-        self._r = np.diag([fix_std**2, fix_std**2, fix_heading_std**2])
-        self._m = np.diag([odometry_v_std**2, odometry_w_std**2])
-        self.x: np.ndarray | None = None
-        self.P: np.ndarray | None = None
-
-    @property
-    def pose(self) -> list[float] | None:
-        return None if self.x is None else self.x.tolist()
-
-    def predict(self, odometry: Odometry, dt: float) -> None:
-        if self.x is None or odometry is None:
-            return
-        v, w = odometry
-        th = self.x[2]
-        mid = th + 0.5 * w * dt
-        # Jacobians of the step w.r.t. the state and the odometry (midpoint form: exact to O(w dt)²)
-        f = np.array(
-            [[1.0, 0.0, -v * dt * math.sin(mid)], [0.0, 1.0, v * dt * math.cos(mid)], [0.0, 0.0, 1.0]]
-        )
-        g = np.array(
-            [
-                [dt * math.cos(mid), -0.5 * v * dt * dt * math.sin(mid)],
-                [dt * math.sin(mid), 0.5 * v * dt * dt * math.cos(mid)],
-                [0.0, dt],
-            ]
-        )
-        self.x = np.array(unicycle_step(self.x.tolist(), v, w, dt))
-        self.P = f @ self.P @ f.T + g @ self._m @ g.T
-
-    def update(self, fix: Sequence[float] | None) -> list[float]:
-        if fix is None:
-            return self.pose
-        z = np.asarray(fix, dtype=float)
-        if self.x is None:
-            self.x, self.P = z.copy(), self._r.copy()
-            return self.pose
-        y = z - self.x
-        y[2] = _wrap(y[2])
-        s = self.P + self._r
-        k = np.linalg.solve(s, self.P).T  # P S⁻¹ (both symmetric)
-        self.x = self.x + k @ y
-        ikh = np.eye(3) - k
-        self.P = ikh @ self.P @ ikh.T + k @ self._r @ k.T
-        return self.pose
+        super().__init__((fix_std**2, fix_std**2, fix_heading_std**2, odometry_v_std**2, odometry_w_std**2))
