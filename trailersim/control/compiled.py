@@ -29,8 +29,9 @@ def kernel_code(controller: object) -> int:
 
 
 @njit(cache=True)
-def controller_kernel(code, prm, table, state, rear, front, path, pose, phi, ref_x, ref_y, ref_psi, ref_s, lo,
-                      hi):
+def controller_kernel(
+    code, prm, table, state, rear, front, path, pose, phi, ref_x, ref_y, ref_psi, ref_s, lo, hi
+):
     """The step of the built-in controller ``code``: ``(v0, ω0, ref_speed)`` (see each kernel)."""
     if code == VLTM:
         return vltm_kernel(prm, rear, front, pose, phi, ref_x, ref_y, ref_psi, lo, hi)

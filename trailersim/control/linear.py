@@ -110,7 +110,9 @@ def equilibrium(vehicle: Vehicle, curvature: float, link_m: float) -> Equilibriu
     Raises:
         InfeasibleCircleError: the circle is tighter than the links allow.
     """
-    feasible, phi, v0, w0, offset = equilibrium_kernel(vehicle.rear, vehicle.front, float(curvature), float(link_m))
+    feasible, phi, v0, w0, offset = equilibrium_kernel(
+        vehicle.rear, vehicle.front, float(curvature), float(link_m)
+    )
     if not feasible:
         steady_circle(vehicle, -1.0 / curvature, link_m, backward=True)  # raises, with the reason
     return Equilibrium(0.0 if abs(curvature) < 1e-12 else curvature, tuple(phi.tolist()), v0, w0, offset)
@@ -293,7 +295,9 @@ def project(path: Path, s_guess: float, point: Sequence[float]) -> tuple[float, 
 @njit(cache=True)
 def speeds_kernel(v_max, w_max, speed_gain, unit_v0, unit_w0, lag_m, lo, hi):
     """:meth:`SpeedGovernor.speeds`: ``(V, ref_speed)``."""
-    feasible = min(v_max / abs(unit_v0) if unit_v0 else math.inf, w_max / abs(unit_w0) if unit_w0 else math.inf)
+    feasible = min(
+        v_max / abs(unit_v0) if unit_v0 else math.inf, w_max / abs(unit_w0) if unit_w0 else math.inf
+    )
     ref_speed = min(max(feasible, lo), hi)
     return min(max(ref_speed + speed_gain * lag_m, 0.0), feasible), ref_speed
 
@@ -344,8 +348,15 @@ class SpeedGovernor:
         lim = self.limits
         return Proposal(
             *propose_kernel(
-                lim.v_max_mps, lim.w_max_radps, float(self.speed_gain), eq.v0, eq.w0, float(feedback),
-                float(lag_m), float(bounds[0]), float(bounds[1]),
+                lim.v_max_mps,
+                lim.w_max_radps,
+                float(self.speed_gain),
+                eq.v0,
+                eq.w0,
+                float(feedback),
+                float(lag_m),
+                float(bounds[0]),
+                float(bounds[1]),
             )
         )
 
@@ -355,8 +366,14 @@ class SpeedGovernor:
         """``(V, ref_speed)`` for unit commands ``(unit_v0, unit_w0)`` and the arc length ``h`` lags by."""
         lim = self.limits
         return speeds_kernel(
-            lim.v_max_mps, lim.w_max_radps, float(self.speed_gain), float(unit_v0), float(unit_w0),
-            float(lag_m), float(bounds[0]), float(bounds[1]),
+            lim.v_max_mps,
+            lim.w_max_radps,
+            float(self.speed_gain),
+            float(unit_v0),
+            float(unit_w0),
+            float(lag_m),
+            float(bounds[0]),
+            float(bounds[1]),
         )
 
 
@@ -367,8 +384,9 @@ def hitch_feedback(
     if len(gains) != len(phi) or len(phi) != len(eq.hitch):
         raise ValueError("gains, hitch angles and the equilibrium must have one entry per trailer")
     arr = np.asarray
-    return hitch_feedback_kernel(arr(gains, dtype=float), arr(phi, dtype=float), arr(eq.hitch, dtype=float),
-                                 float(start))
+    return hitch_feedback_kernel(
+        arr(gains, dtype=float), arr(phi, dtype=float), arr(eq.hitch, dtype=float), float(start)
+    )
 
 
 def wrap(angle: float) -> float:

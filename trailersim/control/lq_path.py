@@ -103,7 +103,6 @@ class LQPathController:
             table, filled by :meth:`prepare`, holds the equilibrium and gain of each curvature of the path.
     """
 
-
     def __init__(
         self,
         vehicle: Vehicle,
@@ -165,9 +164,17 @@ class LQPathController:
         lo, hi = obs.ref_speed_bounds
         return Proposal(
             *lq_path_kernel(
-                self.prm, self.table, self.state, v.rear, v.front, self.path.arrays,
-                np.asarray(obs.pose, dtype=float), np.asarray(obs.hitch, dtype=float), float(obs.ref_s),
-                float(lo), float(hi),
+                self.prm,
+                self.table,
+                self.state,
+                v.rear,
+                v.front,
+                self.path.arrays,
+                np.asarray(obs.pose, dtype=float),
+                np.asarray(obs.hitch, dtype=float),
+                float(obs.ref_s),
+                float(lo),
+                float(hi),
             )
         )
 

@@ -122,7 +122,6 @@ class PursuitLQController:
             a run that needs it ends as diverged).
     """
 
-
     def __init__(
         self,
         vehicle: Vehicle,
@@ -147,7 +146,9 @@ class PursuitLQController:
         self.prm = np.array(
             [link_m, self.max_curvature, limits.v_max_mps, limits.w_max_radps, speed_gain, lookahead_m, below]
         )
-        self.table = np.array([self._gain_row(j * GAIN_STEP, vehicle.trailers) for j in range(-below, below + 1)])
+        self.table = np.array(
+            [self._gain_row(j * GAIN_STEP, vehicle.trailers) for j in range(-below, below + 1)]
+        )
         self.state = self.foot.state
 
     def _gain_row(self, curvature: float, n: int) -> list[float]:
@@ -159,8 +160,13 @@ class PursuitLQController:
     def pursuit_curvature(self, axle: tuple[float, float], travel: float, goal: tuple[float, float]) -> float:
         """The curvature of the tracked point's circle that reaches ``goal`` [1/m], capped."""
         return pursuit_curvature_kernel(
-            float(self.link_m), self.max_curvature, float(axle[0]), float(axle[1]), float(travel),
-            float(goal[0]), float(goal[1]),
+            float(self.link_m),
+            self.max_curvature,
+            float(axle[0]),
+            float(axle[1]),
+            float(travel),
+            float(goal[0]),
+            float(goal[1]),
         )
 
     def step(self, obs: Observation) -> Proposal:
@@ -169,9 +175,17 @@ class PursuitLQController:
         lo, hi = obs.ref_speed_bounds
         return Proposal(
             *pursuit_kernel(
-                self.prm, self.table, self.state, v.rear, v.front, self.path.arrays,
-                np.asarray(obs.pose, dtype=float), np.asarray(obs.hitch, dtype=float), float(obs.ref_s),
-                float(lo), float(hi),
+                self.prm,
+                self.table,
+                self.state,
+                v.rear,
+                v.front,
+                self.path.arrays,
+                np.asarray(obs.pose, dtype=float),
+                np.asarray(obs.hitch, dtype=float),
+                float(obs.ref_s),
+                float(lo),
+                float(hi),
             )
         )
 

@@ -49,7 +49,14 @@ def vltm_kernel(prm, rear, front, pose, phi, rx, ry, psi, lo, hi):
     estimates; ``(rx, ry, psi)`` the reference point and heading; ``(lo, hi)`` the reference speeds
     allowed.
     """
-    L, gain, feedforward, backward, v_max, w_max = prm[0], prm[1], prm[2] != 0.0, prm[3] != 0.0, prm[4], prm[5]
+    L, gain, feedforward, backward, v_max, w_max = (
+        prm[0],
+        prm[1],
+        prm[2] != 0.0,
+        prm[3] != 0.0,
+        prm[4],
+        prm[5],
+    )
     n = phi.shape[0]
     thetas = np.empty(n + 1)
     headings_into(pose[2], phi, thetas)
@@ -61,7 +68,12 @@ def vltm_kernel(prm, rear, front, pose, phi, rx, ry, psi, lo, hi):
     else:  # (v_n, ω_n) = (e·u, −n·u / L) on the last trailer, then the input map
         co, si = math.cos(thetas[n]), math.sin(thetas[n])
         a0, b0, c0, d0 = input_map_kernel(rear, front, phi)
-        a, b, c, d = a0 * co + b0 * si / L, a0 * si - b0 * co / L, c0 * co + d0 * si / L, c0 * si - d0 * co / L
+        a, b, c, d = (
+            a0 * co + b0 * si / L,
+            a0 * si - b0 * co / L,
+            c0 * co + d0 * si / L,
+            c0 * si - d0 * co / L,
+        )
     ex, ey = gain * (rx - hx), gain * (ry - hy)
     fb0, fb1 = a * ex + b * ey, c * ex + d * ey
     tx, ty = (math.cos(psi), math.sin(psi)) if feedforward else (0.0, 0.0)
@@ -99,7 +111,6 @@ class VLTMController:
         prm, table, state: what the compiled loops need (:mod:`trailersim.control.compiled`):
             ``(L, k, feedforward, backward, v_max, ω_max)``; no table, no state.
     """
-
 
     def __init__(
         self,

@@ -77,16 +77,56 @@ def kinematic_advance(rear, front, wheel, q, angles, v0, w0, dt):
 
 
 @njit(cache=True)
-def kinematic_kernel(geom, checks, pot, loc, enc, hitch, pose, ref, safety, ctrl, lstate, obs, meas, fix, trace,
-                     rng_pot, rng_loc, buffers, wheel, q, angles, until):
+def kinematic_kernel(
+    geom,
+    checks,
+    pot,
+    loc,
+    enc,
+    hitch,
+    pose,
+    ref,
+    safety,
+    ctrl,
+    lstate,
+    obs,
+    meas,
+    fix,
+    trace,
+    rng_pot,
+    rng_loc,
+    buffers,
+    wheel,
+    q,
+    angles,
+    until,
+):
     """The kinematic engine's whole loop, compiled, from step ``lstate[0]`` to at most step ``until``.
 
     Returns :data:`CONTINUE` when it stopped at ``until``, else how the run ended.
     """
     while lstate[0] < until:
         kinematic_read(q, angles, buffers)
-        what, v0, w0 = compiled_step(geom, checks, pot, loc, enc, hitch, pose, ref, safety, ctrl, lstate, obs,
-                                     meas, fix, trace, rng_pot, rng_loc, buffers)
+        what, v0, w0 = compiled_step(
+            geom,
+            checks,
+            pot,
+            loc,
+            enc,
+            hitch,
+            pose,
+            ref,
+            safety,
+            ctrl,
+            lstate,
+            obs,
+            meas,
+            fix,
+            trace,
+            rng_pot,
+            rng_loc,
+            buffers,
+        )
         if what != CONTINUE:
             return what
         if not kinematic_advance(geom[0], geom[1], wheel, q, angles, v0, w0, geom[2]):
@@ -138,7 +178,9 @@ class KinematicPlant:
 
     def advance(self, v0: float, w0: float, dt: float) -> str | None:
         v = self.vehicle
-        if not kinematic_advance(v.rear, v.front, self.wheel, self.q, self.angles, float(v0), float(w0), float(dt)):
+        if not kinematic_advance(
+            v.rear, v.front, self.wheel, self.q, self.angles, float(v0), float(w0), float(dt)
+        ):
             return DIVERGED_WHY
         return None
 

@@ -183,8 +183,21 @@ def observe_kernel(geom, pot, loc, enc, hitch, pose, ref, lstate, obs, meas, fix
     n = front.shape[0]
     t = lstate[0] * dt
     sensed, wheels = buffers[1], buffers[2]
-    measure_kernel(pot[0], pot[1], pot[2], pot[3], pot[4], pot[5], pot[6], pot[7], pot[8], pot[9], rng_pot,
-                   sensed[3:], meas)
+    measure_kernel(
+        pot[0],
+        pot[1],
+        pot[2],
+        pot[3],
+        pot[4],
+        pot[5],
+        pot[6],
+        pot[7],
+        pot[8],
+        pot[9],
+        rng_pot,
+        sensed[3:],
+        meas,
+    )
     due = fix_kernel(loc[0], loc[1], loc[2], loc[3], rng_loc, t, sensed[:3], fix)
     odometry, ov, ow = odometry_kernel(enc[0], enc[1], enc[2], enc[3], enc[4], enc[5], wheels, dt)
     hitch_predict(hitch[0], rear, front, hitch[1], hitch[2], hitch[3], hitch[4], lstate[3], lstate[4], dt)
@@ -263,16 +276,50 @@ def stepped(lstate):
 
 
 @njit(cache=True)
-def compiled_step(geom, checks, pot, loc, enc, hitch, pose, ref, safety, ctrl, lstate, obs, meas, fix, trace,
-                  rng_pot, rng_loc, buffers):
+def compiled_step(
+    geom,
+    checks,
+    pot,
+    loc,
+    enc,
+    hitch,
+    pose,
+    ref,
+    safety,
+    ctrl,
+    lstate,
+    obs,
+    meas,
+    fix,
+    trace,
+    rng_pot,
+    rng_loc,
+    buffers,
+):
     """One whole control step with a built-in controller (after the plant has read into ``buffers``)."""
-    n = observe_kernel(geom, pot, loc, enc, hitch, pose, ref, lstate, obs, meas, fix, rng_pot, rng_loc, buffers)
-    v, w, ref_speed = controller_kernel(
-        ctrl[0], ctrl[1], ctrl[2], ctrl[3], geom[0], geom[1], ref[0], pose[2], hitch[2][:n], obs[1], obs[2],
-        obs[3], obs[5], obs[6], obs[7]
+    n = observe_kernel(
+        geom, pot, loc, enc, hitch, pose, ref, lstate, obs, meas, fix, rng_pot, rng_loc, buffers
     )
-    return apply_kernel(geom, checks, hitch, pose, ref, safety, lstate, obs, meas, trace, buffers, v, w,
-                        ref_speed)
+    v, w, ref_speed = controller_kernel(
+        ctrl[0],
+        ctrl[1],
+        ctrl[2],
+        ctrl[3],
+        geom[0],
+        geom[1],
+        ref[0],
+        pose[2],
+        hitch[2][:n],
+        obs[1],
+        obs[2],
+        obs[3],
+        obs[5],
+        obs[6],
+        obs[7],
+    )
+    return apply_kernel(
+        geom, checks, hitch, pose, ref, safety, lstate, obs, meas, trace, buffers, v, w, ref_speed
+    )
 
 
 class ClosedLoop:
@@ -332,7 +379,9 @@ class ClosedLoop:
         n = vehicle.trailers
         self.columns = trace_columns(n, plant.extra_columns)
         self.data = np.full((steps + 1, len(self.columns)), np.nan)
-        self.buffers = Buffers(np.zeros(n + 3), np.zeros(n + 3), np.zeros(2), np.zeros(len(plant.extra_columns)))
+        self.buffers = Buffers(
+            np.zeros(n + 3), np.zeros(n + 3), np.zeros(2), np.zeros(len(plant.extra_columns))
+        )
         self.lstate = np.zeros(5)
         self._obs_buf, self._meas, self._fix = np.zeros(8), np.zeros(n), np.zeros(3)
         self.status, self.reason = Status.OK, ""
@@ -408,10 +457,18 @@ class ClosedLoop:
         (geom, _, pot, loc, enc, hitch, pose, ref, _, _, lstate, obs, meas, fix, _, rng_p, rng_l, buffers) = (
             self._args()
         )
-        n = observe_kernel(geom, pot, loc, enc, hitch, pose, ref, lstate, obs, meas, fix, rng_p, rng_l, buffers)
+        n = observe_kernel(
+            geom, pot, loc, enc, hitch, pose, ref, lstate, obs, meas, fix, rng_p, rng_l, buffers
+        )
         o = obs.tolist()
         self._obs = Observation(
-            o[0], tuple(pose[2].tolist()), hitch[2][:n].tolist(), meas.tolist(), tuple(o[1:5]), o[5], (o[6], o[7])
+            o[0],
+            tuple(pose[2].tolist()),
+            hitch[2][:n].tolist(),
+            meas.tolist(),
+            tuple(o[1:5]),
+            o[5],
+            (o[6], o[7]),
         )
         return self._obs
 
@@ -439,7 +496,20 @@ class ClosedLoop:
         )
         speed = math.nan if ref_speed is None else float(ref_speed)
         what, v0, w0 = apply_kernel(
-            geom, checks, hitch, pose, ref, safety, lstate, obs, meas, trace, buffers, float(v), float(w), speed
+            geom,
+            checks,
+            hitch,
+            pose,
+            ref,
+            safety,
+            lstate,
+            obs,
+            meas,
+            trace,
+            buffers,
+            float(v),
+            float(w),
+            speed,
         )
         self._record()
         if what == CONTINUE:
@@ -460,8 +530,16 @@ class ClosedLoop:
         c = 10 + 2 * n  # the estimates' first column
         self.last_err = row[6]
         self.last_record = StepRecord(
-            row[1], row[2], row[3], row[c + n : c + n + 3], row[c : c + n], row[c + n + 3], row[c + n + 4],
-            bool(row[c + n + 5]), bool(row[c + n + 6]), bool(row[c + n + 7]),
+            row[1],
+            row[2],
+            row[3],
+            row[c + n : c + n + 3],
+            row[c : c + n],
+            row[c + n + 3],
+            row[c + n + 4],
+            bool(row[c + n + 5]),
+            bool(row[c + n + 6]),
+            bool(row[c + n + 7]),
         )
 
     def _conclude(self, what: int, why: str | None = None) -> None:

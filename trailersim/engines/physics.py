@@ -75,7 +75,9 @@ def read_kernel(qpos, sensordata, adr, theta, radius_m, buffers):
     true, sensed, wheels, extra = buffers[0], buffers[1], buffers[2], buffers[3]
     n = true.shape[0] - 3
     a, p, q = adr[0], adr[1], adr[2]
-    theta[0] = theta[0] + remainder(_yaw(qpos[a + 3], qpos[a + 4], qpos[a + 5], qpos[a + 6]) - theta[0], 2 * math.pi)
+    theta[0] = theta[0] + remainder(
+        _yaw(qpos[a + 3], qpos[a + 4], qpos[a + 5], qpos[a + 6]) - theta[0], 2 * math.pi
+    )
     true[0], true[1], true[2] = qpos[a], qpos[a + 1], theta[0]
     sensed[0], sensed[1] = sensordata[p], sensordata[p + 1]
     yaw = _yaw(sensordata[q], sensordata[q + 1], sensordata[q + 2], sensordata[q + 3])
@@ -94,13 +96,56 @@ def read_kernel(qpos, sensordata, adr, theta, radius_m, buffers):
 
 
 @njit(cache=True)
-def period_kernel(geom, checks, pot, loc, enc, hitch, pose, ref, safety, ctrl, lstate, obs, meas, fix, trace,
-                  rng_pot, rng_loc, buffers, qpos, sensordata, ctrl_out, adr, theta, wheel, actuators):
+def period_kernel(
+    geom,
+    checks,
+    pot,
+    loc,
+    enc,
+    hitch,
+    pose,
+    ref,
+    safety,
+    ctrl,
+    lstate,
+    obs,
+    meas,
+    fix,
+    trace,
+    rng_pot,
+    rng_loc,
+    buffers,
+    qpos,
+    sensordata,
+    ctrl_out,
+    adr,
+    theta,
+    wheel,
+    actuators,
+):
     """One control period's work before ``mj_step``: read MuJoCo, the whole compiled step, the wheel speeds
     into ``ctrl_out``. Returns what the checks found (:data:`~trailersim.engines.loop.CONTINUE`: step)."""
     read_kernel(qpos, sensordata, adr, theta, wheel[0], buffers)
-    what, v0, w0 = compiled_step(geom, checks, pot, loc, enc, hitch, pose, ref, safety, ctrl, lstate, obs, meas,
-                                 fix, trace, rng_pot, rng_loc, buffers)
+    what, v0, w0 = compiled_step(
+        geom,
+        checks,
+        pot,
+        loc,
+        enc,
+        hitch,
+        pose,
+        ref,
+        safety,
+        ctrl,
+        lstate,
+        obs,
+        meas,
+        fix,
+        trace,
+        rng_pot,
+        rng_loc,
+        buffers,
+    )
     if what == CONTINUE:
         ctrl_out[actuators[0]], ctrl_out[actuators[1]] = wheel_speeds(v0, w0, wheel[0], wheel[1])
     return what
@@ -155,8 +200,17 @@ class PhysicsPlant:
         self._extra_idx = np.array(lat + wheel + centre)
         self._n_lat = len(lat)
         self.adr = np.array(
-            [self._root_qpos, self._pos_adr, self._quat_adr, *self._encoder_adr, *self._hitch_qpos, *self._pot_adr,
-             *lat, *wheel, *centre],
+            [
+                self._root_qpos,
+                self._pos_adr,
+                self._quat_adr,
+                *self._encoder_adr,
+                *self._hitch_qpos,
+                *self._pot_adr,
+                *lat,
+                *wheel,
+                *centre,
+            ],
             dtype=np.int64,
         )
         self.wheel = np.array([params.robot.wheel_radius_m, params.robot.track_m], dtype=float)

@@ -97,7 +97,7 @@ def headings_from_hitch(theta0: float, phi: Sequence[float]) -> list[float]:
 
 @njit(cache=True)
 def velocities_into(rear, front, v0, w0, phi, v, w):
-    """Forward recursion into ``v`` and ``w``, shapes ``(n + 1,)``: body speeds [m/s] and yaw rates [rad/s]."""
+    """Forward recursion into ``v``, ``w`` (shapes ``(n + 1,)``): body speeds [m/s] and yaw rates [rad/s]."""
     v[0], w[0] = v0, w0
     for i in range(1, phi.shape[0] + 1):
         c, s = math.cos(phi[i - 1]), math.sin(phi[i - 1])
@@ -232,7 +232,9 @@ def controlled_point(
     ``link_m = R_n`` the physical rear hinge). Forward: ``link_m`` ahead of the
     robot's axle.
     """
-    return point_kernel(vehicle.rear, vehicle.front, float(x0), float(y0), _array(thetas), float(link_m), backward)
+    return point_kernel(
+        vehicle.rear, vehicle.front, float(x0), float(y0), _array(thetas), float(link_m), backward
+    )
 
 
 def train_from_point(
@@ -333,4 +335,6 @@ def steady_circle(
             f"no steady state on a circle of radius {abs(point_radius_m):.3g} m: "
             "it is tighter than the links allow"
         )
-    return SteadyCircle(axle_radius_m=tuple(radii.tolist()), hitch_rad=tuple(phi.tolist()), robot_speed_ratio=ratio)
+    return SteadyCircle(
+        axle_radius_m=tuple(radii.tolist()), hitch_rad=tuple(phi.tolist()), robot_speed_ratio=ratio
+    )

@@ -31,7 +31,11 @@ def piece_at(x, y, heading, curvature, u):
     h = heading + curvature * u
     if curvature == 0.0:
         return x + u * math.cos(h), y + u * math.sin(h), h
-    return x + (math.sin(h) - math.sin(heading)) / curvature, y - (math.cos(h) - math.cos(heading)) / curvature, h
+    return (
+        x + (math.sin(h) - math.sin(heading)) / curvature,
+        y - (math.cos(h) - math.cos(heading)) / curvature,
+        h,
+    )
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -198,7 +198,9 @@ class Reference:
     def speed_bounds(self, dt: float) -> tuple[float, float]:
         """Admissible ``ṡ`` for the next period: any braking, acceleration up to the plan's."""
         p = self.profile
-        return bounds_kernel(p.s_m, p.speed_mps, p.closed, self.path.length, p.accel_mps2, self.state, float(dt))
+        return bounds_kernel(
+            p.s_m, p.speed_mps, p.closed, self.path.length, p.accel_mps2, self.state, float(dt)
+        )
 
     def advance(self, speed: float, dt: float) -> None:
         """Move on at ``speed`` [m/s] for ``dt`` [s]."""

@@ -6,7 +6,6 @@ fails midway leaves no half-written file behind.
 
 from __future__ import annotations
 
-import io
 import json
 import math
 import os
@@ -18,8 +17,6 @@ from typing import Any
 import numpy as np
 
 from trailersim.engines.loop import Trace
-
-CSV_FORMAT = "%.12g"  # 12 significant digits: far below every tolerance, stable bytes
 
 
 def _jsonable(value: Any) -> Any:
@@ -103,11 +100,25 @@ def write_json_atomic(path: Path, value: Any) -> None:
     _write_atomic(Path(path), json.dumps(_jsonable(value), indent=2, allow_nan=False) + "\n")
 
 
-def csv_text(trace: Trace) -> str:
-    """The trace as CSV text: a header row, then one row per control step."""
-    buf = io.StringIO()
-    np.savetxt(buf, trace.data, fmt=CSV_FORMAT, delimiter=",", header=",".join(trace.columns), comments="")
-    return buf.getvalue()
+def write_trace_csv(path: str | Path, trace: Trace) -> None:
+    """The trace as CSV at ``path`` (renamed into place): a header row, then one row per control step.
+
+    pyarrow's writer, about 3× faster than ``numpy.savetxt``; every value is written in the shortest
+    form that reads back to the same double (NaN as ``nan``), so a reader gets the trace exactly.
+    """
+    import pyarrow as pa
+    import pyarrow.csv as pa_csv
+
+    table = pa.table(
+        [pa.array(trace.data[:, i]) for i in range(len(trace.columns))], names=list(trace.columns)
+    )
+
+    def write(tmp: str) -> None:
+        with open(tmp, "wb") as fh:
+            fh.write((",".join(trace.columns) + "\n").encode())  # unquoted, as every reader expects
+            pa_csv.write_csv(table, fh, pa_csv.WriteOptions(include_header=False))
+
+    write_whole(Path(path), write)
 
 
 def write_run(out_dir: str | Path, summary: Mapping[str, Any], traces: Mapping[str, Trace]) -> list[Path]:
@@ -120,7 +131,7 @@ def write_run(out_dir: str | Path, summary: Mapping[str, Any], traces: Mapping[s
     written = []
     for engine, trace in traces.items():
         path = out / f"{engine}.csv"
-        _write_atomic(path, csv_text(trace))
+        write_trace_csv(path, trace)
         written.append(path)
     path = out / "summary.json"
     write_json_atomic(path, summary)

@@ -22,8 +22,9 @@ from trailersim.sensors.params import SensorParams
 
 
 @njit(cache=True)
-def measure_kernel(half_play, lag, noise_std, quantum, half_range, biased, bias, coupler, shaft, started, rng,
-                   phi, out):
+def measure_kernel(
+    half_play, lag, noise_std, quantum, half_range, biased, bias, coupler, shaft, started, rng, phi, out
+):
     """:meth:`Potentiometers.measure` into ``out`` (shape ``(n,)``); ``coupler``, ``shaft`` and ``started``
     (shape ``(1,)``: the first reading initialises them) are the models' state, updated in place."""
     n = phi.shape[0]
@@ -84,6 +85,12 @@ class Potentiometers:
         """Measured ``φ_1..φ_n`` [rad] from the true ones."""
         out = np.empty(len(phi))
         measure_kernel(
-            *self.settings, self.coupler, self.shaft, self.started, self.rng, np.asarray(phi, dtype=float), out
+            *self.settings,
+            self.coupler,
+            self.shaft,
+            self.started,
+            self.rng,
+            np.asarray(phi, dtype=float),
+            out,
         )
         return out.tolist()

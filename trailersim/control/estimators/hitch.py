@@ -110,7 +110,7 @@ def hitch_update(kind, prm, x, P, started, z):
             for i in range(n):
                 for bi in range(3):
                     for bj in range(3):
-                        P[bi * n + i, bj * n + i] = (-sb if (bi == 2) != (bj == 2) else (sb if bi == 2 else vs))
+                        P[bi * n + i, bj * n + i] = -sb if (bi == 2) != (bj == 2) else (sb if bi == 2 else vs)
         return
     if kind == OBSERVER:
         for i in range(n):
@@ -184,8 +184,18 @@ class HitchEstimatorBase:
         if self.vehicle is None:  # a raw estimator: nothing to propagate
             return
         v = self.vehicle
-        hitch_predict(self.kind, v.rear, v.front, self.prm, self.x, self.P, self.started, float(v0), float(w0),
-                      float(dt))
+        hitch_predict(
+            self.kind,
+            v.rear,
+            v.front,
+            self.prm,
+            self.x,
+            self.P,
+            self.started,
+            float(v0),
+            float(w0),
+            float(dt),
+        )
 
     def update(self, readings: Sequence[float]) -> list[float]:
         """Take the readings ``φ_1..φ_n`` [rad]; the first initialises. Returns ``φ̂``."""
@@ -283,7 +293,9 @@ class HitchKalman(HitchEstimatorBase):
         period_s: float = 0.01,
     ) -> None:
         lag = 1.0 - math.exp(-period_s / compliance_s) if compliance_s > 0 else 1.0
-        super().__init__(vehicle, (0.0, lag, meas_std**2, process_std**2, bias_walk_std**2, bias_prior_std**2))
+        super().__init__(
+            vehicle, (0.0, lag, meas_std**2, process_std**2, bias_walk_std**2, bias_prior_std**2)
+        )
 
     @property
     def bias(self) -> list[float] | None:

@@ -1,4 +1,4 @@
-"""Small dense linear algebra for the filters' compiled kernels (a few states: plain loops beat BLAS calls)."""
+"""Small dense linear algebra for the filters' compiled kernels (a few states: plain loops, no BLAS)."""
 
 from __future__ import annotations
 

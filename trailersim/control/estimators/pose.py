@@ -116,8 +116,17 @@ class PoseEstimatorBase:
     def predict(self, odometry: Odometry, dt: float) -> None:
         """Propagate over ``dt`` [s] with the odometry ``(v0, ω0)`` of the period (or None)."""
         v, w = odometry if odometry is not None else (0.0, 0.0)
-        pose_predict(self.kind, self.prm, self.x, self.P, self.started, odometry is not None, float(v), float(w),
-                     float(dt))
+        pose_predict(
+            self.kind,
+            self.prm,
+            self.x,
+            self.P,
+            self.started,
+            odometry is not None,
+            float(v),
+            float(w),
+            float(dt),
+        )
 
     def update(self, fix: Sequence[float] | None) -> list[float] | None:
         """Take a fix ``(x0, y0, θ0)`` (or None between fixes); returns the estimate."""
