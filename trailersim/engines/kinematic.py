@@ -93,8 +93,6 @@ def kinematic_kernel(
     meas,
     fix,
     trace,
-    rng_pot,
-    rng_loc,
     buffers,
     wheel,
     q,
@@ -123,8 +121,6 @@ def kinematic_kernel(
             meas,
             fix,
             trace,
-            rng_pot,
-            rng_loc,
             buffers,
         )
         if what != CONTINUE:
@@ -188,6 +184,30 @@ class KinematicPlant:
         return []
 
     def run_compiled(self, args: tuple, until: int) -> tuple[int, str | None]:
-        """The whole loop compiled up to step ``until`` (``args``: :meth:`ClosedLoop.packed`)."""
+        """The whole loop compiled up to step ``until`` (``args``: :meth:`ClosedLoop.packed`).
+
+        A subclass (or a patch) that changes :meth:`advance` or :meth:`read_into` runs them from Python.
+        """
+        cls = type(self)
+        if cls.advance is not _ADVANCE or cls.read_into is not _READ_INTO:
+            return _python_loop(self, args, until)
         what = kinematic_kernel(*args, self.wheel, self.q, self.angles, until)
         return what, DIVERGED_WHY if what == PLANT_DIVERGED else None
+
+
+_ADVANCE, _READ_INTO = KinematicPlant.advance, KinematicPlant.read_into
+
+
+def _python_loop(plant: KinematicPlant, args: tuple, until: int) -> tuple[int, str | None]:
+    """:meth:`KinematicPlant.run_compiled` with the plant's own (Python) methods between compiled steps."""
+    lstate, buffers, dt = args[10], args[15], float(args[0][2])
+    while lstate[0] < until:
+        plant.read_into(buffers)
+        what, v0, w0 = compiled_step(*args)
+        if what != CONTINUE:
+            return what, None
+        why = plant.advance(v0, w0, dt)
+        if why is not None:
+            return PLANT_DIVERGED, why
+        stepped(lstate)
+    return CONTINUE, None

@@ -172,7 +172,7 @@ def trace_columns(trailers: int, extra: tuple[str, ...] = ()) -> tuple[str, ...]
 
 
 @njit(cache=True)
-def observe_kernel(geom, pot, loc, enc, hitch, pose, ref, lstate, obs, meas, fix, rng_pot, rng_loc, buffers):
+def observe_kernel(geom, pot, loc, enc, hitch, pose, ref, lstate, obs, meas, fix, buffers):
     """Sensors and estimators at step ``k = lstate[0]``; what the controller sees goes into ``obs``.
 
     ``obs`` (shape ``(8,)``) becomes ``(t, ref_x, ref_y, ref_ψ, ref_κ, ref_s, lo, hi)``, ``meas`` the
@@ -194,11 +194,12 @@ def observe_kernel(geom, pot, loc, enc, hitch, pose, ref, lstate, obs, meas, fix
         pot[7],
         pot[8],
         pot[9],
-        rng_pot,
+        pot[10],
+        pot[11],
         sensed[3:],
         meas,
     )
-    due = fix_kernel(loc[0], loc[1], loc[2], loc[3], rng_loc, t, sensed[:3], fix)
+    due = fix_kernel(loc[0], loc[1], loc[2], loc[3], loc[4], loc[5], t, sensed[:3], fix)
     odometry, ov, ow = odometry_kernel(enc[0], enc[1], enc[2], enc[3], enc[4], enc[5], wheels, dt)
     hitch_predict(hitch[0], rear, front, hitch[1], hitch[2], hitch[3], hitch[4], lstate[3], lstate[4], dt)
     hitch_update(hitch[0], hitch[1], hitch[2], hitch[3], hitch[4], meas)
@@ -292,14 +293,10 @@ def compiled_step(
     meas,
     fix,
     trace,
-    rng_pot,
-    rng_loc,
     buffers,
 ):
     """One whole control step with a built-in controller (after the plant has read into ``buffers``)."""
-    n = observe_kernel(
-        geom, pot, loc, enc, hitch, pose, ref, lstate, obs, meas, fix, rng_pot, rng_loc, buffers
-    )
+    n = observe_kernel(geom, pot, loc, enc, hitch, pose, ref, lstate, obs, meas, fix, buffers)
     v, w, ref_speed = controller_kernel(
         ctrl[0],
         ctrl[1],
@@ -390,6 +387,8 @@ class ClosedLoop:
         self.last_record: StepRecord | None = None
         self._obs: Observation | None = None
         self._wall = 0.0
+        pots.reserve(steps + 1)  # every step's white noise drawn now: the kernels read it in order
+        loc.reserve((steps + 1) * self.dt)
 
     @property
     def k(self) -> int:
@@ -414,7 +413,7 @@ class ClosedLoop:
         """The kernels' arguments: the components' own state arrays and settings, packed as tuples.
 
         Returns ``(geom, checks, pot, loc, enc, hitch, pose, ref, safety, ctrl, lstate, obs, meas, fix,
-        trace, rng_pot, rng_loc, buffers)``, the arguments of
+        trace, buffers)``, the arguments of
         :func:`compiled_step`; the controller's part (``ctrl``) is read now, so a controller swapped in
         after construction counts.
         """
@@ -429,8 +428,14 @@ class ClosedLoop:
         return (
             (v.rear, v.front, float(self.dt), float(self.link), bool(self.backward)),
             (float(self.hitch_max_rad), float(self.lost_track_m), int(self.steps)),
-            (*self.pots.settings, self.pots.coupler, self.pots.shaft, self.pots.started),
-            (*self.loc.settings, self.loc.last),
+            (
+                *self.pots.settings,
+                self.pots.coupler,
+                self.pots.shaft,
+                self.pots.started,
+                *self._noise(self.pots),
+            ),
+            (*self.loc.settings, self.loc.last, *self._noise(self.loc)),
             (*self.encoders.settings, self.encoders.last, self.encoders.started),
             (h.kind, h.prm, h.x, h.P, h.started),
             (p.kind, p.prm, p.x, p.P, p.started),
@@ -442,8 +447,6 @@ class ClosedLoop:
             self._meas,
             self._fix,
             self.data,
-            self.pots.rng,
-            self.loc.rng,
             self.buffers,
         )
 
@@ -454,12 +457,8 @@ class ClosedLoop:
     def observe(self) -> Observation:
         """Measure the plant at ``t_k`` and update the estimators: what a controller sees."""
         self.plant.read_into(self.buffers)
-        (geom, _, pot, loc, enc, hitch, pose, ref, _, _, lstate, obs, meas, fix, _, rng_p, rng_l, buffers) = (
-            self._args()
-        )
-        n = observe_kernel(
-            geom, pot, loc, enc, hitch, pose, ref, lstate, obs, meas, fix, rng_p, rng_l, buffers
-        )
+        (geom, _, pot, loc, enc, hitch, pose, ref, _, _, lstate, obs, meas, fix, _, buffers) = self._args()
+        n = observe_kernel(geom, pot, loc, enc, hitch, pose, ref, lstate, obs, meas, fix, buffers)
         o = obs.tolist()
         self._obs = Observation(
             o[0],
@@ -473,9 +472,17 @@ class ClosedLoop:
         return self._obs
 
     def _args(self) -> tuple:
-        if getattr(self, "_packed_for", None) is not self.stack.controller:
-            self._packed, self._packed_for = self.packed(), self.stack.controller
+        """:meth:`packed`, again only when the controller or a noise buffer was replaced."""
+        key = (self.stack.controller, self.pots.noise.buf, self.loc.noise.buf)
+        if getattr(self, "_packed_for", None) is None or any(
+            a is not b for a, b in zip(key, self._packed_for, strict=True)
+        ):
+            self._packed, self._packed_for = self.packed(), key
         return self._packed
+
+    @staticmethod
+    def _noise(model: Potentiometers | Localisation) -> tuple[np.ndarray, np.ndarray]:
+        return model.noise.buf, model.noise.pos
 
     def tracked_point(self, x0: float, y0: float, theta0: float, phi) -> tuple[float, float]:
         """The tracked point ``h`` [m] of the configuration ``(x0, y0, θ0)``, ``φ`` (backward: the hinge)."""
@@ -491,7 +498,7 @@ class ClosedLoop:
             Whether the run is over.
         """
         start = time.perf_counter()
-        (geom, checks, _, _, _, hitch, pose, ref, safety, _, lstate, obs, meas, _, trace, _, _, buffers) = (
+        (geom, checks, _, _, _, hitch, pose, ref, safety, _, lstate, obs, meas, _, trace, buffers) = (
             self._args()
         )
         speed = math.nan if ref_speed is None else float(ref_speed)

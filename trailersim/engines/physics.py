@@ -20,17 +20,20 @@ default).
 
 from __future__ import annotations
 
+import ctypes
+import functools
 import logging
 import math
 import re
 from collections.abc import Sequence
+from pathlib import Path
 
 import mujoco
 import numpy as np
 from dm_control import mjcf
 from numba import njit
 
-from trailersim.engines.loop import CONTINUE, PLANT_DIVERGED, Buffers, PlantError, compiled_step
+from trailersim.engines.loop import CONTINUE, PLANT_DIVERGED, Buffers, PlantError, compiled_step, stepped
 from trailersim.kinematics.angles import remainder
 from trailersim.kinematics.drive import wheel_speeds
 from trailersim.mjcf.params import ModelParams
@@ -95,8 +98,27 @@ def read_kernel(qpos, sensordata, adr, theta, radius_m, buffers):
     extra[k + 1] = radius_m * sensordata[adr[rim + 1]] - sensordata[adr[centre + 1]]
 
 
+@functools.cache
+def mj_step_c():
+    """MuJoCo's C ``mj_step(m, d)`` as a ctypes function a kernel can call (None if the library is not found).
+
+    The library is the one the ``mujoco`` package loaded (the same code and global state); the pointers
+    are passed as ``size_t``, which the C calling convention passes as it passes pointers.
+    """
+    folder = Path(mujoco.__file__).parent
+    for pattern in ("libmujoco.so*", "libmujoco*.dylib", "mujoco.dll"):
+        for path in sorted(folder.glob(pattern)):
+            try:
+                fn = ctypes.CDLL(str(path)).mj_step
+            except (OSError, AttributeError):
+                continue
+            fn.argtypes, fn.restype = [ctypes.c_size_t, ctypes.c_size_t], None
+            return fn
+    return None
+
+
 @njit(cache=True)
-def period_kernel(
+def physics_kernel(
     geom,
     checks,
     pot,
@@ -112,8 +134,6 @@ def period_kernel(
     meas,
     fix,
     trace,
-    rng_pot,
-    rng_loc,
     buffers,
     qpos,
     sensordata,
@@ -122,33 +142,50 @@ def period_kernel(
     theta,
     wheel,
     actuators,
+    warnings,
+    step,
+    model,
+    data,
+    nstep,
+    until,
 ):
-    """One control period's work before ``mj_step``: read MuJoCo, the whole compiled step, the wheel speeds
-    into ``ctrl_out``. Returns what the checks found (:data:`~trailersim.engines.loop.CONTINUE`: step)."""
-    read_kernel(qpos, sensordata, adr, theta, wheel[0], buffers)
-    what, v0, w0 = compiled_step(
-        geom,
-        checks,
-        pot,
-        loc,
-        enc,
-        hitch,
-        pose,
-        ref,
-        safety,
-        ctrl,
-        lstate,
-        obs,
-        meas,
-        fix,
-        trace,
-        rng_pot,
-        rng_loc,
-        buffers,
-    )
-    if what == CONTINUE:
+    """The physics engine's loop, compiled, from step ``lstate[0]`` to at most step ``until``.
+
+    Each period: read MuJoCo's arrays in place (:func:`read_kernel`), the whole compiled step, the wheel
+    speeds into ``ctrl_out``, then ``nstep`` calls of MuJoCo's ``step(model, data)``; any MuJoCo warning
+    counted in ``warnings`` after the period ends the run. Returns as
+    :func:`~trailersim.engines.kinematic.kinematic_kernel`.
+    """
+    while lstate[0] < until:
+        read_kernel(qpos, sensordata, adr, theta, wheel[0], buffers)
+        what, v0, w0 = compiled_step(
+            geom,
+            checks,
+            pot,
+            loc,
+            enc,
+            hitch,
+            pose,
+            ref,
+            safety,
+            ctrl,
+            lstate,
+            obs,
+            meas,
+            fix,
+            trace,
+            buffers,
+        )
+        if what != CONTINUE:
+            return what
         ctrl_out[actuators[0]], ctrl_out[actuators[1]] = wheel_speeds(v0, w0, wheel[0], wheel[1])
-    return what
+        for _ in range(nstep):
+            step(model, data)
+        for count in warnings:
+            if count:
+                return PLANT_DIVERGED
+        stepped(lstate)
+    return CONTINUE
 
 
 class PhysicsPlant:
@@ -215,7 +252,7 @@ class PhysicsPlant:
         )
         self.wheel = np.array([params.robot.wheel_radius_m, params.robot.track_m], dtype=float)
         self.theta = np.array([float(q0[2])])  # the last true heading, continued across ±π
-        self._actuator_ids = np.array(self.actuators, dtype=np.int64)
+        self._act = np.array(self.actuators, dtype=np.int64)
         thetas = q0[2:]
         phi = [thetas[i - 1] - thetas[i] for i in range(1, len(thetas))]
         self._poser.set(self.data.qpos, q0[0], q0[1], q0[2], phi)
@@ -280,16 +317,43 @@ class PhysicsPlant:
         return None
 
     def run_compiled(self, args: tuple, until: int) -> tuple[int, str | None]:
-        """Control periods up to step ``until``: one compiled call each, then ``mj_step`` for the period."""
-        m, d, nstep, lstate = self.model, self.data, self.nstep, args[10]
-        plant = (d.qpos, d.sensordata, d.ctrl, self.adr, self.theta, self.wheel, self._actuator_ids)
-        warnings, step = self._warnings, mujoco.mj_step
+        """Control periods up to step ``until``.
+
+        With MuJoCo's C library at hand (:func:`mj_step_c`) the whole loop is compiled
+        (:func:`physics_kernel`); a subclass or a patch that changes :meth:`advance` or :meth:`read_into`
+        keeps them: then a compiled call per period and :meth:`advance` from Python.
+        """
+        d, lstate, dt = self.data, args[10], float(args[0][2])
+        step = mj_step_c()
+        cls = type(self)
+        if step is not None and cls.advance is _ADVANCE and cls.read_into is _READ_INTO:
+            what = physics_kernel(
+                *args,
+                d.qpos,
+                d.sensordata,
+                d.ctrl,
+                self.adr,
+                self.theta,
+                self.wheel,
+                self._act,
+                self._warnings,
+                step,
+                self.model._address,
+                self.data._address,
+                self.nstep,
+                until,
+            )
+            return what, self.warning() if what == PLANT_DIVERGED else None
         while lstate[0] < until:
-            what = period_kernel(*args, *plant)
+            self.read_into(args[15])
+            what, v0, w0 = compiled_step(*args)
             if what != CONTINUE:
                 return what, None
-            step(m, d, nstep)
-            if warnings.any():
-                return PLANT_DIVERGED, self.warning()
+            why = self.advance(v0, w0, dt)
+            if why is not None:
+                return PLANT_DIVERGED, why
             lstate[0] += 1
         return CONTINUE, None
+
+
+_ADVANCE, _READ_INTO = PhysicsPlant.advance, PhysicsPlant.read_into

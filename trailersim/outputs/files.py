@@ -129,13 +129,18 @@ def write_run(out_dir: str | Path, summary: Mapping[str, Any], traces: Mapping[s
     except OSError as err:
         raise OutputError(f"{out}: cannot create the output folder: {err.strerror or err}") from None
     written = []
-    for engine, trace in traces.items():
-        path = out / f"{engine}.csv"
-        write_trace_csv(path, trace)
+    try:
+        for engine, trace in traces.items():
+            path = out / f"{engine}.csv"
+            write_trace_csv(path, trace)
+            written.append(path)
+        path = out / "summary.json"
+        write_json_atomic(path, summary)
         written.append(path)
-    path = out / "summary.json"
-    write_json_atomic(path, summary)
-    written.append(path)
+    except OutputError:  # all or nothing: a run's files without its summary would look like a result
+        for path in written:
+            path.unlink(missing_ok=True)
+        raise
     return written
 
 

@@ -18,12 +18,26 @@ from collections.abc import Sequence
 import numpy as np
 from numba import njit
 
+from trailersim.sensors.noise import NormalStream, draw
 from trailersim.sensors.params import SensorParams
 
 
 @njit(cache=True)
 def measure_kernel(
-    half_play, lag, noise_std, quantum, half_range, biased, bias, coupler, shaft, started, rng, phi, out
+    half_play,
+    lag,
+    noise_std,
+    quantum,
+    half_range,
+    biased,
+    bias,
+    coupler,
+    shaft,
+    started,
+    noise,
+    noise_pos,
+    phi,
+    out,
 ):
     """:meth:`Potentiometers.measure` into ``out`` (shape ``(n,)``); ``coupler``, ``shaft`` and ``started``
     (shape ``(1,)``: the first reading initialises them) are the models' state, updated in place."""
@@ -46,9 +60,8 @@ def measure_kernel(
         for i in range(n):
             out[i] = out[i] + bias[i]
     if noise_std:
-        noise = rng.normal(0.0, noise_std, n)
         for i in range(n):
-            out[i] = out[i] + noise[i]
+            out[i] = out[i] + draw(noise, noise_pos, noise_std)
     if quantum:
         for i in range(n):
             out[i] = min(max(round(out[i] / quantum) * quantum, -half_range), half_range)
@@ -67,7 +80,8 @@ class Potentiometers:
     def __init__(
         self, params: SensorParams, trailers: int, rng: np.random.Generator, period_s: float
     ) -> None:
-        self.rng = rng
+        self.noise = NormalStream(rng)
+        self.trailers = trailers
         bias = list(params.pot_bias_rad) or [0.0] * trailers
         tau = params.pot_compliance_s
         self.settings = (
@@ -81,15 +95,22 @@ class Potentiometers:
         )
         self.coupler, self.shaft, self.started = np.zeros(trailers), np.zeros(trailers), np.zeros(1)
 
+    def reserve(self, readings: int) -> None:
+        """Draw the white noise of ``readings`` more readings ahead (see :mod:`trailersim.sensors.noise`)."""
+        if self.settings[2]:
+            self.noise.reserve(readings * self.trailers)
+
     def measure(self, phi: Sequence[float]) -> list[float]:
         """Measured ``φ_1..φ_n`` [rad] from the true ones."""
         out = np.empty(len(phi))
+        self.reserve(1)
         measure_kernel(
             *self.settings,
             self.coupler,
             self.shaft,
             self.started,
-            self.rng,
+            self.noise.buf,
+            self.noise.pos,
             np.asarray(phi, dtype=float),
             out,
         )

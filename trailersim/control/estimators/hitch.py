@@ -19,7 +19,6 @@ from collections.abc import Sequence
 import numpy as np
 from numba import njit
 
-from trailersim.control.estimators.linalg import mat_mul, mat_mul_t, solve_into
 from trailersim.kinematics.chain import Vehicle, velocities_into
 
 RAW, OBSERVER, KALMAN = 0, 1, 2  # the kernels' codes of the estimators
@@ -70,28 +69,18 @@ def hitch_predict(kind, rear, front, prm, x, P, started, v0, w0, dt):
         return
     a = prm[1]
     q_phi, q_bias = prm[3], prm[4]
-    jac = jacobian_kernel(rear, front, v0, w0, phi)
-    m = 3 * n
-    f = np.eye(m)
-    for i in range(n):
-        x[i] += dt * rates[i]
-    for i in range(n):
-        x[n + i] += a * (x[i] - x[n + i])
-    for i in range(n):
-        for j in range(n):
-            a_phi = (1.0 if i == j else 0.0) + dt * jac[i, j]
-            f[i, j] = a_phi
-            f[n + i, j] = a * a_phi
-        f[n + i, n + i] = 1.0 - a
-    new = mat_mul_t(mat_mul(f, P), f)
-    # process noise: the angles' (reaching the shafts through the lag) and the offsets' random walk
-    for i in range(n):
-        new[i, i] += q_phi * dt * 1.0
-        new[i, n + i] += q_phi * dt * a
-        new[n + i, i] += q_phi * dt * a
-        new[n + i, n + i] += q_phi * dt * (a * a)
-        new[2 * n + i, 2 * n + i] += q_bias * dt * 1.0
-    P[:, :] = new
+    a_phi = np.eye(n) + dt * jacobian_kernel(rear, front, v0, w0, phi)
+    x[:n] += dt * rates
+    x[n : 2 * n] += a * (x[:n] - x[n : 2 * n])
+    f = np.eye(3 * n)
+    f[:n, :n] = a_phi
+    f[n : 2 * n, :n] = a * a_phi
+    f[n : 2 * n, n : 2 * n] = (1.0 - a) * np.eye(n)
+    g = np.vstack((np.eye(n), a * np.eye(n)))  # the angles' process noise reaches the shafts too
+    q = np.zeros((3 * n, 3 * n))
+    q[: 2 * n, : 2 * n] = q_phi * dt * (g @ g.T)
+    q[2 * n :, 2 * n :] = q_bias * dt * np.eye(n)
+    P[:, :] = f @ P @ f.T + q
 
 
 @njit(cache=True)
@@ -106,11 +95,8 @@ def hitch_update(kind, prm, x, P, started, z):
         if kind == KALMAN:  # φ = s = z − b at the start
             x[n : 2 * n] = z
             vs, sb = r2 + bias_var, bias_var
-            P[:, :] = 0.0
-            for i in range(n):
-                for bi in range(3):
-                    for bj in range(3):
-                        P[bi * n + i, bj * n + i] = -sb if (bi == 2) != (bj == 2) else (sb if bi == 2 else vs)
+            block = np.array([[vs, vs, -sb], [vs, vs, -sb], [-sb, -sb, sb]])
+            P[:, :] = np.kron(block, np.eye(n))
         return
     if kind == OBSERVER:
         for i in range(n):
@@ -118,36 +104,14 @@ def hitch_update(kind, prm, x, P, started, z):
         return
     if n == 0:
         return
-    m = 3 * n
-    # h = [0 I I]: the reading is shaft plus offset
-    ph = np.empty((m, n))
-    for i in range(m):
-        for j in range(n):
-            ph[i, j] = P[i, n + j] + P[i, 2 * n + j]
-    s = np.empty((n, n))
-    for i in range(n):
-        for j in range(n):
-            s[i, j] = ph[n + i, j] + ph[2 * n + i, j]
-        s[i, i] += r2
-    k = solve_into(s, ph.T.copy()).T.copy()  # K = P hᵀ S⁻¹
-    innovation = np.empty(n)
-    for i in range(n):
-        innovation[i] = z[i] - (x[n + i] + x[2 * n + i])
-    for i in range(m):
-        acc = 0.0
-        for j in range(n):
-            acc += k[i, j] * innovation[j]
-        x[i] += acc
-    ikh = np.eye(m)
-    for i in range(m):
-        for j in range(n):
-            ikh[i, n + j] -= k[i, j]
-            ikh[i, 2 * n + j] -= k[i, j]
-    new = mat_mul_t(mat_mul(ikh, P), ikh)  # Joseph form: stays symmetric positive
-    kk = mat_mul_t(k, k)
-    for i in range(m):
-        for j in range(m):
-            P[i, j] = new[i, j] + r2 * kk[i, j]
+    h = np.hstack((np.zeros((n, n)), np.eye(n), np.eye(n)))  # the reading is shaft plus offset
+    ph = P @ h.T
+    s = h @ ph + np.eye(n) * r2
+    # K = P hᵀ S⁻¹, in NumPy's layout: BLAS then sums in the order numpy.linalg gives (same bits)
+    k = np.asfortranarray(np.linalg.solve(s, ph.T.copy()).T)
+    x += k @ (z - h @ x)
+    ikh = np.eye(3 * n) - k @ h
+    P[:, :] = ikh @ P @ ikh.T + r2 * (k @ k.T)  # Joseph form: stays symmetric positive
 
 
 class HitchEstimatorBase:

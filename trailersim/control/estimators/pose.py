@@ -15,7 +15,6 @@ from collections.abc import Sequence
 import numpy as np
 from numba import njit
 
-from trailersim.control.estimators.linalg import mat_mul, mat_mul_t, solve_into
 from trailersim.kinematics.angles import wrap_pi
 from trailersim.kinematics.drive import unicycle_kernel
 
@@ -36,20 +35,18 @@ def pose_predict(kind, prm, x, P, started, has_odometry, v, w, dt):
     if kind == EKF:
         mid = th + 0.5 * w * dt
         # Jacobians of the step w.r.t. the state and the odometry (midpoint form: exact to O(w dt)²)
-        f = np.eye(3)
-        f[0, 2] = -v * dt * math.sin(mid)
-        f[1, 2] = v * dt * math.cos(mid)
-        g = np.zeros((3, 2))
-        g[0, 0], g[0, 1] = dt * math.cos(mid), -0.5 * v * dt * dt * math.sin(mid)
-        g[1, 0], g[1, 1] = dt * math.sin(mid), 0.5 * v * dt * dt * math.cos(mid)
-        g[2, 1] = dt
-        m = np.zeros((2, 2))
-        m[0, 0], m[1, 1] = prm[3], prm[4]
-        fp = mat_mul_t(mat_mul(f, P), f)
-        gm = mat_mul_t(mat_mul(g, m), g)
-        for i in range(3):
-            for j in range(3):
-                P[i, j] = fp[i, j] + gm[i, j]
+        f = np.array(
+            [[1.0, 0.0, -v * dt * math.sin(mid)], [0.0, 1.0, v * dt * math.cos(mid)], [0.0, 0.0, 1.0]]
+        )
+        g = np.array(
+            [
+                [dt * math.cos(mid), -0.5 * v * dt * dt * math.sin(mid)],
+                [dt * math.sin(mid), 0.5 * v * dt * dt * math.cos(mid)],
+                [0.0, dt],
+            ]
+        )
+        m = np.diag(prm[3:5])
+        P[:, :] = f @ P @ f.T + g @ m @ g.T
     x[0], x[1], x[2] = unicycle_kernel(x[0], x[1], th, v, w, dt)
 
 
@@ -58,35 +55,19 @@ def pose_update(kind, prm, x, P, started, has_fix, fix):
     """Take a fix ``(x0, y0, θ0)`` (when ``has_fix``); the estimate is then ``x``."""
     if not has_fix:
         return
+    r = np.diag(prm[:3])
     if kind != EKF or started[0] == 0.0:
         started[0] = 1.0
         x[:] = fix
-        P[:, :] = 0.0
-        for i in range(3):
-            P[i, i] = prm[i]
+        P[:, :] = r
         return
     y = fix - x
     y[2] = wrap_pi(y[2])
-    s = P.copy()
-    for i in range(3):
-        s[i, i] += prm[i]
-    k = solve_into(s, P.copy()).T.copy()  # P S⁻¹ (both symmetric)
-    for i in range(3):
-        acc = 0.0
-        for j in range(3):
-            acc += k[i, j] * y[j]
-        x[i] = x[i] + acc
-    ikh = -k
-    for i in range(3):
-        ikh[i, i] += 1.0
-    r = np.zeros((3, 3))
-    for i in range(3):
-        r[i, i] = prm[i]
-    new = mat_mul_t(mat_mul(ikh, P), ikh)
-    krk = mat_mul_t(mat_mul(k, r), k)
-    for i in range(3):
-        for j in range(3):
-            P[i, j] = new[i, j] + krk[i, j]
+    s = P + r
+    k = np.asfortranarray(np.linalg.solve(s, P.copy()).T)  # P S⁻¹ (both symmetric), NumPy's layout
+    x[:] = x + k @ y
+    ikh = np.eye(3) - k
+    P[:, :] = ikh @ P @ ikh.T + k @ r @ k.T
 
 
 class PoseEstimatorBase:

@@ -1,0 +1,45 @@
+"""Keeping numba's on-disk cache of the compiled kernels in step with the sources.
+
+The kernels are ``@njit(cache=True)``: a process loads their machine code from
+``__pycache__`` instead of compiling (tens of seconds for the loops). Numba
+checks a cached function only against the file it is defined in, but the
+loops call kernels from many files: after an edit elsewhere in a source
+checkout they would run the old code. :func:`refresh`, run when the package
+is imported, drops the package's cached kernels whenever any of its source
+files changed (by size and modification time, as numba's own check).
+An installed package is rewritten whole on upgrade, so there it does nothing.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+STAMP = "numba-sources.txt"  # in the package's __pycache__: the sources the cached kernels were built from
+
+
+def sources_digest(package: Path) -> str:
+    """A digest of the path, size and modification time of every source file of the package."""
+    h = hashlib.sha256()
+    for path in sorted(package.rglob("*.py")):
+        st = path.stat()
+        h.update(f"{path.relative_to(package)}:{st.st_size}:{st.st_mtime_ns}\n".encode())
+    return h.hexdigest()
+
+
+def refresh(package: Path) -> None:
+    """Delete the cached kernels under ``package`` if its sources changed since they were cached."""
+    try:
+        digest = sources_digest(package)
+        stamp = package / "__pycache__" / STAMP
+        if stamp.is_file() and stamp.read_text() == digest:
+            return
+        for cached in package.rglob("__pycache__/*.nb[ic]"):
+            cached.unlink(missing_ok=True)
+        stamp.parent.mkdir(exist_ok=True)
+        tmp = stamp.with_name(f"{STAMP}.{os.getpid()}")
+        tmp.write_text(digest)
+        os.replace(tmp, stamp)
+    except OSError:  # a read-only install: numba caches elsewhere, and its files change together
+        pass
