@@ -33,7 +33,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
-from scipy.linalg import solve_continuous_are
 
 from trailersim.control.protocol import Proposal
 from trailersim.kinematics.chain import (
@@ -167,6 +166,8 @@ def lq_gain(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: float) -> np.ndarray
         UncontrollableError: no stabilising solution of the Riccati equation.
     """
     try:
+        from scipy.linalg import solve_continuous_are  # only the LQ controllers need SciPy: imported here
+
         p = solve_continuous_are(a, b, q, np.array([[r]]))
     except (np.linalg.LinAlgError, ValueError) as err:
         raise UncontrollableError(f"no stabilising LQ gain ({err})") from None

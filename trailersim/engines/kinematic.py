@@ -27,7 +27,8 @@ def integrate_into(rear, front, q, v0, w0, dt):
     substeps = max(1, math.ceil(dt / MAX_SUBSTEP_S - 1e-9))
     h = dt / substeps
     m = q.shape[0]
-    k1, k2, k3, k4, tmp = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
+    scratch = np.empty((5, m))  # one allocation for the stages and the trial state
+    k1, k2, k3, k4, tmp = scratch[0], scratch[1], scratch[2], scratch[3], scratch[4]
     for _ in range(substeps):
         derivative_into(rear, front, q, v0, w0, k1)
         for j in range(m):

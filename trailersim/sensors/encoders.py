@@ -25,16 +25,19 @@ def odometry_kernel(radius_m, track_m, tick, scale, last, started, angles, dt):
     ``started`` (shape ``(1,)``) are updated in place."""
     first = started[0] == 0.0
     started[0] = 1.0
-    rates = np.empty(2)
+    left = right = 0.0
     for i in range(2):
         counted = scale[i] * angles[i]
         if tick:
             counted = math.floor(counted / tick) * tick
-        rates[i] = (counted - last[i]) / dt
+        rate = (counted - last[i]) / dt
         last[i] = counted
+        if i == 0:
+            left = rate
+        else:
+            right = rate
     if first:
         return False, 0.0, 0.0
-    left, right = rates[0], rates[1]
     return True, 0.5 * radius_m * (left + right), radius_m * (right - left) / track_m
 
 

@@ -29,7 +29,8 @@ FD_STEP_RAD = 1e-7  # finite-difference step of the Kalman filter's Jacobian
 def rates_into(rear, front, v0, w0, phi, out):
     """``dφ_i/dt = ω_{i−1} − ω_i`` [rad/s] under ``(v0, ω0)`` into ``out``, shape ``(n,)``."""
     n = phi.shape[0]
-    v, w = np.empty(n + 1), np.empty(n + 1)
+    vw = np.empty((2, n + 1))
+    v, w = vw[0], vw[1]
     velocities_into(rear, front, v0, w0, phi, v, w)
     for i in range(n):
         out[i] = w[i] - w[i + 1]
@@ -60,12 +61,12 @@ def hitch_predict(kind, rear, front, prm, x, P, started, v0, w0, dt):
     n = front.shape[0]
     if kind == RAW or started[0] == 0.0 or n == 0:
         return
-    phi = x[:n].copy()
+    phi = x[:n]  # read before any write below
     rates = np.empty(n)
     rates_into(rear, front, v0, w0, phi, rates)
     if kind == OBSERVER:
         for i in range(n):
-            x[i] = phi[i] + rates[i] * dt
+            x[i] = x[i] + rates[i] * dt
         return
     a = prm[1]
     q_phi, q_bias = prm[3], prm[4]

@@ -55,12 +55,14 @@ def pose_update(kind, prm, x, P, started, has_fix, fix):
     """Take a fix ``(x0, y0, θ0)`` (when ``has_fix``); the estimate is then ``x``."""
     if not has_fix:
         return
-    r = np.diag(prm[:3])
     if kind != EKF or started[0] == 0.0:
         started[0] = 1.0
         x[:] = fix
-        P[:, :] = r
+        P[:, :] = 0.0
+        for i in range(3):
+            P[i, i] = prm[i]
         return
+    r = np.diag(prm[:3])
     y = fix - x
     y[2] = wrap_pi(y[2])
     s = P + r
