@@ -54,6 +54,7 @@ from trailersim.control.linear import (
     propose_kernel,
 )
 from trailersim.control.protocol import Context, Observation, Proposal
+from trailersim.kinematics.angles import hypot, square
 from trailersim.kinematics.chain import Vehicle, axle_kernel, headings_into
 from trailersim.kinematics.limits import Limits
 from trailersim.kinematics.paths import Path, evaluate_kernel
@@ -68,13 +69,13 @@ def pursuit_curvature_kernel(link_m, max_curvature, ax, ay, travel, gx, gy):
     c, s = math.cos(travel), math.sin(travel)
     dx, dy = gx - ax, gy - ay
     gx, gy = dx * c + dy * s, -dx * s + dy * c
-    denominator = gx * gx + gy * gy - link_m**2
+    denominator = gx * gx + gy * gy - square(link_m)  # CPython's x**2 bits (see angles.square)
     if denominator <= 1e-9:  # the goal is behind the tracked point: turn as hard as allowed
         return math.copysign(max_curvature, gy)
     axle_curvature = 2.0 * gy / denominator
     if axle_curvature == 0.0:
         return 0.0
-    curvature = math.copysign(1.0 / math.hypot(1.0 / axle_curvature, link_m), axle_curvature)
+    curvature = math.copysign(1.0 / hypot(1.0 / axle_curvature, link_m), axle_curvature)
     return max(-max_curvature, min(max_curvature, curvature))
 
 

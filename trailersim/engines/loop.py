@@ -37,6 +37,7 @@ from trailersim.control.protocol import Observation
 from trailersim.control.safety import limit_kernel
 from trailersim.control.stack import ControlStack, StepRecord
 from trailersim.engines import Status
+from trailersim.kinematics.angles import hypot
 from trailersim.kinematics.chain import Vehicle, headings_into, point_kernel
 from trailersim.kinematics.paths import evaluate_kernel
 from trailersim.kinematics.reference import advance_kernel, bounds_kernel
@@ -237,7 +238,7 @@ def apply_kernel(geom, checks, hitch, pose, ref, safety, lstate, obs, meas, trac
     thetas = np.empty(n + 1)
     headings_into(true[2], true[3:], thetas)
     hx, hy = point_kernel(rear, front, true[0], true[1], thetas, link, backward)
-    err = math.hypot(obs[1] - hx, obs[2] - hy)
+    err = hypot(obs[1] - hx, obs[2] - hy)
     row = trace[k]
     row[0], row[1], row[2], row[3], row[4], row[5], row[6] = obs[0], obs[1], obs[2], speed, hx, hy, err
     row[7 : 10 + n] = true  # x0, y0, θ0, φ

@@ -28,6 +28,8 @@ from functools import cached_property
 import numpy as np
 from numba import njit
 
+from trailersim.kinematics.angles import square
+
 Point = tuple[float, float]
 
 
@@ -297,13 +299,13 @@ def steady_kernel(rear, front, point_radius_m, link_m, backward):
     sign = 1.0 if point_radius_m > 0 else -1.0
     r_sq = np.zeros(n + 1)
     anchor = n if backward else 0
-    r_sq[anchor] = point_radius_m**2 - link_m**2
+    r_sq[anchor] = square(point_radius_m) - square(link_m)  # CPython's x**2 bits (see angles.square)
     if backward:
         for i in range(n, 0, -1):
-            r_sq[i - 1] = r_sq[i] + front[i - 1] ** 2 - rear[i - 1] ** 2
+            r_sq[i - 1] = r_sq[i] + square(front[i - 1]) - square(rear[i - 1])
     else:
         for i in range(1, n + 1):
-            r_sq[i] = r_sq[i - 1] + rear[i - 1] ** 2 - front[i - 1] ** 2
+            r_sq[i] = r_sq[i - 1] + square(rear[i - 1]) - square(front[i - 1])
     phi = np.zeros(n)
     if r_sq.min() <= 0.0:
         return False, r_sq, phi, math.nan

@@ -1,0 +1,146 @@
+"""The compiled hot path: the same numbers whichever way the loop is driven, and with the JIT switched off."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from trailersim.engines.kinematic import integrate
+from trailersim.engines.loop import run_closed_loop
+from trailersim.engines.physics import PhysicsPlant
+from trailersim.jit_cache import STAMP, refresh
+from trailersim.kinematics.chain import Vehicle
+from trailersim.runs.single import initial_configuration, make_loop
+from trailersim.scenario import load_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+NOISY = {"duration_s": 3.0, "sensors.pot_noise_deg": 1.0, "sensors.loc_noise_m": 0.005}  # Kalman + EKF
+
+
+def _python_driven(loop):
+    """The loop driven from Python a step at a time, the controller called through its ``step``."""
+    while True:
+        obs = loop.observe()
+        if loop.apply(*loop.stack.decide(obs)):
+            return loop.trace()
+
+
+@pytest.mark.parametrize("kind", ["vltm", "lq_path", "pursuit_lq"])
+@pytest.mark.parametrize("engine", ["kinematic", "physics"])
+def test_the_compiled_loop_and_the_python_driven_loop_give_the_same_bits(kind, engine):
+    sc = load_scenario(ROOT / "scenarios" / "circle_r2.toml", {**NOISY, "controller.kind": kind})
+    compiled = make_loop(sc, engine)
+    assert compiled.compiled()
+    a = run_closed_loop(compiled)
+    b = _python_driven(make_loop(sc, engine))
+    assert a.status == b.status == "ok"
+    assert np.array_equal(a.data, b.data)  # one implementation: not even the last bit differs
+
+
+class _SamePlant(PhysicsPlant):
+    """A subclass that changes nothing: the loop then steps MuJoCo through ``advance`` from Python."""
+
+    def advance(self, v0, w0, dt, steps=None):
+        return super().advance(v0, w0, dt, steps)
+
+
+def test_the_physics_kernel_steps_mujoco_exactly_as_the_python_bindings_do():
+    sc = load_scenario(ROOT / "scenarios" / "circle_r2.toml", NOISY)
+    a = run_closed_loop(make_loop(sc, "physics"))
+    plant = _SamePlant(sc.physics, initial_configuration(sc), sc.controller.period_s)
+    b = run_closed_loop(make_loop(sc, "physics", plant=plant))
+    assert np.array_equal(a.data, b.data)
+
+
+def _rk4_reference(vehicle, q, v0, w0, dt, substeps):
+    """An obvious, slow RK4 of the chain ODE in plain Python (the recursion of docs/design.md)."""
+
+    def f(q):
+        th = q[2:]
+        v, w = [v0], [w0]
+        for i in range(1, len(th)):
+            p = th[i - 1] - th[i]
+            r, fr = vehicle.hitch_rear_m[i - 1], vehicle.hitch_front_m[i - 1]
+            v.append(v[-1] * math.cos(p) + r * w[-1] * math.sin(p))
+            w.append((v[-2] * math.sin(p) - r * w[-1] * math.cos(p)) / fr)
+        return [v0 * math.cos(q[2]), v0 * math.sin(q[2]), *w]
+
+    h = dt / substeps
+    for _ in range(substeps):
+        k1 = f(q)
+        k2 = f([a + h / 2 * b for a, b in zip(q, k1, strict=True)])
+        k3 = f([a + h / 2 * b for a, b in zip(q, k2, strict=True)])
+        k4 = f([a + h * b for a, b in zip(q, k3, strict=True)])
+        q = [a + h / 6 * (b + 2 * c + 2 * d + e) for a, b, c, d, e in zip(q, k1, k2, k3, k4, strict=True)]
+    return q
+
+
+@pytest.mark.parametrize("n", [1, 3, 5])
+def test_the_rk4_kernel_is_the_textbook_rk4(n):
+    rng = np.random.default_rng(n)
+    vehicle = Vehicle(
+        hitch_rear_m=tuple(rng.uniform(0.2, 0.8, n + 1)), hitch_front_m=tuple(rng.uniform(0.2, 0.8, n))
+    )
+    q = [0.3, -0.2, *rng.uniform(-0.5, 0.5, n + 1)]
+    got = integrate(vehicle, q, -0.08, 0.03, 0.01)  # 4 substeps of 2.5 ms
+    assert got == pytest.approx(_rk4_reference(vehicle, q, -0.08, 0.03, 0.01, 4), abs=1e-15)
+
+
+JIT_OFF_SCRIPT = """
+import json, sys
+import numpy as np
+from trailersim.runs.single import run_engine
+from trailersim.scenario import load_scenario
+out = {}
+for kind in ("vltm", "lq_path", "pursuit_lq"):
+    for engine in ("kinematic", "physics"):
+        sc = load_scenario(sys.argv[1], {**json.loads(sys.argv[2]), "duration_s": 0.5, "controller.kind": kind})
+        out[f"{kind}_{engine}"] = run_engine(sc, engine).trace.data
+np.savez(sys.argv[3], **out)
+"""
+
+
+def test_with_the_jit_disabled_the_same_source_runs_as_python_and_agrees(tmp_path):
+    """NUMBA_DISABLE_JIT=1 runs every kernel as plain Python: the path for debugging and coverage must not rot."""
+    scenario = ROOT / "scenarios" / "circle_r2.toml"
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
+    out = tmp_path / "python.npz"
+    subprocess.run(
+        [sys.executable, "-c", JIT_OFF_SCRIPT, str(scenario), json.dumps(NOISY), str(out)],
+        check=True,
+        env=env,
+        cwd=tmp_path,
+    )
+    python = np.load(out)
+    from trailersim.runs.single import run_engine
+
+    for key in python.files:
+        kind, engine = key.rsplit("_", 1)
+        sc = load_scenario(scenario, {**NOISY, "duration_s": 0.5, "controller.kind": kind})
+        compiled = run_engine(sc, engine).trace.data
+        # math.hypot (the logged hinge error) is CPython's own algorithm, libm's when compiled: an ulp
+        assert np.allclose(python[key], compiled, rtol=0.0, atol=1e-12), key
+
+
+def test_the_kernel_cache_is_dropped_when_any_source_changes(tmp_path):
+    package = tmp_path / "pkg"
+    (package / "sub" / "__pycache__").mkdir(parents=True)
+    (package / "a.py").write_text("x = 1\n")
+    (package / "sub" / "b.py").write_text("y = 2\n")
+    cached = package / "sub" / "__pycache__" / "b.f-1.py311.nbi"
+    cached.write_text("stale")
+    refresh(package)
+    assert not cached.exists() and (package / "__pycache__" / STAMP).is_file()
+    cached.write_text("fresh")
+    refresh(package)  # nothing changed since
+    assert cached.exists()
+    (package / "a.py").write_text("x = 10\n")  # another file than the cached function's
+    refresh(package)
+    assert not cached.exists()
