@@ -77,11 +77,18 @@ def hitch_predict(kind, rear, front, prm, x, P, started, v0, w0, dt):
     f[:n, :n] = a_phi
     f[n : 2 * n, :n] = a * a_phi
     f[n : 2 * n, n : 2 * n] = (1.0 - a) * np.eye(n)
-    g = np.vstack((np.eye(n), a * np.eye(n)))  # the angles' process noise reaches the shafts too
-    q = np.zeros((3 * n, 3 * n))
-    q[: 2 * n, : 2 * n] = q_phi * dt * (g @ g.T)
-    q[2 * n :, 2 * n :] = q_bias * dt * np.eye(n)
-    P[:, :] = f @ P @ f.T + q
+    # P ← F P Fᵀ + Q. The products keep BLAS (NumPy's order of sums: the bits of 0.1); Q, whose entries
+    # are single products (the angles' noise reaching the shafts through the lag, the offsets' walk),
+    # is added in place
+    new = f @ P @ f.T
+    qd, qb = q_phi * dt, q_bias * dt
+    for i in range(n):
+        new[i, i] += qd * 1.0
+        new[i, n + i] += qd * a
+        new[n + i, i] += qd * a
+        new[n + i, n + i] += qd * (a * a)
+        new[2 * n + i, 2 * n + i] += qb * 1.0
+    P[:, :] = new
 
 
 @njit(cache=True)
@@ -105,14 +112,31 @@ def hitch_update(kind, prm, x, P, started, z):
         return
     if n == 0:
         return
-    h = np.hstack((np.zeros((n, n)), np.eye(n), np.eye(n)))  # the reading is shaft plus offset
-    ph = P @ h.T
-    s = h @ ph + np.eye(n) * r2
-    # K = P hᵀ S⁻¹, in NumPy's layout: BLAS then sums in the order numpy.linalg gives (same bits)
-    k = np.asfortranarray(np.linalg.solve(s, ph.T.copy()).T)
-    x += k @ (z - h @ x)
-    ikh = np.eye(3 * n) - k @ h
-    P[:, :] = ikh @ P @ ikh.T + r2 * (k @ k.T)  # Joseph form: stays symmetric positive
+    # h = [0 I I]: the reading is shaft plus offset. P hᵀ, h P hᵀ and h x are sums of two terms (exact in any
+    # order): loops; the products of many terms keep BLAS, in NumPy's layouts (the bits of 0.1)
+    m = 3 * n
+    ph = np.empty((m, n))
+    for i in range(m):
+        for j in range(n):
+            ph[i, j] = P[i, n + j] + P[i, 2 * n + j]
+    s = np.empty((n, n))
+    innovation = np.empty(n)
+    for i in range(n):
+        for j in range(n):
+            s[i, j] = ph[n + i, j] + ph[2 * n + i, j] + (r2 if i == j else 0.0)
+        innovation[i] = z[i] - (x[n + i] + x[2 * n + i])
+    k = np.asfortranarray(np.linalg.solve(s, ph.T.copy()).T)  # K = P hᵀ S⁻¹
+    x += k @ innovation
+    ikh = np.eye(m)
+    for i in range(m):
+        for j in range(n):
+            ikh[i, n + j] -= k[i, j]
+            ikh[i, 2 * n + j] -= k[i, j]
+    new = ikh @ P @ ikh.T
+    kk = k @ k.T
+    for i in range(m):
+        for j in range(m):
+            P[i, j] = new[i, j] + r2 * kk[i, j]  # Joseph form: stays symmetric positive
 
 
 class HitchEstimatorBase:
