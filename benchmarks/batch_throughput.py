@@ -1,6 +1,6 @@
 """Batch throughput on this machine: the same 8 physics runs with 1 and with 2 workers.
 
-Prints runs per second for each and their ratio (target >= 1.8x on 2 cores).
+Prints runs per second for each and their ratio (target >= 1.9x on 2 cores).
 
     python benchmarks/batch_throughput.py [--runs 8] [--duration 30]
 """
@@ -41,7 +41,7 @@ def main() -> None:
         assert all(r["status"] == "ok" for r in rows)
         rates[workers] = args.runs / elapsed
         print(f"{workers} worker(s): {args.runs} runs in {elapsed:6.1f} s = {rates[workers]:.3f} runs/s")
-    print(f"speed-up 2 vs 1 workers: {rates[2] / rates[1]:.2f}x   (target >= 1.8x)")
+    print(f"speed-up 2 vs 1 workers: {rates[2] / rates[1]:.2f}x   (target >= 1.9x)")
 
 
 if __name__ == "__main__":

@@ -1,12 +1,17 @@
 """A kinematic sweep of many runs of a 300 s scenario with ``trailersim batch``, start-up included.
 
-Writes a sweep file (``--runs`` seeds of the base scenario, kinematic engine)
-and times ``trailersim batch SWEEP --workers 2`` in a fresh process: imports,
-loading the compiled kernels, every run, the results table. Prints the wall
-time, runs per second and microseconds per simulated control step (target:
-1000 runs of a 300 s scenario in <= 60 s on 2 cores).
+Writes a sweep file of ``--runs`` runs of the base scenario on the kinematic
+engine and times ``trailersim batch SWEEP --workers 2`` in a fresh process:
+imports, loading the compiled kernels, every run, the results table. Prints
+the wall time, runs per second and microseconds per simulated control step
+(target: 1000 runs of a 300 s scenario in <= 60 s on 2 cores). Two sweeps:
 
-    python benchmarks/kinematic_sweep.py [--runs 1000] [--scenario scenarios/circle_r2.toml] [--workers 2]
+- ``--stack noisy`` (default): seeds under 1° potentiometer noise, so the
+  default stack is the Kalman filter and the pose EKF;
+- ``--stack ideal``: the scenario's exact sensors (observer, dead reckoning),
+  a grid of starting lateral offsets 0-0.1 m.
+
+    python benchmarks/kinematic_sweep.py [--runs 1000] [--stack noisy|ideal] [--scenario ...] [--workers 2]
 """
 
 from __future__ import annotations
@@ -26,13 +31,18 @@ def main() -> None:
     ap.add_argument("--runs", type=int, default=1000)
     ap.add_argument("--scenario", default="scenarios/circle_r2.toml")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--stack", choices=("noisy", "ideal"), default="noisy")
     args = ap.parse_args()
+    base = f'base = "{Path(args.scenario).resolve()}"\nengines = ["kinematic"]\n'
+    if args.stack == "noisy":
+        body = f'seeds = {args.runs}\n\n[set]\n"sensors.pot_noise_deg" = 1.0\n'  # so the seeds differ
+    else:
+        offsets = ", ".join(f"{0.1 * i / max(args.runs - 1, 1):.6f}" for i in range(args.runs))
+        body = f'seeds = 1\n\n[grid]\n"initial.lateral_offset_m" = [{offsets}]\n'
+
     with tempfile.TemporaryDirectory() as tmp:
         sweep = Path(tmp) / "sweep.toml"
-        sweep.write_text(
-            f'base = "{Path(args.scenario).resolve()}"\nseeds = {args.runs}\nengines = ["kinematic"]\n'
-            '\n[set]\n"sensors.pot_noise_deg" = 1.0\n'  # so the seeds differ
-        )
+        sweep.write_text(base + body)
         cmd = [sys.executable, "-m", "trailersim", "batch", str(sweep), "--workers", str(args.workers)]
         start = time.perf_counter()
         subprocess.run([*cmd, "--out", str(Path(tmp) / "out"), "--quiet"], check=True)
@@ -41,7 +51,10 @@ def main() -> None:
     ok = sum(r["status"] == "ok" for r in rows)
     steps = sum(r["control_steps"] for r in rows)
     loops = sum(r["wall_time_s"] for r in rows)
-    print(f"{len(rows)} kinematic runs ({ok} ok) of {Path(args.scenario).stem}, {args.workers} workers")
+    print(
+        f"{len(rows)} kinematic runs ({ok} ok) of {Path(args.scenario).stem}, {args.stack} stack, "
+        f"{args.workers} workers"
+    )
     print(f"wall time, start-up included:   {elapsed:8.1f} s   (target <= 60 s for 1000 runs of 300 s)")
     print(f"runs per second:                {len(rows) / elapsed:8.1f}")
     print(f"per control step, all in:       {elapsed * args.workers / steps * 1e6:8.2f} us of a core")

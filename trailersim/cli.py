@@ -213,6 +213,14 @@ def _cmd_check(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _announce_compiling(args: argparse.Namespace) -> None:
+    """Say so when the first run will compile the kernels (after the inputs were found good)."""
+    from trailersim.jit_cache import cold
+
+    if not args.quiet and cold(Path(__file__).parent):
+        print("trailersim: compiling the simulation kernels (once, about a minute; later runs load them)")
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     from trailersim.engines import engines_of
     from trailersim.runs.single import format_table, run_scenario
@@ -224,6 +232,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else Path("out") / sc.name
     video = _video_options(args) if args.video else None
     prepare_run_folder(out)  # checked (and an earlier run's files cleared) before the simulation
+    _announce_compiling(args)
     result = run_scenario(sc, engines, out_dir=out, progress=not args.quiet, video=video, plots=args.plots)
     if not args.quiet:
         print(format_table(result))
@@ -269,6 +278,7 @@ def _cmd_batch(args: argparse.Namespace) -> int:
     elif any(s.swept for s in specs):
         plot = ("tracking.settled_rms_m", next(iter(next(s for s in specs if s.swept).swept)))
     out = writable_folder(args.out)  # checked before any run
+    _announce_compiling(args)
     result = run_batch(
         specs,
         out,
@@ -328,6 +338,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     engines = None if args.engine is None else engines_of(args.engine)
     league = league_runs(args.inputs, [k.strip() for k in args.controllers.split(",")], engines)
     out = writable_folder(args.out)  # checked before any run
+    _announce_compiling(args)
     result = run_batch(
         league.specs,
         out,

@@ -43,3 +43,17 @@ def refresh(package: Path) -> None:
         os.replace(tmp, stamp)
     except OSError:  # a read-only install: numba caches elsewhere, and its files change together
         pass
+
+
+def cold(package: Path) -> bool:
+    """Whether no compiled kernel is cached under ``package`` yet (where numba can write its cache).
+
+    A read-only install caches elsewhere: then this says False (nothing to announce).
+    """
+    folder = package / "engines" / "__pycache__"
+    try:
+        if not os.access(package, os.W_OK):
+            return False
+        return not any(folder.glob("*.nbi"))
+    except OSError:
+        return False

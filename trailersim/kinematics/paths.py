@@ -89,6 +89,15 @@ def evaluate_kernel(path, s):
     return x, y, h, pieces[i, 4]
 
 
+@njit(cache=True)
+def sample_kernel(path, s):
+    """:func:`evaluate_kernel` at every ``s``, shape ``(m,)`` → ``(m, 4)``."""
+    out = np.empty((s.shape[0], 4))
+    for i in range(s.shape[0]):
+        out[i, 0], out[i, 1], out[i, 2], out[i, 3] = evaluate_kernel(path, s[i])
+    return out
+
+
 class Path:
     """A chain of :class:`Piece` objects, arc-length parametrised.
 
@@ -116,7 +125,7 @@ class Path:
 
     def sample(self, s: np.ndarray) -> np.ndarray:
         """Vectorised :meth:`evaluate`: ``s`` shape ``(m,)`` → array ``(m, 4)`` of ``x, y, ψ, κ``."""
-        return np.array([self.evaluate(float(v)) for v in np.asarray(s, dtype=float)]).reshape(-1, 4)
+        return sample_kernel(self.arrays, np.ascontiguousarray(s, dtype=float).reshape(-1))
 
     def curvature_breaks(self) -> list[tuple[float, float]]:
         """``(s, |Δκ|)`` at every interior jump of curvature (and the wrap of a closed path)."""

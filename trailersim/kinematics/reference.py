@@ -26,7 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from trailersim.kinematics.chain import InfeasibleCircleError, Vehicle, steady_circle
+from trailersim.kinematics.angles import square
+from trailersim.kinematics.chain import InfeasibleCircleError, SteadyCircle, Vehicle, steady_circle
 from trailersim.kinematics.limits import Limits
 from trailersim.kinematics.paths import Path
 
@@ -95,6 +96,13 @@ class SpeedProfile:
         return float(np.sum(np.diff(self.s_m) / v))
 
 
+@njit(cache=True)
+def brake_kernel(cap, ds, accel):
+    """The backward pass of the plan: every cap reachable from the next under ``accel`` (in place)."""
+    for j in range(cap.shape[0] - 2, -1, -1):
+        cap[j] = min(cap[j], math.sqrt(square(cap[j + 1]) + 2.0 * accel * ds[j]))
+
+
 def plan_speed_profile(
     path: Path,
     vehicle: Vehicle,
@@ -112,15 +120,20 @@ def plan_speed_profile(
     rate_ratio = np.abs(kappa)  # |ω0| / ṡ
     max_hitch = 0.0
     reason = ""
-    for j, k in enumerate(kappa):
+    steady: dict[float, SteadyCircle | InfeasibleCircleError] = {}  # paths have few curvatures
+    for j, k in enumerate(kappa.tolist()):
         if k == 0.0:
             continue
-        # The body frame faces against the travel direction when reversing.
-        radius = (-1.0 if backward else 1.0) / k
-        try:
-            ss = steady_circle(vehicle, radius, link_m, backward=backward)
-        except InfeasibleCircleError as err:
-            reason = reason or f"at s = {s[j]:.2f} m: {err}"
+        ss = steady.get(k)
+        if ss is None:
+            # The body frame faces against the travel direction when reversing.
+            radius = (-1.0 if backward else 1.0) / k
+            try:
+                ss = steady[k] = steady_circle(vehicle, radius, link_m, backward=backward)
+            except InfeasibleCircleError as err:
+                ss = steady[k] = err
+        if isinstance(ss, InfeasibleCircleError):
+            reason = reason or f"at s = {s[j]:.2f} m: {ss}"
             max_hitch = max(max_hitch, math.pi)
             continue
         speed_ratio[j] = ss.robot_speed_ratio
@@ -154,8 +167,7 @@ def plan_speed_profile(
     for _ in range(2 if path.closed else 1):
         if path.closed:
             cap[-1] = cap[0] = min(cap[0], cap[-1])
-        for j in range(m - 2, -1, -1):
-            cap[j] = min(cap[j], math.sqrt(cap[j + 1] ** 2 + 2.0 * accel * ds[j]))
+        brake_kernel(cap, ds, accel)
     return SpeedProfile(
         s_m=s,
         speed_mps=cap,

@@ -6,6 +6,7 @@
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping
 from typing import Any
 
@@ -17,8 +18,17 @@ from trailersim.engines.loop import Trace
 from trailersim.kinematics.reference import SpeedProfile
 
 
+@functools.cache  # reading the package metadata costs milliseconds: once per process
+def _versions() -> tuple[tuple[str, str], ...]:
+    return tuple(_read_versions().items())
+
+
 def versions() -> dict[str, str]:
     """Versions of trailersim, mujoco and numpy (mujoco's without importing it)."""
+    return dict(_versions())
+
+
+def _read_versions() -> dict[str, str]:
     from importlib import metadata
 
     try:
