@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from trailersim.control.protocol import Proposal
+from trailersim.control.protocol import Observation, Proposal
 from trailersim.kinematics.chain import (
     InfeasibleCircleError,
     Vehicle,
@@ -387,6 +387,28 @@ def hitch_feedback(
     arr = np.asarray
     return hitch_feedback_kernel(
         arr(gains, dtype=float), arr(phi, dtype=float), arr(eq.hitch, dtype=float), float(start)
+    )
+
+
+def path_step(kernel, controller, obs: Observation) -> Proposal:
+    """A path follower's ``step`` through its kernel (``lq_path_kernel``, ``pursuit_kernel``): the
+    estimates and the reference from the observation, the controller's ``prm``, ``table`` and ``state``."""
+    v = controller.vehicle
+    lo, hi = obs.ref_speed_bounds
+    return Proposal(
+        *kernel(
+            controller.prm,
+            controller.table,
+            controller.state,
+            v.rear,
+            v.front,
+            controller.path.arrays,
+            np.asarray(obs.pose, dtype=float),
+            np.asarray(obs.hitch, dtype=float),
+            float(obs.ref_s),
+            float(lo),
+            float(hi),
+        )
     )
 
 

@@ -46,6 +46,7 @@ from trailersim.control.linear import (
     hitch_feedback_kernel,
     locate_kernel,
     max_curvature,
+    path_step,
     propose_kernel,
     wrap_kernel,
 )
@@ -160,23 +161,7 @@ class LQPathController:
         """The command: steady-state feedforward minus the LQ feedback, at the governed speed."""
         if not len(self.table):
             self.prepare()
-        v = self.vehicle
-        lo, hi = obs.ref_speed_bounds
-        return Proposal(
-            *lq_path_kernel(
-                self.prm,
-                self.table,
-                self.state,
-                v.rear,
-                v.front,
-                self.path.arrays,
-                np.asarray(obs.pose, dtype=float),
-                np.asarray(obs.hitch, dtype=float),
-                float(obs.ref_s),
-                float(lo),
-                float(hi),
-            )
-        )
+        return path_step(lq_path_kernel, self, obs)
 
 
 def make(context: Context) -> LQPathController:

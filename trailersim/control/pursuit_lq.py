@@ -51,6 +51,7 @@ from trailersim.control.linear import (
     hitch_feedback_kernel,
     locate_kernel,
     max_curvature,
+    path_step,
     propose_kernel,
 )
 from trailersim.control.protocol import Context, Observation, Proposal
@@ -172,23 +173,7 @@ class PursuitLQController:
 
     def step(self, obs: Observation) -> Proposal:
         """The command: the equilibrium input of the pursued curvature minus the LQ hitch feedback."""
-        v = self.vehicle
-        lo, hi = obs.ref_speed_bounds
-        return Proposal(
-            *pursuit_kernel(
-                self.prm,
-                self.table,
-                self.state,
-                v.rear,
-                v.front,
-                self.path.arrays,
-                np.asarray(obs.pose, dtype=float),
-                np.asarray(obs.hitch, dtype=float),
-                float(obs.ref_s),
-                float(lo),
-                float(hi),
-            )
-        )
+        return path_step(pursuit_kernel, self, obs)
 
 
 def make(context: Context) -> PursuitLQController:

@@ -13,7 +13,15 @@ from collections.abc import Sequence
 import numpy as np
 from numba import njit
 
-from trailersim.engines.loop import CONTINUE, PLANT_DIVERGED, Buffers, compiled_step, stepped
+from trailersim.engines.loop import (
+    CONTINUE,
+    PLANT_DIVERGED,
+    Buffers,
+    Packed,
+    compiled_step,
+    python_driven,
+    stepped,
+)
 from trailersim.kinematics.chain import Vehicle, derivative_into
 from trailersim.kinematics.drive import wheel_speeds
 
@@ -78,52 +86,15 @@ def kinematic_advance(rear, front, wheel, q, angles, v0, w0, dt):
 
 
 @njit(cache=True)
-def kinematic_kernel(
-    geom,
-    checks,
-    pot,
-    loc,
-    enc,
-    hitch,
-    pose,
-    ref,
-    safety,
-    ctrl,
-    lstate,
-    obs,
-    meas,
-    fix,
-    trace,
-    buffers,
-    wheel,
-    q,
-    angles,
-    until,
-):
-    """The kinematic engine's whole loop, compiled, from step ``lstate[0]`` to at most step ``until``.
+def kinematic_kernel(args, wheel, q, angles, until):
+    """The kinematic engine's whole loop, compiled, from step ``args.lstate[0]`` to at most step ``until``.
 
     Returns :data:`CONTINUE` when it stopped at ``until``, else how the run ended.
     """
+    lstate, geom = args.lstate, args.geom
     while lstate[0] < until:
-        kinematic_read(q, angles, buffers)
-        what, v0, w0 = compiled_step(
-            geom,
-            checks,
-            pot,
-            loc,
-            enc,
-            hitch,
-            pose,
-            ref,
-            safety,
-            ctrl,
-            lstate,
-            obs,
-            meas,
-            fix,
-            trace,
-            buffers,
-        )
+        kinematic_read(q, angles, args.buffers)
+        what, v0, w0 = compiled_step(args)
         if what != CONTINUE:
             return what
         if not kinematic_advance(geom[0], geom[1], wheel, q, angles, v0, w0, geom[2]):
@@ -184,31 +155,16 @@ class KinematicPlant:
     def extra(self) -> list[float]:
         return []
 
-    def run_compiled(self, args: tuple, until: int) -> tuple[int, str | None]:
+    def run_compiled(self, args: Packed, until: int) -> tuple[int, str | None]:
         """The whole loop compiled up to step ``until`` (``args``: :meth:`ClosedLoop.packed`).
 
         A subclass (or a patch) that changes :meth:`advance` or :meth:`read_into` runs them from Python.
         """
         cls = type(self)
         if cls.advance is not _ADVANCE or cls.read_into is not _READ_INTO:
-            return _python_loop(self, args, until)
-        what = kinematic_kernel(*args, self.wheel, self.q, self.angles, until)
+            return python_driven(self, args, until)
+        what = kinematic_kernel(args, self.wheel, self.q, self.angles, until)
         return what, DIVERGED_WHY if what == PLANT_DIVERGED else None
 
 
 _ADVANCE, _READ_INTO = KinematicPlant.advance, KinematicPlant.read_into
-
-
-def _python_loop(plant: KinematicPlant, args: tuple, until: int) -> tuple[int, str | None]:
-    """:meth:`KinematicPlant.run_compiled` with the plant's own (Python) methods between compiled steps."""
-    lstate, buffers, dt = args[10], args[15], float(args[0][2])
-    while lstate[0] < until:
-        plant.read_into(buffers)
-        what, v0, w0 = compiled_step(*args)
-        if what != CONTINUE:
-            return what, None
-        why = plant.advance(v0, w0, dt)
-        if why is not None:
-            return PLANT_DIVERGED, why
-        stepped(lstate)
-    return CONTINUE, None

@@ -11,10 +11,10 @@ estimators) and :func:`apply_kernel` (reference, safety layer, logging into a
 preallocated trace, termination checks) are the two halves of a control step
 around the controller. With a built-in controller
 (:mod:`trailersim.control.compiled`) the whole step is one compiled call: the
-kinematic engine runs its entire loop compiled (:func:`kinematic_kernel`), the
-physics engine calls :func:`trailersim.engines.physics.period_kernel` once per
-control period between ``mj_step`` calls. Any other controller is called from
-Python between the two halves. The kernels' state is the components' own
+kinematic engine runs its entire loop compiled
+(:func:`trailersim.engines.kinematic.kinematic_kernel`), the physics engine too
+(:func:`trailersim.engines.physics.physics_kernel`). Any other controller is
+called from Python between the two halves. The kernels' state is the components' own
 arrays (the estimators' ``x`` and ``P``, the reference's ``state``...), packed
 once by :class:`ClosedLoop`, so the Python objects always show where the run is.
 """
@@ -141,6 +141,28 @@ class Buffers(NamedTuple):
     sensed: np.ndarray
     wheels: np.ndarray
     extra: np.ndarray
+
+
+class Packed(NamedTuple):
+    """The compiled step's arguments: each component's settings and state arrays, packed once per run by
+    :meth:`ClosedLoop.packed` (tuples, read by position in the kernels; see each kernel for its part)."""
+
+    geom: tuple  # rear, front, period, point link, backward
+    checks: tuple  # hitch_max_rad, lost_track_m, steps
+    pot: tuple  # the potentiometers' settings, coupler, shaft, started, noise draws and position
+    loc: tuple  # the localisation's settings, last fix index, noise draws and position
+    enc: tuple  # the encoders' settings, last counts, started
+    hitch: tuple  # the hitch estimator's kind, prm, x, P, started
+    pose: tuple  # the pose estimator's kind, prm, x, P, started
+    ref: tuple  # the path's arrays, the profile's grid, caps and acceleration, the reference's state
+    safety: tuple  # the limits per period and the last command
+    ctrl: tuple  # the controller's kernel code, prm, table, state
+    lstate: np.ndarray  # (k, rows, applied, v0, ω0)
+    obs: np.ndarray  # what the controller sees (see observe_kernel)
+    meas: np.ndarray  # the potentiometer readings
+    fix: np.ndarray  # the last localisation fix
+    trace: np.ndarray  # the preallocated log
+    buffers: Buffers  # what the plant reads into
 
 
 def trace_columns(trailers: int, extra: tuple[str, ...] = ()) -> tuple[str, ...]:
@@ -271,6 +293,22 @@ def apply_kernel(geom, checks, hitch, pose, ref, safety, lstate, obs, meas, trac
     return CONTINUE, v0, w0
 
 
+def python_driven(plant: Plant, args: Packed, until: int) -> tuple[int, str | None]:
+    """Steps up to ``until`` with the plant's own (Python) ``read_into`` and ``advance`` around each compiled
+    step: for plants whose subclass or patch changes them. Returns ``(what, the plant's reason or None)``."""
+    lstate, buffers, dt = args.lstate, args.buffers, float(args.geom[2])
+    while lstate[0] < until:
+        plant.read_into(buffers)
+        what, v0, w0 = compiled_step(args)
+        if what != CONTINUE:
+            return what, None
+        why = plant.advance(v0, w0, dt)
+        if why is not None:
+            return PLANT_DIVERGED, why
+        stepped(lstate)
+    return CONTINUE, None
+
+
 @njit(cache=True)
 def stepped(lstate):
     """The plant held the command for a period: on to the next step."""
@@ -278,25 +316,14 @@ def stepped(lstate):
 
 
 @njit(cache=True)
-def compiled_step(
-    geom,
-    checks,
-    pot,
-    loc,
-    enc,
-    hitch,
-    pose,
-    ref,
-    safety,
-    ctrl,
-    lstate,
-    obs,
-    meas,
-    fix,
-    trace,
-    buffers,
-):
-    """One whole control step with a built-in controller (after the plant has read into ``buffers``)."""
+def compiled_step(args):
+    """One whole control step with a built-in controller (after the plant has read into ``args.buffers``).
+
+    ``args`` is :class:`Packed`; returns as :func:`apply_kernel`.
+    """
+    (geom, checks, pot, loc, enc, hitch, pose, ref, safety, ctrl, lstate, obs, meas, fix, trace, buffers) = (
+        args
+    )
     n = observe_kernel(geom, pot, loc, enc, hitch, pose, ref, lstate, obs, meas, fix, buffers)
     v, w, ref_speed = controller_kernel(
         ctrl[0],
@@ -410,12 +437,10 @@ class ClosedLoop:
         """The command applied over the last period (``(0, 0)`` at the start)."""
         return float(self.lstate[3]), float(self.lstate[4])
 
-    def packed(self) -> tuple:
+    def packed(self) -> Packed:
         """The kernels' arguments: the components' own state arrays and settings, packed as tuples.
 
-        Returns ``(geom, checks, pot, loc, enc, hitch, pose, ref, safety, ctrl, lstate, obs, meas, fix,
-        trace, buffers)``, the arguments of
-        :func:`compiled_step`; the controller's part (``ctrl``) is read now, so a controller swapped in
+        The controller's part (``ctrl``) is read now, so a controller swapped in
         after construction counts.
         """
         st, v = self.stack, self.vehicle
@@ -426,7 +451,7 @@ class ClosedLoop:
             ctrl = (PYTHON, np.zeros(0), np.zeros((0, 0)), np.zeros(0))
         else:
             ctrl = (code, controller.prm, controller.table, controller.state)
-        return (
+        return Packed(
             (v.rear, v.front, float(self.dt), float(self.link), bool(self.backward)),
             (float(self.hitch_max_rad), float(self.lost_track_m), int(self.steps)),
             (

@@ -33,7 +33,16 @@ import numpy as np
 from dm_control import mjcf
 from numba import njit
 
-from trailersim.engines.loop import CONTINUE, PLANT_DIVERGED, Buffers, PlantError, compiled_step, stepped
+from trailersim.engines.loop import (
+    CONTINUE,
+    PLANT_DIVERGED,
+    Buffers,
+    Packed,
+    PlantError,
+    compiled_step,
+    python_driven,
+    stepped,
+)
 from trailersim.kinematics.angles import remainder
 from trailersim.kinematics.drive import wheel_speeds
 from trailersim.mjcf.params import ModelParams
@@ -119,22 +128,7 @@ def mj_step_c():
 
 @njit(cache=True)
 def physics_kernel(
-    geom,
-    checks,
-    pot,
-    loc,
-    enc,
-    hitch,
-    pose,
-    ref,
-    safety,
-    ctrl,
-    lstate,
-    obs,
-    meas,
-    fix,
-    trace,
-    buffers,
+    args,
     qpos,
     sensordata,
     ctrl_out,
@@ -149,33 +143,17 @@ def physics_kernel(
     nstep,
     until,
 ):
-    """The physics engine's loop, compiled, from step ``lstate[0]`` to at most step ``until``.
+    """The physics engine's loop, compiled, from step ``args.lstate[0]`` to at most step ``until``.
 
     Each period: read MuJoCo's arrays in place (:func:`read_kernel`), the whole compiled step, the wheel
     speeds into ``ctrl_out``, then ``nstep`` calls of MuJoCo's ``step(model, data)``; any MuJoCo warning
     counted in ``warnings`` after the period ends the run. Returns as
     :func:`~trailersim.engines.kinematic.kinematic_kernel`.
     """
+    lstate = args.lstate
     while lstate[0] < until:
-        read_kernel(qpos, sensordata, adr, theta, wheel[0], buffers)
-        what, v0, w0 = compiled_step(
-            geom,
-            checks,
-            pot,
-            loc,
-            enc,
-            hitch,
-            pose,
-            ref,
-            safety,
-            ctrl,
-            lstate,
-            obs,
-            meas,
-            fix,
-            trace,
-            buffers,
-        )
+        read_kernel(qpos, sensordata, adr, theta, wheel[0], args.buffers)
+        what, v0, w0 = compiled_step(args)
         if what != CONTINUE:
             return what
         ctrl_out[actuators[0]], ctrl_out[actuators[1]] = wheel_speeds(v0, w0, wheel[0], wheel[1])
@@ -316,19 +294,19 @@ class PhysicsPlant:
             return "MuJoCo warning " + ", ".join(names)
         return None
 
-    def run_compiled(self, args: tuple, until: int) -> tuple[int, str | None]:
+    def run_compiled(self, args: Packed, until: int) -> tuple[int, str | None]:
         """Control periods up to step ``until``.
 
         With MuJoCo's C library at hand (:func:`mj_step_c`) the whole loop is compiled
         (:func:`physics_kernel`); a subclass or a patch that changes :meth:`advance` or :meth:`read_into`
         keeps them: then a compiled call per period and :meth:`advance` from Python.
         """
-        d, lstate, dt = self.data, args[10], float(args[0][2])
+        d = self.data
         step = mj_step_c()
         cls = type(self)
         if step is not None and cls.advance is _ADVANCE and cls.read_into is _READ_INTO:
             what = physics_kernel(
-                *args,
+                args,
                 d.qpos,
                 d.sensordata,
                 d.ctrl,
@@ -344,16 +322,7 @@ class PhysicsPlant:
                 until,
             )
             return what, self.warning() if what == PLANT_DIVERGED else None
-        while lstate[0] < until:
-            self.read_into(args[15])
-            what, v0, w0 = compiled_step(*args)
-            if what != CONTINUE:
-                return what, None
-            why = self.advance(v0, w0, dt)
-            if why is not None:
-                return PLANT_DIVERGED, why
-            lstate[0] += 1
-        return CONTINUE, None
+        return python_driven(self, args, until)
 
 
 _ADVANCE, _READ_INTO = PhysicsPlant.advance, PhysicsPlant.read_into
