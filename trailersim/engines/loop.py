@@ -56,7 +56,12 @@ class PlantError(RuntimeError):
 
 
 class Plant(Protocol):
-    """What the loop needs from an engine."""
+    """What the loop needs from an engine.
+
+    A plant may also have ``run_compiled(args: Packed, until: int) -> (what, why)``: the loop compiled with
+    its own stepping, up to step ``until`` (both engines have it); the loop uses it with a built-in
+    controller.
+    """
 
     extra_columns: tuple[str, ...]  # engine-specific columns appended to each row
 
