@@ -144,3 +144,41 @@ def test_the_kernel_cache_is_dropped_when_any_source_changes(tmp_path):
     (package / "a.py").write_text("x = 10\n")  # another file than the cached function's
     refresh(package)
     assert not cached.exists()
+
+
+def test_white_noise_drawn_ahead_is_numpys_normal_stream():
+    from trailersim.sensors.params import SensorParams
+    from trailersim.sensors.potentiometers import Potentiometers
+
+    params = SensorParams(
+        pot_noise_rad=0.02,
+        pot_bias_rad=(0.0, 0.0, 0.0),
+        pot_backlash_rad=0.0,
+        pot_compliance_s=0.0,
+        adc_bits=0,
+        pot_range_rad=2 * math.pi,
+        loc_noise_m=0.0,
+        loc_heading_noise_rad=0.0,
+        loc_rate_hz=10.0,
+        encoder_ticks_per_rev=0,
+        encoder_scale_std=0.0,
+    )
+    pots = Potentiometers(params, 3, np.random.default_rng(7), 0.01)
+    reference = np.random.default_rng(7)  # what 0.1 did: one normal(0, σ, n) call per reading
+    for k in range(5000):  # beyond one block of draws ahead
+        phi = [0.1 * k, -0.2, 0.3]
+        expected = [p + float(e) for p, e in zip(phi, reference.normal(0.0, 0.02, 3), strict=True)]
+        assert pots.measure(phi) == expected
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_scalar_kernels_give_cpythons_bits(seed):
+    from trailersim.kinematics.angles import hypot, remainder, square
+
+    rng = np.random.default_rng(seed)
+    scale = 10.0 ** rng.uniform(-8, 8, 20000)
+    xs, ys = rng.uniform(-1, 1, 20000) * scale, rng.uniform(-1, 1, 20000) * scale[::-1]
+    for x, y in zip(xs.tolist(), ys.tolist(), strict=True):
+        assert hypot(x, y) == math.hypot(x, y)
+        assert square(x) == x**2  # CPython's pow, not always the rounded x * x
+        assert remainder(x, 2 * math.pi) == math.remainder(x, 2 * math.pi)
