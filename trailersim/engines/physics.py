@@ -202,29 +202,19 @@ class PhysicsPlant:
         )
         bind = self.physics.bind
         self._poser = Poser(self.physics, vm, params.hitch_height_m)
-        self._root_qpos = self._poser.root_qpos
-        self._hitch_qpos = self._poser.hitch_qpos
-        self._pot_adr = [int(bind(s).adr) for s in vm.hitch_sensors]
-        self._pos_adr = int(bind(vm.pose_pos).adr)
-        self._quat_adr = int(bind(vm.pose_quat).adr)
-        self._encoder_adr = [int(bind(s).adr) for s in vm.wheel_encoders]
         self.actuators = tuple(int(bind(a).element_id) for a in vm.wheel_actuators)
-        lat = [int(bind(s).adr) + 1 for s in vm.axle_sensors]  # velocimeter y: sideways
-        wheel = [int(bind(s).adr) for s in vm.wheel_sensors]
-        centre = [int(bind(s).adr) for s in vm.wheel_centre_sensors]  # velocimeter x: forward
-        self._extra_idx = np.array(lat + wheel + centre)
-        self._n_lat = len(lat)
+        # every address read_kernel reads, in its order
         self.adr = np.array(
             [
-                self._root_qpos,
-                self._pos_adr,
-                self._quat_adr,
-                *self._encoder_adr,
-                *self._hitch_qpos,
-                *self._pot_adr,
-                *lat,
-                *wheel,
-                *centre,
+                self._poser.root_qpos,
+                int(bind(vm.pose_pos).adr),
+                int(bind(vm.pose_quat).adr),
+                *(int(bind(s).adr) for s in vm.wheel_encoders),
+                *self._poser.hitch_qpos,
+                *(int(bind(s).adr) for s in vm.hitch_sensors),
+                *(int(bind(s).adr) + 1 for s in vm.axle_sensors),  # velocimeter y: sideways
+                *(int(bind(s).adr) for s in vm.wheel_sensors),
+                *(int(bind(s).adr) for s in vm.wheel_centre_sensors),  # velocimeter x: forward
             ],
             dtype=np.int64,
         )
