@@ -416,10 +416,10 @@ class ClosedLoop:
         self._obs_buf, self._meas, self._fix = np.zeros(8), np.zeros(n), np.zeros(3)
         self.status, self.reason = Status.OK, ""
         self.done = False
-        self.last_err = 0.0
-        self.last_record: StepRecord | None = None
         self._obs: Observation | None = None
         self._wall = 0.0
+        self._packed: Packed | None = None
+        self._packed_for = None
         pots.reserve(steps + 1)  # every step's white noise drawn now: the kernels read it in order
         loc.reserve((steps + 1) * self.dt)
 
@@ -502,14 +502,18 @@ class ClosedLoop:
         )
         return self._obs
 
-    def _args(self) -> tuple:
+    def _args(self) -> Packed:
         """:meth:`packed`, again only when the controller or a noise buffer was replaced."""
-        key = (self.stack.controller, self.pots.noise.buf, self.loc.noise.buf)
-        if getattr(self, "_packed_for", None) is None or any(
-            a is not b for a, b in zip(key, self._packed_for, strict=True)
+        packed = self._packed
+        if (
+            packed is None
+            or packed.pot[10] is not self.pots.noise.buf
+            or packed.loc[4] is not self.loc.noise.buf
+            or self._packed_for is not self.stack.controller
         ):
-            self._packed, self._packed_for = self.packed(), key
-        return self._packed
+            packed = self._packed = self.packed()
+            self._packed_for = self.stack.controller
+        return packed
 
     @staticmethod
     def _noise(model: Potentiometers | Localisation) -> tuple[np.ndarray, np.ndarray]:
@@ -549,7 +553,6 @@ class ClosedLoop:
             float(w),
             speed,
         )
-        self._record()
         if what == CONTINUE:
             why = self.plant.advance(v0, w0, self.dt)
             if why is not None:  # the diverged state is not logged
@@ -561,13 +564,20 @@ class ClosedLoop:
         self._wall += time.perf_counter() - start
         return self.done
 
-    def _record(self) -> None:
-        """:attr:`last_record` and :attr:`last_err` from the last logged row."""
+    @property
+    def last_err(self) -> float:
+        """The hinge error ``err_m`` [m] of the last logged step (0 before the first)."""
+        return float(self.data[self.rows - 1, 6]) if self.rows else 0.0
+
+    @property
+    def last_record(self) -> StepRecord | None:
+        """The last logged step as a :class:`trailersim.control.stack.StepRecord` (None before the first)."""
+        if not self.rows:
+            return None
         n = self.vehicle.trailers
         row = self.data[self.rows - 1].tolist()
         c = 10 + 2 * n  # the estimates' first column
-        self.last_err = row[6]
-        self.last_record = StepRecord(
+        return StepRecord(
             row[1],
             row[2],
             row[3],
@@ -613,8 +623,6 @@ class ClosedLoop:
             start = time.perf_counter()
             until = min(self.k + CHUNK_STEPS, self.steps + 1)
             what, why = self.plant.run_compiled(args, until)
-            if self.rows:
-                self._record()
             if what != CONTINUE:
                 self._conclude(what, why)
             self._wall += time.perf_counter() - start
