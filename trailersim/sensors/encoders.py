@@ -20,22 +20,21 @@ from trailersim.sensors.params import SensorParams
 
 
 @njit(cache=True)
+def count_kernel(scale, angle, tick):
+    """The angle an encoder counts [rad]: scaled by its error, down to whole ticks (``tick = 0``: exact)."""
+    counted = scale * angle
+    return math.floor(counted / tick) * tick if tick else counted
+
+
+@njit(cache=True)
 def odometry_kernel(radius_m, track_m, tick, scale, last, started, angles, dt):
     """:meth:`Encoders.odometry`: ``(due, v0, ω0)``; ``last`` (shape ``(2,)``, the last counted angles) and
     ``started`` (shape ``(1,)``) are updated in place."""
     first = started[0] == 0.0
     started[0] = 1.0
-    left = right = 0.0
-    for i in range(2):
-        counted = scale[i] * angles[i]
-        if tick:
-            counted = math.floor(counted / tick) * tick
-        rate = (counted - last[i]) / dt
-        last[i] = counted
-        if i == 0:
-            left = rate
-        else:
-            right = rate
+    left_count, right_count = count_kernel(scale[0], angles[0], tick), count_kernel(scale[1], angles[1], tick)
+    left, right = (left_count - last[0]) / dt, (right_count - last[1]) / dt
+    last[0], last[1] = left_count, right_count
     if first:
         return False, 0.0, 0.0
     return True, 0.5 * radius_m * (left + right), radius_m * (right - left) / track_m
