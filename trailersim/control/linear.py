@@ -20,7 +20,7 @@ behind the last trailer's axle:
   ``(v0, ω0)``);
 - :class:`GainSchedule`: LQ gains from the continuous-time Riccati equation,
   cached per curvature;
-- :func:`project` and :class:`SpeedGovernor`: where ``h`` is along the path, and
+- :func:`project` and :func:`propose_kernel`: where ``h`` is along the path, and
   the speed along it (the reference slows when the commands would exceed the
   limits, as VLTM's does).
 """
@@ -43,7 +43,6 @@ from trailersim.kinematics.chain import (
     steady_circle,
     steady_kernel,
 )
-from trailersim.kinematics.limits import Limits
 from trailersim.kinematics.paths import Path, evaluate_kernel
 
 FD_STEP = 1e-6  # central-difference step of the linearisation
@@ -295,7 +294,12 @@ def project(path: Path, s_guess: float, point: Sequence[float]) -> tuple[float, 
 
 @njit(cache=True)
 def speeds_kernel(v_max, w_max, speed_gain, unit_v0, unit_w0, lag_m, lo, hi):
-    """:meth:`SpeedGovernor.speeds`: ``(V, ref_speed)``."""
+    """The governed speed ``(V, ref_speed)`` for unit commands ``(unit_v0, unit_w0)`` (per unit speed of h).
+
+    The reference moves at the planned speed (within ``lo, hi``) unless the commands at that speed would
+    exceed the speed limits; then it slows to the fastest feasible speed (as VLTM's does). The tracked
+    point's speed ``V`` adds ``speed_gain`` [1/s] times the arc length ``lag_m`` it lags behind the reference.
+    """
     feasible = min(
         v_max / abs(unit_v0) if unit_v0 else math.inf, w_max / abs(unit_w0) if unit_w0 else math.inf
     )
@@ -305,7 +309,8 @@ def speeds_kernel(v_max, w_max, speed_gain, unit_v0, unit_w0, lag_m, lo, hi):
 
 @njit(cache=True)
 def propose_kernel(v_max, w_max, speed_gain, eq_v0, eq_w0, feedback, lag_m, lo, hi):
-    """:meth:`SpeedGovernor.propose`: ``(v0, ω0, ref_speed)``."""
+    """The command ``V · (v0*, ω0* − feedback)`` at the governed speed ``V`` (:func:`speeds_kernel`), and the
+    reference speed: ``(v0, ω0, ref_speed)``."""
     unit_w0 = eq_w0 - feedback
     speed, ref_speed = speeds_kernel(v_max, w_max, speed_gain, eq_v0, unit_w0, lag_m, lo, hi)
     return speed * eq_v0, speed * unit_w0, ref_speed
@@ -324,70 +329,6 @@ def hitch_feedback_kernel(gains, phi, phi_eq, start):
 def wrap_kernel(angle):
     """``angle`` in ``[−π, π)``."""
     return (angle + math.pi) % (2 * math.pi) - math.pi
-
-
-class SpeedGovernor:
-    """The speed of the tracked point for commands ``V · (v0, ω0)``, and the reference speed to propose.
-
-    The reference moves at the planned speed unless the commands at that speed would exceed the
-    speed limits; then it slows to the fastest feasible speed (as VLTM's does). The tracked point's
-    speed adds ``speed_gain`` times the arc length it lags behind the reference.
-
-    Args:
-        limits: input limits.
-        speed_gain: ``k_s`` [1/s] of the along-track feedback.
-    """
-
-    def __init__(self, limits: Limits, speed_gain: float) -> None:
-        self.limits = limits
-        self.speed_gain = speed_gain
-
-    def propose(
-        self, eq: Equilibrium, feedback: float, lag_m: float, bounds: tuple[float, float]
-    ) -> Proposal:
-        """The command ``V · (v0*, ω0* − feedback)`` at the governed speed ``V``, and the reference speed."""
-        lim = self.limits
-        return Proposal(
-            *propose_kernel(
-                lim.v_max_mps,
-                lim.w_max_radps,
-                float(self.speed_gain),
-                eq.v0,
-                eq.w0,
-                float(feedback),
-                float(lag_m),
-                float(bounds[0]),
-                float(bounds[1]),
-            )
-        )
-
-    def speeds(
-        self, unit_v0: float, unit_w0: float, lag_m: float, bounds: tuple[float, float]
-    ) -> tuple[float, float]:
-        """``(V, ref_speed)`` for unit commands ``(unit_v0, unit_w0)`` and the arc length ``h`` lags by."""
-        lim = self.limits
-        return speeds_kernel(
-            lim.v_max_mps,
-            lim.w_max_radps,
-            float(self.speed_gain),
-            float(unit_v0),
-            float(unit_w0),
-            float(lag_m),
-            float(bounds[0]),
-            float(bounds[1]),
-        )
-
-
-def hitch_feedback(
-    gains: Sequence[float], phi: Sequence[float], eq: Equilibrium, start: float = 0.0
-) -> float:
-    """``start + Σ K_i (φ_i − φ*_i)``: the LQ feedback of the hitch deviations."""
-    if len(gains) != len(phi) or len(phi) != len(eq.hitch):
-        raise ValueError("gains, hitch angles and the equilibrium must have one entry per trailer")
-    arr = np.asarray
-    return hitch_feedback_kernel(
-        arr(gains, dtype=float), arr(phi, dtype=float), arr(eq.hitch, dtype=float), float(start)
-    )
 
 
 def path_step(kernel, controller, obs: Observation) -> Proposal:

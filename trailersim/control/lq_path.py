@@ -22,7 +22,7 @@ last axle; ``L = R_n``: the rear hinge). The state fed back is::
 
 ``z``: lateral offset of ``h`` from the path; ``θ̃``: heading error of the last
 trailer relative to its heading in the steady state. The speed is governed by
-:class:`trailersim.control.linear.SpeedGovernor` (the paper's controller is
+:func:`trailersim.control.linear.propose_kernel` (the paper's controller is
 speed-independent: it regulates the lateral motion only).
 
 Assumptions: backward motion (``controller.direction = "backward"``), off-axle
@@ -41,7 +41,6 @@ from trailersim.control.linear import (
     Equilibrium,
     FootPoint,
     GainSchedule,
-    SpeedGovernor,
     equilibrium,
     hitch_feedback_kernel,
     locate_kernel,
@@ -121,7 +120,6 @@ class LQPathController:
         self.vehicle, self.path, self.link_m = vehicle, path, link_m
         weights = (lateral_weight, heading_weight, *(hitch_weight,) * vehicle.trailers)
         self.gains = GainSchedule(vehicle, link_m, weights, input_weight, slice(0, None), step=1e-3)
-        self.governor = SpeedGovernor(limits, speed_gain)
         self.max_curvature = max_curvature(vehicle, link_m, limits.hitch_max_rad)
         self._equilibria: dict[float, Equilibrium] = {}
         self.foot = FootPoint(path)

@@ -29,7 +29,7 @@ concentric circle of radius ``sqrt(1/κ_n² + L²)``, whose equilibrium
 (:func:`trailersim.control.linear.equilibrium`) the inner loop holds. The
 curvature is capped where the equilibrium hitch angles would reach 90 % of
 ``limits.hitch_max_rad``. The speed is governed by
-:class:`trailersim.control.linear.SpeedGovernor`.
+:func:`trailersim.control.linear.propose_kernel`.
 
 Assumptions: backward motion, off-axle hitching (every ``R_0..R_{n−1} > 0``), an
 inner loop faster than the outer one (a look-ahead long against the links).
@@ -45,7 +45,6 @@ from numba import njit
 from trailersim.control.linear import (
     FootPoint,
     GainSchedule,
-    SpeedGovernor,
     UncontrollableError,
     equilibrium_kernel,
     hitch_feedback_kernel,
@@ -141,7 +140,6 @@ class PursuitLQController:
         self.lookahead_m = lookahead_m
         weights = (0.0, 0.0, *(hitch_weight,) * vehicle.trailers)
         self.gains = GainSchedule(vehicle, link_m, weights, input_weight, slice(2, None), step=GAIN_STEP)
-        self.governor = SpeedGovernor(limits, speed_gain)
         self.max_curvature = max_curvature(vehicle, link_m, HITCH_MARGIN * limits.hitch_max_rad)
         self.foot = FootPoint(path)
         below = round(self.max_curvature / GAIN_STEP) + 1

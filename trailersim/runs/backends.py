@@ -39,6 +39,28 @@ def _die_with_parent(parent: int) -> None:  # pragma: no cover - runs in the wor
         os._exit(1)
 
 
+def compile_kernels_once() -> None:
+    """With the kernel cache cold, compile the kernels here before workers start, so that they load them.
+
+    Otherwise every worker compiles the same kernels at once (about a minute of CPU each). A tiny
+    kinematic and physics run of the default scenario compiles every kernel a batch uses (their types
+    do not depend on the scenario). With a warm cache this does nothing.
+    """
+    from pathlib import Path
+
+    import trailersim
+    from trailersim.jit_cache import cold
+
+    if not cold(Path(trailersim.__file__).parent):
+        return
+    from trailersim.runs.single import run_engine
+    from trailersim.scenario import scenario_from_dict
+
+    sc = scenario_from_dict({}, overrides={"duration_s": 0.05})
+    for engine in ("kinematic", "physics"):
+        run_engine(sc, engine)
+
+
 def _pool_round(specs, workers, timeout_s, per_run_dir, on_done) -> list[RunSpec]:
     """Run ``specs`` on a fresh pool; the specs left unfinished when a worker died, in submission order."""
     import multiprocessing
@@ -79,6 +101,7 @@ def run_local(
         for spec in todo:
             on_done(spec, execute_run(spec, timeout_s, per_run_dir))
         return
+    compile_kernels_once()
     pending: list[RunSpec] = list(todo)
     while pending:
         broken = _pool_round(pending, workers, timeout_s, per_run_dir, on_done)
@@ -100,6 +123,7 @@ def run_ray(
         import ray
     except ImportError:
         raise BackendError("--backend ray: Ray is not installed (pip install 'trailersim[ray]')") from None
+    compile_kernels_once()  # local workers load them; remote ones compile unless they share the cache
     started = not ray.is_initialized()
     if started:
         ray.init(address=address, include_dashboard=False, log_to_driver=False, configure_logging=False)

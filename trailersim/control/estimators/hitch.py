@@ -227,13 +227,6 @@ class HitchObserver(HitchEstimatorBase):
         super().__init__(vehicle, (period_s / (time_constant_s + period_s), 0.0, 0.0, 0.0, 0.0, 0.0))
 
 
-def hitch_rates(vehicle: Vehicle, v0: float, w0: float, phi: Sequence[float]) -> np.ndarray:
-    """``dφ_i/dt = ω_{i−1} − ω_i`` [rad/s] under ``(v0, ω0)``, shape ``(n,)``."""
-    out = np.empty(len(phi))
-    rates_into(vehicle.rear, vehicle.front, float(v0), float(w0), np.asarray(phi, dtype=float), out)
-    return out
-
-
 class HitchKalman(HitchEstimatorBase):
     """An extended Kalman filter on the chain model and the potentiometer shafts, offsets as states.
 
