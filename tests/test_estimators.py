@@ -92,6 +92,38 @@ def test_hitch_kalman_is_unbiased_on_a_steady_reversing_arc_without_sensor_error
     assert kf.phi == pytest.approx(phi, abs=1e-6) and kf.bias == pytest.approx([0.0] * 3, abs=1e-6)
 
 
+def _play(coupler, phi, half):
+    """The coupler's play operator, written out: it moves only once the kingpin is ``half`` away."""
+    return [min(max(c, p - half), p + half) for c, p in zip(coupler, phi, strict=True)]
+
+
+def test_hitch_kalman_with_the_backlash_modelled_reads_through_the_dead_band():
+    """Readings through a 2° dead band that the turn keeps reversing: modelled, the error is a fraction of the
+    band; treated as noise, the estimate follows the coupler, half a band off after every reversal."""
+    vehicle, band = Vehicle.uniform(3), 2.0 * DEG
+    rng = np.random.default_rng(4)
+    kw = {
+        "meas_std": 0.3 * DEG,
+        "process_std": 0.02 * DEG,
+        "bias_prior_std": 0.01 * DEG,
+        "bias_walk_std": 0.0,
+    }
+    modelled = HitchKalman(vehicle, backlash=band, **kw)
+    ignored = HitchKalman(vehicle, **kw)
+    coupler, last, errs = None, None, {"modelled": [], "ignored": []}
+    for (v0, w0), phi in _forward_arc(vehicle, 12000, rng):
+        coupler = list(phi) if coupler is None else _play(coupler, phi, band / 2)
+        z = np.asarray(coupler) + rng.normal(0.0, 0.3 * DEG, 3)
+        for name, kf in (("modelled", modelled), ("ignored", ignored)):
+            if last is not None:
+                kf.predict(*last, DT)
+            errs[name].append(np.asarray(kf.update(z)) - phi)
+        last = (v0, w0)
+    rms = {name: np.sqrt(np.mean(np.square(e[2000:]))) for name, e in errs.items()}
+    assert rms["ignored"] > 0.3 * DEG  # the band's offset passes through
+    assert rms["modelled"] < 0.3 * rms["ignored"]
+
+
 def test_observer_passes_a_bias_through_and_averages_white_noise():
     """Its stated assumption: white noise averages out over the time constant, a bias does not."""
     vehicle = Vehicle.uniform(2)
@@ -143,10 +175,43 @@ def test_pose_ekf_errors_fit_its_covariance_and_beat_the_fixes():
         odometry = odo
         if k > 500:
             err = np.asarray(est) - truth
-            nees.append(err @ np.linalg.solve(ekf.P, err))
+            nees.append(err @ np.linalg.solve(ekf.P[:3, :3], err))
             pos_err.append(math.hypot(err[0], err[1]))
     assert 2.0 < np.mean(nees) < 4.5  # χ²(3) has mean 3
     assert np.sqrt(np.mean(np.square(pos_err))) < 0.6 * np.sqrt(np.mean(np.square(fix_err)))
+
+
+def test_pose_ekf_learns_the_odometry_scales_and_its_errors_fit_its_covariance():
+    """The robot moves 3 % slower and turns 2 % faster than its odometry says (slip, a worn wheel)."""
+    rng = np.random.default_rng(6)
+    fix_std, head_std, v_std, w_std, k_true = 0.005, 0.3 * DEG, 0.002, 0.005, np.array([0.97, 1.02])
+    kw = {"fix_std": fix_std, "fix_heading_std": head_std, "odometry_v_std": v_std, "odometry_w_std": w_std}
+    learning, fixed = PoseEKF(scale_std=0.05, **kw), PoseEKF(**kw)
+    nees, errs, odometry = [], {"learning": [], "fixed": []}, None
+    pose = [0.0, 0.0, 0.3]
+    for k in range(30000):
+        v, w = 0.08, 0.1 * math.sin(2 * math.pi * k * DT / 30.0)
+        fix = None
+        if k % 10 == 0:
+            fix = [
+                pose[0] + rng.normal(0, fix_std),
+                pose[1] + rng.normal(0, fix_std),
+                pose[2] + rng.normal(0, head_std),
+            ]
+        for name, ekf in (("learning", learning), ("fixed", fixed)):
+            ekf.predict(odometry, DT)
+            errs[name].append(math.hypot(*(np.asarray(ekf.update(fix))[:2] - pose[:2])))
+        if k > 5000:
+            err = learning.x - np.concatenate([pose, k_true])
+            nees.append(err @ np.linalg.solve(learning.P, err))
+        # the odometry reports the commanded motion; the robot makes k_true of it
+        odometry = (v / k_true[0] + rng.normal(0.0, v_std), w / k_true[1] + rng.normal(0.0, w_std))
+        pose = unicycle_step(pose, v, w, DT)
+    assert learning.scales == pytest.approx(k_true.tolist(), abs=0.003)
+    assert 3.0 < np.mean(nees) < 7.5  # χ²(5) has mean 5
+    assert np.sqrt(np.mean(np.square(errs["learning"][5000:]))) < 0.8 * np.sqrt(
+        np.mean(np.square(errs["fixed"][5000:]))
+    )
 
 
 def test_dead_reckoning_is_exact_with_exact_odometry_and_raw_holds_the_fix():

@@ -41,10 +41,10 @@ class EstimatorParams:
         hitch: ``"raw"``, ``"observer"`` or ``"kalman"``.
         pose: ``"raw"``, ``"dead_reckoning"`` or ``"ekf"``.
         hitch_filter_s: observer time constant [s].
-        hitch_noise_rad, hitch_process_radps, bias_prior_rad, bias_walk_radps, hitch_compliance_s:
-            the hitch Kalman filter's model of the readings [rad, rad/√s, s].
-        fix_noise_m, fix_heading_noise_rad, odometry_v_mps, odometry_w_radps: the pose EKF's
-            noise model.
+        hitch_noise_rad, hitch_process_radps, bias_prior_rad, bias_walk_radps, hitch_compliance_s,
+            hitch_backlash_rad: the hitch Kalman filter's model of the readings [rad, rad/√s, s, rad].
+        fix_noise_m, fix_heading_noise_rad, odometry_v_mps, odometry_w_radps, odometry_scale_std,
+            odometry_scale_walk: the pose EKF's noise model.
     """
 
     hitch: str
@@ -55,7 +55,10 @@ class EstimatorParams:
     bias_prior_rad: float | None = None
     bias_walk_radps: float | None = None
     hitch_compliance_s: float | None = None
+    hitch_backlash_rad: float | None = None
     fix_noise_m: float | None = None
     fix_heading_noise_rad: float | None = None
     odometry_v_mps: float | None = None
     odometry_w_radps: float | None = None
+    odometry_scale_std: float | None = None
+    odometry_scale_walk: float | None = None

@@ -204,7 +204,7 @@ def observe_kernel(geom, pot, loc, enc, hitch, pose, ref, lstate, obs, meas, fix
     """Sensors and estimators at step ``k = lstate[0]``; what the controller sees goes into ``obs``.
 
     ``obs`` (shape ``(8,)``) becomes ``(t, ref_x, ref_y, ref_ψ, ref_κ, ref_s, lo, hi)``, ``meas`` the
-    potentiometer readings; the estimates are ``hitch[2][:n]`` and ``pose[2]``. The tuples are packed by
+    potentiometer readings; the estimates are ``hitch[2][:n]`` and ``pose[2][:3]``. The tuples are packed by
     :meth:`ClosedLoop.packed`.
     """
     rear, front, dt = geom[0], geom[1], geom[2]
@@ -229,7 +229,12 @@ def observe_kernel(geom, pot, loc, enc, hitch, pose, ref, lstate, obs, meas, fix
     )
     due = fix_kernel(loc[0], loc[1], loc[2], loc[3], loc[4], loc[5], t, sensed[:3], fix)
     odometry, ov, ow = odometry_kernel(enc[0], enc[1], enc[2], enc[3], enc[4], enc[5], wheels, dt)
-    hitch_predict(hitch[0], rear, front, hitch[1], hitch[2], hitch[3], hitch[4], lstate[3], lstate[4], dt)
+    # the chain moved as the robot did: the odometry (else the applied command) times the scales the pose
+    # EKF learns for it (1 otherwise)
+    scales = pose[2]
+    hv, hw = (ov, ow) if odometry else (lstate[3], lstate[4])
+    hv, hw = hv * scales[3], hw * scales[4]
+    hitch_predict(hitch[0], rear, front, hitch[1], hitch[2], hitch[3], hitch[4], hv, hw, dt)
     hitch_update(hitch[0], hitch[1], hitch[2], hitch[3], hitch[4], meas)
     pose_predict(pose[0], pose[1], pose[2], pose[3], pose[4], odometry, ov, ow, dt)
     pose_update(pose[0], pose[1], pose[2], pose[3], pose[4], due, fix)
@@ -272,7 +277,7 @@ def apply_kernel(geom, checks, hitch, pose, ref, safety, lstate, obs, meas, trac
     c = 10 + n
     row[c : c + n] = meas
     row[c + n : c + 2 * n] = hitch[2][:n]
-    row[c + 2 * n : c + 2 * n + 3] = pose[2]
+    row[c + 2 * n : c + 2 * n + 3] = pose[2][:3]
     c += 2 * n + 3
     row[c], row[c + 1] = v0, w0
     row[c + 2] = 1.0 if saturated else 0.0
@@ -493,7 +498,7 @@ class ClosedLoop:
         o = obs.tolist()
         self._obs = Observation(
             o[0],
-            tuple(pose[2].tolist()),
+            tuple(pose[2][:3].tolist()),
             hitch[2][:n].tolist(),
             meas.tolist(),
             tuple(o[1:5]),

@@ -101,6 +101,7 @@ def make_stack(sc: Scenario, profile: SpeedProfile) -> ControlStack:
             bias_prior_std=e.bias_prior_rad,
             bias_walk_std=e.bias_walk_radps,
             compliance_s=e.hitch_compliance_s,
+            backlash=e.hitch_backlash_rad,
             period_s=c.period_s,
         )
     if e.pose == "raw":
@@ -113,6 +114,8 @@ def make_stack(sc: Scenario, profile: SpeedProfile) -> ControlStack:
             fix_heading_std=e.fix_heading_noise_rad,
             odometry_v_std=e.odometry_v_mps,
             odometry_w_std=e.odometry_w_radps,
+            scale_std=e.odometry_scale_std,
+            scale_walk_std=e.odometry_scale_walk,
         )
     context = Context(
         vehicle=sc.vehicle,

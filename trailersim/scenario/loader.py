@@ -233,10 +233,13 @@ def _estimator(v: Values) -> EstimatorParams:
         bias_prior_rad=get("bias_prior_deg", DEG),
         bias_walk_radps=get("bias_walk_degps", DEG),
         hitch_compliance_s=get("hitch_compliance_s"),
+        hitch_backlash_rad=get("hitch_backlash_deg", DEG),
         fix_noise_m=get("fix_noise_m"),
         fix_heading_noise_rad=get("fix_heading_noise_deg", DEG),
         odometry_v_mps=get("odometry_v_mps"),
         odometry_w_radps=get("odometry_w_radps"),
+        odometry_scale_std=get("odometry_scale_std"),
+        odometry_scale_walk=get("odometry_scale_walk"),
     )
 
 

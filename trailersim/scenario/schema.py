@@ -797,11 +797,22 @@ KEYS: tuple[Key, ...] = (
         selector="hitch",
     ),
     Key(
+        name="estimator.hitch_backlash_deg",
+        type="number",
+        doc="the filter's dead band of the potentiometer couplers (the kingpin's travel before a reversal reaches the shaft)",
+        default=Derived("sensors.pot_backlash_deg", lambda v: v["sensors.pot_backlash_deg"]),
+        unit="deg",
+        ge=0.0,
+        le=90.0,
+        kinds=("kalman",),
+        selector="hitch",
+    ),
+    Key(
         name="estimator.hitch_process_degps",
         type="number",
         doc="the filter's process noise of each angle (model error, slip) per √s: worse readings, more model",
         default=Derived(
-            "0.005 deg²/√s ÷ estimator.hitch_noise_deg", lambda v: 0.005 / v["estimator.hitch_noise_deg"]
+            "0.15 deg²/√s ÷ estimator.hitch_noise_deg", lambda v: 0.15 / v["estimator.hitch_noise_deg"]
         ),
         unit="deg/√s",
         gt=0.0,
@@ -875,6 +886,31 @@ KEYS: tuple[Key, ...] = (
         unit="rad/s",
         gt=0.0,
         le=10.0,
+        kinds=("ekf",),
+        selector="pose",
+    ),
+    Key(
+        name="estimator.odometry_scale_std",
+        type="number",
+        doc="the filter's initial std of the odometry's speed and yaw-rate scales (slip, rolling radius): "
+        "it learns them from the fixes (0: the odometry's scale is exact)",
+        default=Derived(
+            "0.02, or 3 × sensors.encoder_scale_std if larger",
+            lambda v: max(0.02, 3.0 * v["sensors.encoder_scale_std"]),
+        ),
+        ge=0.0,
+        le=1.0,
+        kinds=("ekf",),
+        selector="pose",
+    ),
+    Key(
+        name="estimator.odometry_scale_walk",
+        type="number",
+        doc="the filter's random walk of the odometry's scales (slip that changes with the floor), per √s",
+        default=0.0002,
+        unit="1/√s",
+        ge=0.0,
+        le=1.0,
         kinds=("ekf",),
         selector="pose",
     ),

@@ -69,10 +69,15 @@ def hitch_predict(kind, rear, front, prm, x, P, started, v0, w0, dt):
             x[i] = x[i] + rates[i] * dt
         return
     a = prm[1]
-    q_phi, q_bias = prm[3], prm[4]
+    q_phi, q_bias, half_play = prm[3], prm[4], prm[6]
     a_phi = np.eye(n) + dt * jacobian_kernel(rear, front, v0, w0, phi)
     x[:n] += dt * rates
-    x[n : 2 * n] += a * (x[:n] - x[n : 2 * n])
+    if half_play:  # the coupler follows the kingpin once it has moved half the dead band away
+        for i in range(n):
+            x[3 * n + i] = min(max(x[3 * n + i], x[i] - half_play), x[i] + half_play)
+        x[n : 2 * n] += a * (x[3 * n :] - x[n : 2 * n])
+    else:
+        x[n : 2 * n] += a * (x[:n] - x[n : 2 * n])
     f = np.eye(3 * n)
     f[:n, :n] = a_phi
     f[n : 2 * n, :n] = a * a_phi
@@ -100,8 +105,9 @@ def hitch_update(kind, prm, x, P, started, z):
         started[0] = 1.0
         x[:] = 0.0
         x[:n] = z
-        if kind == KALMAN:  # φ = s = z − b at the start
+        if kind == KALMAN:  # φ = s = z − b at the start, the couplers centred
             x[n : 2 * n] = z
+            x[3 * n :] = z
             vs, sb = r2 + bias_var, bias_var
             block = np.array([[vs, vs, -sb], [vs, vs, -sb], [-sb, -sb, sb]])
             P[:, :] = np.kron(block, np.eye(n))
@@ -126,7 +132,7 @@ def hitch_update(kind, prm, x, P, started, z):
             s[i, j] = ph[n + i, j] + ph[2 * n + i, j] + (r2 if i == j else 0.0)
         innovation[i] = z[i] - (x[n + i] + x[2 * n + i])
     k = np.asfortranarray(np.linalg.solve(s, ph.T.copy()).T)  # K = P hᵀ S⁻¹
-    x += k @ innovation
+    x[:m] += k @ innovation
     ikh = np.eye(m)
     for i in range(m):
         for j in range(n):
@@ -144,22 +150,23 @@ class HitchEstimatorBase:
 
     Attributes:
         kind: the kernels' code (:data:`RAW`, :data:`OBSERVER`, :data:`KALMAN`).
-        prm: ``(α, lag, r², q_φ, q_b, σ_b²)``, shape ``(6,)``: the observer's correction step, the
-            Kalman filter's shaft lag, reading variance, process and offset-walk intensities and prior
-            offset variance.
-        x: the state, shape ``(3n,)``: ``φ̂`` (then, for the Kalman filter, shafts and offsets).
+        prm: ``(α, lag, r², q_φ, q_b, σ_b², h)``, shape ``(7,)``: the observer's correction step, the
+            Kalman filter's shaft lag, reading variance, process and offset-walk intensities, prior
+            offset variance and half the couplers' dead band.
+        x: the state, shape ``(4n,)``: ``φ̂`` (then, for the Kalman filter, shafts and offsets, which
+            ``P`` covers, and the couplers).
         P: the Kalman filter's covariance, shape ``(3n, 3n)`` (unused by the others).
         started: ``(1,)`` once the first reading arrived.
     """
 
     kind = RAW
 
-    def __init__(self, vehicle: Vehicle | None, prm: Sequence[float] = (0.0,) * 6) -> None:
+    def __init__(self, vehicle: Vehicle | None, prm: Sequence[float] = (0.0,) * 7) -> None:
         self.vehicle = vehicle
         n = vehicle.trailers if vehicle is not None else 0
         self.n = n
         self.prm = np.array(prm, dtype=float)
-        self.x = np.zeros(3 * n)
+        self.x = np.zeros(4 * n)
         self.P = np.zeros((3 * n, 3 * n))
         self.started = np.zeros(1)
 
@@ -190,7 +197,7 @@ class HitchEstimatorBase:
         """Take the readings ``φ_1..φ_n`` [rad]; the first initialises. Returns ``φ̂``."""
         if self.vehicle is None and not self.started[0]:  # a raw estimator made without the train
             self.n = len(readings)
-            self.x, self.P = np.zeros(3 * self.n), np.zeros((3 * self.n, 3 * self.n))
+            self.x, self.P = np.zeros(4 * self.n), np.zeros((3 * self.n, 3 * self.n))
         hitch_update(self.kind, self.prm, self.x, self.P, self.started, np.asarray(readings, dtype=float))
         return self.phi
 
@@ -224,7 +231,7 @@ class HitchObserver(HitchEstimatorBase):
     kind = OBSERVER
 
     def __init__(self, vehicle: Vehicle, period_s: float, time_constant_s: float) -> None:
-        super().__init__(vehicle, (period_s / (time_constant_s + period_s), 0.0, 0.0, 0.0, 0.0, 0.0))
+        super().__init__(vehicle, (period_s / (time_constant_s + period_s), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0))
 
 
 class HitchKalman(HitchEstimatorBase):
@@ -239,13 +246,22 @@ class HitchKalman(HitchEstimatorBase):
     (``τ = 0``: ``s = φ``); the offsets are constant up to a slow random walk.
     Measurement: ``z = s + b + e``.
 
+    With a dead band ``backlash`` (the coupler's play, a play operator), the
+    shaft follows the coupler ``c`` instead of the kingpin: ``c`` moves only
+    once ``φ̂`` is half the band away, ``c ← clamp(c, φ̂ − h, φ̂ + h)``
+    (``x[3n:]``), so a reversal of the turn reads as the kingpin crossing the
+    band, not as noise or a new offset. The filter keeps ``∂s/∂φ`` as without
+    play (a correction of ``φ̂`` goes through in contact; inside the band the
+    prediction carries it). Without the play modelled, the band reads as an
+    offset that flips with every reversal, and the controller, fed an
+    estimate that lags the reversals, closes a limit cycle on it.
+
     Assumptions: the applied command moves the chain as the kinematic model
     says, up to white process noise ``process_std`` [rad/√s] on each angle
     (wheel slip, model error); the shaft lags the kingpin with the time
     constant ``compliance_s``; each potentiometer reads with an offset that is
-    constant up to a random walk ``bias_walk_std`` [rad/√s] (its bias, and
-    where the coupler sits in its dead band, which changes only when the turn
-    does), unknown at the start (std ``bias_prior_std`` [rad]); the rest of the
+    constant up to a random walk ``bias_walk_std`` [rad/√s] (its bias; with the
+    play not modelled, also where the coupler sits in its dead band), unknown at the start (std ``bias_prior_std`` [rad]); the rest of the
     reading error is white, std ``meas_std`` [rad]. The offsets are observable
     because the chain fixes ``φ`` from ``(v0, ω0)``: on a steady arc the angles
     must be the steady-state ones, and reversing, any offset of ``φ`` would grow.
@@ -257,6 +273,7 @@ class HitchKalman(HitchEstimatorBase):
         bias_prior_std: initial offset std [rad].
         bias_walk_std: offset random walk std [rad/√s].
         compliance_s: the shafts' lag behind the kingpins [s] (0: none).
+        backlash: the couplers' dead band [rad] (0: none).
         period_s: control period [s] (the step of the lag).
     """
 
@@ -272,17 +289,19 @@ class HitchKalman(HitchEstimatorBase):
         bias_prior_std: float,
         bias_walk_std: float,
         compliance_s: float = 0.0,
+        backlash: float = 0.0,
         period_s: float = 0.01,
     ) -> None:
         lag = 1.0 - math.exp(-period_s / compliance_s) if compliance_s > 0 else 1.0
         super().__init__(
-            vehicle, (0.0, lag, meas_std**2, process_std**2, bias_walk_std**2, bias_prior_std**2)
+            vehicle,
+            (0.0, lag, meas_std**2, process_std**2, bias_walk_std**2, bias_prior_std**2, 0.5 * backlash),
         )
 
     @property
     def bias(self) -> list[float] | None:
         """The offset estimate ``b̂`` [rad]."""
-        return self.x[2 * self.n :].tolist() if self.started[0] else None
+        return self.x[2 * self.n : 3 * self.n].tolist() if self.started[0] else None
 
     def jacobian(self, v0: float, w0: float, phi: Sequence[float]) -> np.ndarray:
         """``∂φ̇/∂φ`` [1/s], shape ``(n, n)``, by forward differences."""

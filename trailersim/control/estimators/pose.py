@@ -26,49 +26,54 @@ RAW, DEAD_RECKONING, EKF = 0, 1, 2  # the kernels' codes of the estimators
 def pose_predict(kind, prm, x, P, started, has_odometry, v, w, dt):
     """Propagate a pose estimator over ``dt`` [s] with the odometry ``(v, ω)`` (when ``has_odometry``).
 
-    ``prm`` is :attr:`PoseEstimatorBase.prm`; ``x`` (shape ``(3,)``), ``P`` (shape ``(3, 3)``, the EKF's)
-    and ``started`` (shape ``(1,)``) its state, updated in place.
+    ``prm`` is :attr:`PoseEstimatorBase.prm`; ``x`` (shape ``(5,)``: the pose, then the EKF's odometry
+    scales), ``P`` (shape ``(5, 5)``, the EKF's) and ``started`` (shape ``(1,)``) its state, updated in place.
     """
     if kind == RAW or started[0] == 0.0 or not has_odometry:
         return
     th = x[2]
     if kind == EKF:
+        kv, kw = x[3], x[4]
+        v, w, nv, nw = kv * v, kw * w, v, w  # the robot's motion: the odometry times its scales
         mid = th + 0.5 * w * dt
-        # Jacobians of the step w.r.t. the state and the odometry (midpoint form: exact to O(w dt)²)
-        f = np.array(
-            [[1.0, 0.0, -v * dt * math.sin(mid)], [0.0, 1.0, v * dt * math.cos(mid)], [0.0, 0.0, 1.0]]
-        )
-        g = np.array(
-            [
-                [dt * math.cos(mid), -0.5 * v * dt * dt * math.sin(mid)],
-                [dt * math.sin(mid), 0.5 * v * dt * dt * math.cos(mid)],
-                [0.0, dt],
-            ]
-        )
+        co, si = math.cos(mid), math.sin(mid)
+        # Jacobians of the step w.r.t. the state and the odometry's noise (midpoint form: exact to O(w dt)²)
+        f = np.eye(5)
+        f[0, 2], f[1, 2] = -v * dt * si, v * dt * co
+        f[0, 3], f[1, 3] = nv * dt * co, nv * dt * si
+        f[0, 4], f[1, 4], f[2, 4] = -0.5 * v * dt * dt * si * nw, 0.5 * v * dt * dt * co * nw, nw * dt
+        g = np.zeros((5, 2))
+        g[0, 0], g[1, 0] = dt * co * kv, dt * si * kv
+        g[0, 1], g[1, 1], g[2, 1] = -0.5 * v * dt * dt * si * kw, 0.5 * v * dt * dt * co * kw, dt * kw
         m = np.diag(prm[3:5])
         P[:, :] = f @ P @ f.T + g @ m @ g.T
+        P[3, 3] += prm[6] * dt
+        P[4, 4] += prm[6] * dt
     x[0], x[1], x[2] = unicycle_kernel(x[0], x[1], th, v, w, dt)
 
 
 @njit(cache=True)
 def pose_update(kind, prm, x, P, started, has_fix, fix):
-    """Take a fix ``(x0, y0, θ0)`` (when ``has_fix``); the estimate is then ``x``."""
+    """Take a fix ``(x0, y0, θ0)`` (when ``has_fix``); the estimate is then ``x[:3]``."""
     if not has_fix:
         return
     if kind != EKF or started[0] == 0.0:
         started[0] = 1.0
-        x[:] = fix
+        x[:3] = fix
+        x[3], x[4] = 1.0, 1.0
         P[:, :] = 0.0
         for i in range(3):
             P[i, i] = prm[i]
+        P[3, 3], P[4, 4] = prm[5], prm[5]
         return
     r = np.diag(prm[:3])
-    y = fix - x
+    y = fix - x[:3]
     y[2] = wrap_pi(y[2])
-    s = P + r
-    k = np.asfortranarray(np.linalg.solve(s, P.copy()).T)  # P S⁻¹ (both symmetric), NumPy's layout
+    s = P[:3, :3] + r
+    k = np.asfortranarray(np.linalg.solve(s, P[:3, :].copy()).T)  # P Hᵀ S⁻¹ (S symmetric), shape (5, 3)
     x[:] = x + k @ y
-    ikh = np.eye(3) - k
+    ikh = np.eye(5)
+    ikh[:, :3] -= k
     P[:, :] = ikh @ P @ ikh.T + k @ r @ k.T
 
 
@@ -77,24 +82,26 @@ class PoseEstimatorBase:
 
     Attributes:
         kind: the kernels' code (:data:`RAW`, :data:`DEAD_RECKONING`, :data:`EKF`).
-        prm: the EKF's ``(σ_x², σ_y², σ_θ², σ_v², σ_ω²)`` of fixes and odometry, shape ``(5,)``.
-        x: the estimate ``(x̂0, ŷ0, θ̂0)``, shape ``(3,)``.
-        P: the EKF's covariance, shape ``(3, 3)``.
+        prm: the EKF's ``(σ_x², σ_y², σ_θ², σ_v², σ_ω², σ_k², q_k)`` of fixes and odometry, and the prior
+            variance and random-walk intensity of the odometry's scales, shape ``(7,)``.
+        x: the estimate ``(x̂0, ŷ0, θ̂0, k̂_v, k̂_ω)``, shape ``(5,)``: the pose, then the scales the
+            robot's motion is of the odometry (1 but in the EKF).
+        P: the EKF's covariance, shape ``(5, 5)``.
         started: ``(1,)`` once the first fix arrived.
     """
 
     kind = RAW
 
-    def __init__(self, prm: Sequence[float] = (0.0,) * 5) -> None:
+    def __init__(self, prm: Sequence[float] = (0.0,) * 7) -> None:
         self.prm = np.array(prm, dtype=float)
-        self.x = np.zeros(3)
-        self.P = np.zeros((3, 3))
+        self.x = np.array([0.0, 0.0, 0.0, 1.0, 1.0])
+        self.P = np.zeros((5, 5))
         self.started = np.zeros(1)
 
     @property
     def pose(self) -> list[float] | None:
         """The estimate ``(x̂0, ŷ0, θ̂0)``, None before the first fix."""
-        return self.x.tolist() if self.started[0] else None
+        return self.x[:3].tolist() if self.started[0] else None
 
     def predict(self, odometry: Odometry, dt: float) -> None:
         """Propagate over ``dt`` [s] with the odometry ``(v0, ω0)`` of the period (or None)."""
@@ -138,28 +145,62 @@ class DeadReckoning(PoseEstimatorBase):
 
 
 class PoseEKF(PoseEstimatorBase):
-    """An extended Kalman filter fusing the fixes with the wheel odometry.
+    """An extended Kalman filter fusing the fixes with the wheel odometry, and learning the odometry's scales.
 
-    State ``x = (x0, y0, θ0)`` [m, m, rad], covariance ``P`` (3 × 3). Prediction:
-    the exact unicycle step under the odometry ``(v, ω)``, whose errors are
-    white with std ``odometry_v_std`` [m/s] and ``odometry_w_std`` [rad/s] over
-    each period. Update: a fix ``z = x + e`` with ``e`` white, std ``fix_std``
+    State ``x = (x0, y0, θ0, k_v, k_ω)`` [m, m, rad, 1, 1], covariance ``P``
+    (5 × 5). The robot moves at ``(k_v v, k_ω ω)`` for the odometry ``(v, ω)``:
+    the scales absorb what the odometry cannot see, wheel slip under load and a
+    rolling radius other than the nominal one. Prediction: the exact unicycle
+    step under the scaled odometry, whose errors are white with std
+    ``odometry_v_std`` [m/s] and ``odometry_w_std`` [rad/s] over each period;
+    the scales are constant up to a random walk ``scale_walk_std`` [1/√s].
+    Update: a fix ``z = (x0, y0, θ0) + e`` with ``e`` white, std ``fix_std``
     [m] per axis and ``fix_heading_std`` [rad] (the heading innovation is
     wrapped to ``(−π, π]``).
 
-    Assumptions: odometry and fix errors are white and independent; wheel slip
-    shows as odometry error within its std.
+    The scales are observable from the fixes: a yaw-rate scale off by 1 % turns
+    the heading 0.01 ω t away from the fixes. The hitch Kalman filter moves its
+    chain model with the scaled command (``x[3:5]``), so slip does not become a
+    hitch-angle offset.
+
+    Assumptions: odometry and fix errors are white and independent; the
+    odometry's scale errors are constant or slowly varying (std ``scale_std``
+    at the start).
 
     Args:
         fix_std: fix position noise std [m].
         fix_heading_std: fix heading noise std [rad].
         odometry_v_std: odometry speed error std [m/s].
         odometry_w_std: odometry yaw-rate error std [rad/s].
+        scale_std: initial std of the odometry's scales (0: the odometry's scale is exact).
+        scale_walk_std: random walk of the scales [1/√s].
     """
 
     kind = EKF
 
     def __init__(
-        self, *, fix_std: float, fix_heading_std: float, odometry_v_std: float, odometry_w_std: float
+        self,
+        *,
+        fix_std: float,
+        fix_heading_std: float,
+        odometry_v_std: float,
+        odometry_w_std: float,
+        scale_std: float = 0.0,
+        scale_walk_std: float = 0.0,
     ) -> None:
-        super().__init__((fix_std**2, fix_std**2, fix_heading_std**2, odometry_v_std**2, odometry_w_std**2))
+        super().__init__(
+            (
+                fix_std**2,
+                fix_std**2,
+                fix_heading_std**2,
+                odometry_v_std**2,
+                odometry_w_std**2,
+                scale_std**2,
+                scale_walk_std**2,
+            )
+        )
+
+    @property
+    def scales(self) -> list[float] | None:
+        """The odometry's scale estimates ``(k̂_v, k̂_ω)``, None before the first fix."""
+        return self.x[3:].tolist() if self.started[0] else None
