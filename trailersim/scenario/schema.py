@@ -799,7 +799,8 @@ KEYS: tuple[Key, ...] = (
     Key(
         name="estimator.hitch_backlash_deg",
         type="number",
-        doc="the filter's dead band of the potentiometer couplers (the kingpin's travel before a reversal reaches the shaft)",
+        doc="the filter's dead band of the potentiometer couplers "
+        "(how far the kingpin turns back before the shaft follows)",
         default=Derived("sensors.pot_backlash_deg", lambda v: v["sensors.pot_backlash_deg"]),
         unit="deg",
         ge=0.0,

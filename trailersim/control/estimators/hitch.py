@@ -260,8 +260,9 @@ class HitchKalman(HitchEstimatorBase):
     says, up to white process noise ``process_std`` [rad/√s] on each angle
     (wheel slip, model error); the shaft lags the kingpin with the time
     constant ``compliance_s``; each potentiometer reads with an offset that is
-    constant up to a random walk ``bias_walk_std`` [rad/√s] (its bias; with the
-    play not modelled, also where the coupler sits in its dead band), unknown at the start (std ``bias_prior_std`` [rad]); the rest of the
+    constant up to a random walk ``bias_walk_std`` [rad/√s] (its bias; with
+    the play not modelled, also where the coupler sits in its dead band),
+    unknown at the start (std ``bias_prior_std`` [rad]); the rest of the
     reading error is white, std ``meas_std`` [rad]. The offsets are observable
     because the chain fixes ``φ`` from ``(v0, ω0)``: on a steady arc the angles
     must be the steady-state ones, and reversing, any offset of ``φ`` would grow.
