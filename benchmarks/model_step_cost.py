@@ -14,8 +14,9 @@ import time
 import mujoco
 import numpy as np
 
+from trailersim.build import initial_configuration
 from trailersim.engines.physics import PhysicsPlant
-from trailersim.runs.single import initial_configuration, run_engine
+from trailersim.runs.single import run_engine
 from trailersim.scenario import load_scenario
 
 

@@ -31,10 +31,10 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from trailersim.build import initial_configuration, make_loop
 from trailersim.engines.loop import run_closed_loop
 from trailersim.engines.physics import PhysicsPlant
 from trailersim.outputs.files import write_trace_csv
-from trailersim.runs.single import initial_configuration, make_loop
 from trailersim.scenario import load_scenario
 
 

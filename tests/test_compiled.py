@@ -12,12 +12,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from trailersim.build import initial_configuration, make_loop
 from trailersim.engines.kinematic import integrate
 from trailersim.engines.loop import run_closed_loop
 from trailersim.engines.physics import PhysicsPlant
 from trailersim.jit_cache import STAMP, refresh
 from trailersim.kinematics.chain import Vehicle
-from trailersim.runs.single import initial_configuration, make_loop
 from trailersim.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]

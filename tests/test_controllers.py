@@ -22,9 +22,9 @@ from trailersim.control.linear import (
     project,
 )
 from trailersim.control.pursuit_lq import PursuitLQController
-from trailersim.control.registry import CONTROLLERS
 from trailersim.kinematics import paths
 from trailersim.kinematics.chain import Vehicle, axle_positions, controlled_point, state_derivative
+from trailersim.registry import CONTROLLERS
 from trailersim.runs.single import run_engine
 from trailersim.scenario import ScenarioError, load_scenario
 

@@ -7,10 +7,11 @@ import math
 import numpy as np
 import pytest
 
+from trailersim.build import initial_configuration, make_loop
 from trailersim.control.vltm import VLTMController
 from trailersim.engines.loop import run_closed_loop
 from trailersim.engines.physics import PhysicsPlant
-from trailersim.runs.single import initial_configuration, make_loop, run_engine, run_scenario
+from trailersim.runs.single import run_engine, run_scenario
 from trailersim.scenario import load_scenario
 
 from .test_scenarios import assert_within_limits

@@ -200,7 +200,7 @@ def _load_single(path: str, overrides: dict[str, Any] | None = None):
 
 
 def _cmd_check(args: argparse.Namespace) -> int:
-    from trailersim.runs.single import plan
+    from trailersim.build import plan
 
     sc = _load_single(args.scenario)
     profile = plan(sc)
@@ -358,16 +358,18 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 def _cmd_controllers(args: argparse.Namespace) -> int:
-    from trailersim.control.registry import CONTROLLERS, HITCH_ESTIMATORS, POSE_ESTIMATORS
+    from trailersim.registry import CONTROLLERS, HITCH_ESTIMATORS, POSE_ESTIMATORS
 
     width = max(map(len, [*CONTROLLERS, *HITCH_ESTIMATORS, *POSE_ESTIMATORS]))
-    for name, builtin in CONTROLLERS.items():
-        print(f"{name:<{width}}  {builtin.description}")
+    for name, entry in CONTROLLERS.items():
+        covers = " (reversing only)" if entry.backward_only else ""
+        print(f"{name:<{width}}  {entry.description}{covers}")
     print('\nor [controller] kind = "package.module:factory" (see docs/controllers.md)')
-    for table, names in (("hitch", HITCH_ESTIMATORS), ("pose", POSE_ESTIMATORS)):
+    for table, entries in (("hitch", HITCH_ESTIMATORS), ("pose", POSE_ESTIMATORS)):
         print(f"\n[estimator] {table}:")
-        for name, description in names.items():
-            print(f"  {name:<{width}}  {description}")
+        for name, entry in entries.items():
+            print(f"  {name:<{width}}  {entry.description}")
+        print(f'  or [estimator] {table} = "package.module:factory"')
     return EXIT_OK
 
 

@@ -255,7 +255,8 @@ def project_kernel(path, s_guess, px, py):
 
 @njit(cache=True)
 def locate_kernel(path, state, ref_s, px, py):
-    """:meth:`FootPoint.locate` with the foot point's state ``(s, started)`` (shape ``(2,)``) in place."""
+    """The foot point of ``(px, py)`` (see :func:`project`), searched from the last one: ``state`` is
+    ``(s, started)``, shape ``(2,)``, updated in place."""
     found = project_kernel(path, ref_s if state[1] == 0.0 else state[0], px, py)
     state[0], state[1] = found[0], 1.0
     return found
@@ -277,10 +278,6 @@ class FootPoint:
     def s(self) -> float | None:
         """The last foot point's arc length [m] (None before the first search)."""
         return float(self.state[0]) if self.state[1] else None
-
-    def locate(self, point: Sequence[float], ref_s: float) -> tuple[float, float, float, float]:
-        """``(s, z, ψ, κ)`` of ``point`` (see :func:`project`)."""
-        return locate_kernel(self.path.arrays, self.state, float(ref_s), float(point[0]), float(point[1]))
 
 
 def project(path: Path, s_guess: float, point: Sequence[float]) -> tuple[float, float, float, float]:
@@ -333,14 +330,12 @@ def wrap_kernel(angle):
 
 def path_step(kernel, controller, obs: Observation) -> Proposal:
     """A path follower's ``step`` through its kernel (``lq_path_kernel``, ``pursuit_kernel``): the
-    estimates and the reference from the observation, the controller's ``prm``, ``table`` and ``state``."""
+    estimates and the reference from the observation, the controller's ``face``."""
     v = controller.vehicle
     lo, hi = obs.ref_speed_bounds
     return Proposal(
         *kernel(
-            controller.prm,
-            controller.table,
-            controller.state,
+            controller.face,
             v.rear,
             v.front,
             controller.path.arrays,

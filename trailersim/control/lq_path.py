@@ -33,6 +33,7 @@ stabilise on every curvature of the path (``check`` says when not).
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -55,21 +56,42 @@ from trailersim.kinematics.limits import Limits
 from trailersim.kinematics.paths import Path
 
 
+class LQPathFace(NamedTuple):
+    """:class:`LQPathController`'s compiled settings and state.
+
+    Attributes:
+        link_m: ``L`` [m] from the last axle to the tracked point.
+        max_curvature: the cap on the path's curvature [1/m].
+        v_max, w_max: the speed limits [m/s, rad/s].
+        speed_gain: along-track feedback [1/s].
+        table: a row per curvature of the path, shape ``(m, 2n + 6)``: ``κ``, the steady ``v0, ω0`` and
+            heading offset, ``φ*_1..φ*_n``, then the gain ``K`` over ``(z, θ̃, φ_1..φ_n)``.
+        foot: the foot point's state ``(s, started)``, shape ``(2,)`` (updated in place).
+    """
+
+    link_m: float
+    max_curvature: float
+    v_max: float
+    w_max: float
+    speed_gain: float
+    table: np.ndarray
+    foot: np.ndarray
+
+
 @njit(cache=True)
-def lq_path_kernel(prm, table, state, rear, front, path, pose, phi, ref_s, lo, hi):
+def lq_path_kernel(face, rear, front, path, pose, phi, ref_s, lo, hi):
     """One step of :class:`LQPathController`: ``(v0, ω0, ref_speed)``.
 
-    ``prm`` is ``(L, κ_max, v_max, ω_max, k_s)``; ``table`` has a row per curvature of the path
-    (:meth:`LQPathController.row`); ``state`` is the foot point's (``FootPoint.state``). A curvature
-    without a row gives NaN (the loop ends the run as diverged).
+    ``face`` is :class:`LQPathFace`. A curvature without a row in its table gives NaN (the loop ends the
+    run as diverged).
     """
-    L, max_curvature, v_max, w_max, speed_gain = prm[0], prm[1], prm[2], prm[3], prm[4]
+    L, table = face.link_m, face.table
     n = phi.shape[0]
     thetas = np.empty(n + 1)
     headings_into(pose[2], phi, thetas)
     hx, hy = point_kernel(rear, front, pose[0], pose[1], thetas, L, True)
-    s, z, psi, kappa = locate_kernel(path, state, ref_s, hx, hy)
-    kappa = max(-max_curvature, min(max_curvature, kappa))
+    s, z, psi, kappa = locate_kernel(path, face.foot, ref_s, hx, hy)
+    kappa = max(-face.max_curvature, min(face.max_curvature, kappa))
     row = -1
     for r in range(table.shape[0]):
         if table[r, 0] == kappa:
@@ -82,7 +104,7 @@ def lq_path_kernel(prm, table, state, rear, front, path, pose, phi, ref_s, lo, h
     k = table[row, 4 + n :]
     start = k[0] * z + k[1] * heading_error
     feedback = hitch_feedback_kernel(k[2:], phi, table[row, 4 : 4 + n], start)
-    return propose_kernel(v_max, w_max, speed_gain, eq_v0, eq_w0, feedback, ref_s - s, lo, hi)
+    return propose_kernel(face.v_max, face.w_max, face.speed_gain, eq_v0, eq_w0, feedback, ref_s - s, lo, hi)
 
 
 class LQPathController:
@@ -99,8 +121,8 @@ class LQPathController:
         speed_gain: along-track feedback [1/s].
 
     Attributes:
-        prm, table, state: what the compiled loops need (:mod:`trailersim.control.compiled`); the
-            table, filled by :meth:`prepare`, holds the equilibrium and gain of each curvature of the path.
+        table: filled by :meth:`prepare`: the equilibrium and gain of each curvature of the path.
+        face: the compiled settings and state (:class:`LQPathFace`).
     """
 
     def __init__(
@@ -123,9 +145,24 @@ class LQPathController:
         self.max_curvature = max_curvature(vehicle, link_m, limits.hitch_max_rad)
         self._equilibria: dict[float, Equilibrium] = {}
         self.foot = FootPoint(path)
-        self.prm = np.array([link_m, self.max_curvature, limits.v_max_mps, limits.w_max_radps, speed_gain])
+        self.limits, self.speed_gain = limits, speed_gain
         self.table = np.zeros((0, 2 * vehicle.trailers + 6))
-        self.state = self.foot.state
+
+    @property
+    def face(self) -> LQPathFace:
+        """The compiled settings and state (the table prepared first)."""
+        if not len(self.table):
+            self.prepare()
+        lim = self.limits
+        return LQPathFace(
+            float(self.link_m),
+            float(self.max_curvature),
+            lim.v_max_mps,
+            lim.w_max_radps,
+            float(self.speed_gain),
+            self.table,
+            self.foot.state,
+        )
 
     def prepare(self) -> None:
         """Fill :attr:`table`: the equilibrium and gain of every (capped) curvature of the path.
@@ -157,8 +194,6 @@ class LQPathController:
 
     def step(self, obs: Observation) -> Proposal:
         """The command: steady-state feedforward minus the LQ feedback, at the governed speed."""
-        if not len(self.table):
-            self.prepare()
         return path_step(lq_path_kernel, self, obs)
 
 

@@ -35,30 +35,18 @@ class ControllerParams:
 
 @dataclass(frozen=True, kw_only=True)
 class EstimatorParams:
-    """The estimators and their settings (angles in radians).
+    """The estimators and their settings.
 
     Attributes:
-        hitch: ``"raw"``, ``"observer"`` or ``"kalman"``.
-        pose: ``"raw"``, ``"dead_reckoning"`` or ``"ekf"``.
-        hitch_filter_s: observer time constant [s].
-        hitch_noise_rad, hitch_process_radps, bias_prior_rad, bias_walk_radps, hitch_compliance_s,
-            hitch_backlash_rad: the hitch Kalman filter's model of the readings [rad, rad/√s, s, rad].
-        fix_noise_m, fix_heading_noise_rad, odometry_v_mps, odometry_w_radps, odometry_scale_std,
-            odometry_scale_walk: the pose EKF's noise model.
+        hitch: a built-in hitch estimator's name (``trailersim controllers``), or user code
+            (``"package.module:factory"``, ``"file.py:factory"``).
+        pose: the same for the pose.
+        folder: the folder a ``file.py`` is relative to (the scenario file's).
+        params: the chosen built-ins' own keys by dotted name, in the scenario's units
+            (``"estimator.hitch_noise_deg"``); their entries in :mod:`trailersim.registry` read them.
     """
 
     hitch: str
     pose: str
-    hitch_filter_s: float | None = None
-    hitch_noise_rad: float | None = None
-    hitch_process_radps: float | None = None
-    bias_prior_rad: float | None = None
-    bias_walk_radps: float | None = None
-    hitch_compliance_s: float | None = None
-    hitch_backlash_rad: float | None = None
-    fix_noise_m: float | None = None
-    fix_heading_noise_rad: float | None = None
-    odometry_v_mps: float | None = None
-    odometry_w_radps: float | None = None
-    odometry_scale_std: float | None = None
-    odometry_scale_walk: float | None = None
+    folder: str = "."
+    params: Mapping[str, Any] = field(default_factory=dict)

@@ -1,4 +1,4 @@
-"""The controller protocol: what a controller is given once, and what it sees each step.
+"""The plug-in protocols: what a controller (or an estimator) is given once, and what it sees each step.
 
 A controller is made by a factory, ``factory(context) -> controller``, and has
 ``step(observation) -> (v0, w0)`` [m/s, rad/s]. Whatever it returns passes the
@@ -10,11 +10,16 @@ A controller may also return a :class:`Proposal`, whose ``ref_speed`` sets how
 fast the framework's reference point moves on over the next period (within
 ``observation.ref_speed_bounds``); a plain ``(v0, w0)`` leaves it at the
 planned speed (the upper bound).
+
+An estimator of user code (``[estimator] hitch = "file.py:make"``, or ``pose``)
+is made by the same kind of factory, ``factory(context)``, and has
+``step(observation) -> estimate`` (:class:`Estimator`,
+:class:`EstimatorObservation`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, NamedTuple, Protocol
 
@@ -72,6 +77,30 @@ class Observation(NamedTuple):
     ref: tuple[float, float, float, float]
     ref_s: float
     ref_speed_bounds: tuple[float, float]
+
+
+class EstimatorObservation(NamedTuple):
+    """What an estimator of user code sees at one control step (``[estimator] hitch`` or ``pose``).
+
+    Attributes:
+        t: time [s].
+        hitch_meas: the potentiometer readings ``φ_1..φ_n`` [rad].
+        fix: the localisation fix ``(x0, y0, θ0)`` [m, m, rad] that arrived at this step, or None.
+        odometry: the wheel odometry ``(v0, ω0)`` [m/s, rad/s] over the last period (None at ``t = 0``).
+    """
+
+    t: float
+    hitch_meas: list[float]
+    fix: tuple[float, float, float] | None
+    odometry: tuple[float, float] | None
+
+
+class Estimator(Protocol):
+    """Anything with this ``step``: a hitch estimator returns ``φ̂_1..φ̂_n`` [rad], a pose estimator
+    ``(x̂0, ŷ0, θ̂0)`` [m, m, rad]; what it returns is what the controller sees."""
+
+    def step(self, observation: EstimatorObservation) -> Sequence[float]:
+        """The estimate at this step."""
 
 
 class Proposal(NamedTuple):

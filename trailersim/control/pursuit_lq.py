@@ -38,6 +38,7 @@ inner loop faster than the outer one (a look-ahead long against the links).
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -79,29 +80,49 @@ def pursuit_curvature_kernel(link_m, max_curvature, ax, ay, travel, gx, gy):
     return max(-max_curvature, min(max_curvature, curvature))
 
 
-@njit(cache=True)
-def pursuit_kernel(prm, table, state, rear, front, path, pose, phi, ref_s, lo, hi):
-    """One step of :class:`PursuitLQController`: ``(v0, ω0, ref_speed)``.
+class PursuitFace(NamedTuple):
+    """:class:`PursuitLQController`'s compiled settings and state.
 
-    ``prm`` is ``(L, κ_max, v_max, ω_max, k_s, look-ahead, bins below 0)``; row ``j`` of ``table`` is the
-    gain of curvature ``(j − bins below 0) · GAIN_STEP``; ``state`` is the foot point's.
+    Attributes:
+        link_m: ``L`` [m] from the last axle to the tracked point.
+        max_curvature: the cap on the pursued curvature [1/m].
+        v_max, w_max: the speed limits [m/s, rad/s].
+        speed_gain: along-track feedback [1/s].
+        lookahead_m: look-ahead distance along the path [m].
+        below: curvature bins below zero in :attr:`table`.
+        table: row ``j`` is the gain of curvature ``(j − below) · GAIN_STEP``, shape ``(2 below + 1, n)``.
+        foot: the foot point's state ``(s, started)``, shape ``(2,)`` (updated in place).
     """
-    L, max_curvature, v_max, w_max, speed_gain, lookahead = prm[0], prm[1], prm[2], prm[3], prm[4], prm[5]
-    below = int(prm[6])
+
+    link_m: float
+    max_curvature: float
+    v_max: float
+    w_max: float
+    speed_gain: float
+    lookahead_m: float
+    below: int
+    table: np.ndarray
+    foot: np.ndarray
+
+
+@njit(cache=True)
+def pursuit_kernel(face, rear, front, path, pose, phi, ref_s, lo, hi):
+    """One step of :class:`PursuitLQController`: ``(v0, ω0, ref_speed)`` (``face``: :class:`PursuitFace`)."""
+    L, max_curvature, table = face.link_m, face.max_curvature, face.table
     n = phi.shape[0]
     thetas = np.empty(n + 1)
     headings_into(pose[2], phi, thetas)
     ax, ay = axle_kernel(rear, front, pose[0], pose[1], thetas, n)
     travel = thetas[n] + math.pi  # reversing: the trailer moves against its heading
-    s = locate_kernel(path, state, ref_s, ax + L * math.cos(travel), ay + L * math.sin(travel))[0]
-    gx, gy, _, _ = evaluate_kernel(path, s + lookahead)
+    s = locate_kernel(path, face.foot, ref_s, ax + L * math.cos(travel), ay + L * math.sin(travel))[0]
+    gx, gy, _, _ = evaluate_kernel(path, s + face.lookahead_m)
     curvature = pursuit_curvature_kernel(L, max_curvature, ax, ay, travel, gx, gy)
     feasible, phi_eq, eq_v0, eq_w0, _ = equilibrium_kernel(rear, front, curvature, L)
-    row = round(curvature / GAIN_STEP) + below
+    row = round(curvature / GAIN_STEP) + face.below
     if not feasible or row < 0 or row >= table.shape[0]:
         return math.nan, math.nan, math.nan
     feedback = hitch_feedback_kernel(table[row], phi, phi_eq, 0.0)
-    return propose_kernel(v_max, w_max, speed_gain, eq_v0, eq_w0, feedback, ref_s - s, lo, hi)
+    return propose_kernel(face.v_max, face.w_max, face.speed_gain, eq_v0, eq_w0, feedback, ref_s - s, lo, hi)
 
 
 class PursuitLQController:
@@ -118,9 +139,9 @@ class PursuitLQController:
         speed_gain: along-track feedback [1/s].
 
     Attributes:
-        prm, table, state: what the compiled loops need (:mod:`trailersim.control.compiled`); the
-            table holds the gain of every curvature bin up to the cap (a bin LQ cannot stabilise is NaN:
-            a run that needs it ends as diverged).
+        face: the compiled settings and state (:class:`PursuitFace`); its table holds the gain of every
+            curvature bin up to the cap (a bin LQ cannot stabilise is NaN: a run that needs it ends as
+            diverged).
     """
 
     def __init__(
@@ -143,13 +164,18 @@ class PursuitLQController:
         self.max_curvature = max_curvature(vehicle, link_m, HITCH_MARGIN * limits.hitch_max_rad)
         self.foot = FootPoint(path)
         below = round(self.max_curvature / GAIN_STEP) + 1
-        self.prm = np.array(
-            [link_m, self.max_curvature, limits.v_max_mps, limits.w_max_radps, speed_gain, lookahead_m, below]
+        table = np.array([self._gain_row(j * GAIN_STEP, vehicle.trailers) for j in range(-below, below + 1)])
+        self.face = PursuitFace(
+            float(link_m),
+            float(self.max_curvature),
+            limits.v_max_mps,
+            limits.w_max_radps,
+            float(speed_gain),
+            float(lookahead_m),
+            int(below),
+            table.reshape(2 * below + 1, vehicle.trailers),
+            self.foot.state,
         )
-        self.table = np.array(
-            [self._gain_row(j * GAIN_STEP, vehicle.trailers) for j in range(-below, below + 1)]
-        )
-        self.state = self.foot.state
 
     def _gain_row(self, curvature: float, n: int) -> list[float]:
         try:

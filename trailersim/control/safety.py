@@ -33,18 +33,34 @@ class Limited(NamedTuple):
     rate_limited: bool
 
 
+class SafetyFace(NamedTuple):
+    """The safety layer's settings and state, as the compiled loop reads them (by name).
+
+    Attributes:
+        v_max, w_max: the speed limits [m/s, rad/s].
+        dv, dw: the changes allowed per period [m/s, rad/s].
+        last: the last command ``(v0, ω0)``, shape ``(2,)`` (state; the robot starts at rest).
+    """
+
+    v_max: float
+    w_max: float
+    dv: float
+    dw: float
+    last: np.ndarray
+
+
 @njit(cache=True)
-def limit_kernel(v_max, w_max, dv, dw, last, v, w):
+def limit_kernel(safety, v, w):
     """The safety layer on a proposal ``(v, w)``: ``(v0, ω0, saturated, speed_limited, rate_limited)``.
 
-    ``dv``, ``dw`` are the changes allowed per period; ``last`` (shape ``(2,)``) is the last command,
-    replaced by this one.
+    ``safety`` is a :class:`SafetyFace`; its ``last`` command is replaced by this one.
     """
+    last = safety.last
     pv, pw = last[0], last[1]
-    scale = min(1.0, v_max / abs(v) if v else math.inf, w_max / abs(w) if w else math.inf)
+    scale = min(1.0, safety.v_max / abs(v) if v else math.inf, safety.w_max / abs(w) if w else math.inf)
     vs, ws = v * scale, w * scale
-    v_cmd = min(max(vs, pv - dv), pv + dv)
-    w_cmd = min(max(ws, pw - dw), pw + dw)
+    v_cmd = min(max(vs, pv - safety.dv), pv + safety.dv)
+    w_cmd = min(max(ws, pw - safety.dw), pw + safety.dw)
     saturated = abs(v_cmd - v) > 1e-12 or abs(w_cmd - w) > 1e-12
     speed_limited = abs(vs - v) > 1e-12 or abs(ws - w) > 1e-12
     rate_limited = abs(v_cmd - vs) > 1e-12 or abs(w_cmd - ws) > 1e-12
@@ -60,19 +76,21 @@ class SafetyLayer:
         period_s: control period [s] (the rate limits allow this much change per step).
 
     Attributes:
-        settings: ``(v_max, ω_max, Δv, Δω)``: the speed limits and the changes allowed per period.
         state: the last command ``(v0, ω0)``, shape ``(2,)`` (the robot starts at rest).
     """
 
     def __init__(self, limits: Limits, period_s: float) -> None:
         self.limits = limits
-        self.settings = (
-            limits.v_max_mps,
-            limits.w_max_radps,
-            limits.dv_max_mps2 * period_s,
-            limits.dw_max_radps2 * period_s,
-        )
+        self.period_s = period_s
         self.state = np.zeros(2)
+
+    @property
+    def arrays(self) -> SafetyFace:
+        """The settings and state for the compiled loop (``last`` is this object's :attr:`state`)."""
+        lim, dt = self.limits, self.period_s
+        return SafetyFace(
+            lim.v_max_mps, lim.w_max_radps, lim.dv_max_mps2 * dt, lim.dw_max_radps2 * dt, self.state
+        )
 
     @property
     def last(self) -> tuple[float, float]:
@@ -81,4 +99,4 @@ class SafetyLayer:
 
     def apply(self, v: float, w: float) -> Limited:
         """The command for a proposal ``(v [m/s], w [rad/s])``; it becomes :attr:`last`."""
-        return Limited(*limit_kernel(*self.settings, self.state, float(v), float(w)))
+        return Limited(*limit_kernel(self.arrays, float(v), float(w)))

@@ -1,34 +1,27 @@
 """The control stack of one run: estimators → controller → safety layer, and the framework's reference.
 
 The engine's loop (:mod:`trailersim.engines.loop`) steps the estimators with
-the raw measurements and the applied command, asks the controller
-(:meth:`ControlStack.decide`, or the controller's compiled kernel), moves the
+the raw measurements and the robot's motion (built-ins in its compiled
+kernels, user code through :meth:`ControlStack.estimate_hitch` and
+:meth:`ControlStack.estimate_pose`), asks the controller
+(:meth:`ControlStack.decide`, or the built-in's compiled kernel), moves the
 reference on and passes the command through the safety layer; the stack holds
 the components and their state.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from typing import NamedTuple, Protocol
+import math
+from typing import Any, NamedTuple
 
-from trailersim.control.protocol import Controller, Observation
+from trailersim.control.protocol import Controller, Estimator, EstimatorObservation, Observation
 from trailersim.control.safety import SafetyLayer
 from trailersim.kinematics.reference import Reference
 
 
 class ControllerError(RuntimeError):
-    """The controller raised, or returned something other than ``(v0, w0)``: the message says where."""
-
-
-class HitchEstimator(Protocol):
-    def predict(self, v0: float, w0: float, dt: float) -> None: ...
-    def update(self, readings: Sequence[float]) -> list[float]: ...
-
-
-class PoseEstimator(Protocol):
-    def predict(self, odometry: tuple[float, float] | None, dt: float) -> None: ...
-    def update(self, fix: Sequence[float] | None) -> list[float]: ...
+    """User code (a controller or an estimator) raised, or returned something else than its protocol
+    says: the message says where."""
 
 
 class StepRecord(NamedTuple):
@@ -59,25 +52,29 @@ class ControlStack:
     """Estimators, a controller, the safety layer and the reference point, stepped together.
 
     Args:
-        hitch: hitch-angle estimator.
-        pose: pose estimator.
+        hitch: hitch-angle estimator: a built-in (:mod:`trailersim.control.estimators.hitch`) or user code
+            with ``step(observation)`` (:class:`trailersim.control.protocol.Estimator`).
+        pose: pose estimator, the same way.
         controller: any object with ``step(observation)`` (the plug-in protocol).
         safety: the safety layer.
         reference: the framework's moving reference point.
         period_s: control period [s].
         kind: the controller's name, for error messages.
+        hitch_kind, pose_kind: the estimators' names, for error messages.
     """
 
     def __init__(
         self,
         *,
-        hitch: HitchEstimator,
-        pose: PoseEstimator,
+        hitch: Any,
+        pose: Any,
         controller: Controller,
         safety: SafetyLayer,
         reference: Reference,
         period_s: float,
         kind: str,
+        hitch_kind: str = "",
+        pose_kind: str = "",
     ) -> None:
         self.hitch = hitch
         self.pose = pose
@@ -86,6 +83,7 @@ class ControlStack:
         self.reference = reference
         self.period_s = period_s
         self.kind = kind
+        self.hitch_kind, self.pose_kind = hitch_kind, pose_kind
 
     def decide(self, obs: Observation) -> tuple[float, float, float | None]:
         """The controller's ``(v0, w0, ref_speed or None)`` for an observation.
@@ -97,13 +95,39 @@ class ControlStack:
             out = self.controller.step(obs)
             return float(out[0]), float(out[1]), getattr(out, "ref_speed", None)
         except Exception as err:
-            raise ControllerError(_describe(self.kind, obs.t, err)) from err
+            raise ControllerError(_describe(f"controller {self.kind!r}", obs.t, err)) from err
+
+    def estimate_hitch(self, obs: EstimatorObservation, trailers: int) -> list[float]:
+        """A user hitch estimator's ``φ̂_1..φ̂_n`` [rad] (``trailers`` finite numbers).
+
+        Raises:
+            ControllerError: it raised or returned something else.
+        """
+        return _estimate(self.hitch, obs, trailers, f"hitch estimator {self.hitch_kind!r}")
+
+    def estimate_pose(self, obs: EstimatorObservation) -> list[float]:
+        """A user pose estimator's ``(x̂0, ŷ0, θ̂0)`` [m, m, rad].
+
+        Raises:
+            ControllerError: it raised or returned something else.
+        """
+        return _estimate(self.pose, obs, 3, f"pose estimator {self.pose_kind!r}")
 
 
-def _describe(kind: str, t: float, err: Exception) -> str:
+def _estimate(estimator: Estimator, obs: EstimatorObservation, count: int, what: str) -> list[float]:
+    try:
+        out = [float(x) for x in estimator.step(obs)]
+        if len(out) != count or not all(map(math.isfinite, out)):
+            raise ValueError(f"expected {count} finite numbers, got {out!r}")
+        return out
+    except Exception as err:
+        raise ControllerError(_describe(what, obs.t, err)) from err
+
+
+def _describe(what: str, t: float, err: Exception) -> str:
     frame = err.__traceback__
     where = ""
     while frame is not None:
         where = f" ({frame.tb_frame.f_code.co_filename}:{frame.tb_lineno})"
         frame = frame.tb_next
-    return f"controller {kind!r} failed at t = {t:.2f} s: {type(err).__name__}: {err}{where}"
+    return f"{what} failed at t = {t:.2f} s: {type(err).__name__}: {err}{where}"

@@ -23,6 +23,7 @@ passes the safety layer before the plant.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -41,22 +42,35 @@ def interval(a, b, lo, hi):
     return (x1, x2) if a > 0 else (x2, x1)
 
 
+class VLTMFace(NamedTuple):
+    """:class:`VLTMController`'s compiled settings.
+
+    Attributes:
+        link_m: ``L`` [m], from the leading axle to the controlled point.
+        gain: ``k`` [1/s].
+        feedforward: add ``ṗ_d``.
+        backward: the last trailer leads.
+        v_max, w_max: the speed limits the reference speed keeps the commands in [m/s, rad/s].
+    """
+
+    link_m: float
+    gain: float
+    feedforward: bool
+    backward: bool
+    v_max: float
+    w_max: float
+
+
 @njit(cache=True)
-def vltm_kernel(prm, rear, front, pose, phi, rx, ry, psi, lo, hi):
+def vltm_kernel(face, rear, front, pose, phi, rx, ry, psi, lo, hi):
     """One VLTM step (see :meth:`VLTMController.step`): ``(v0, ω0, ref_speed)``.
 
-    ``prm`` is :attr:`VLTMController.prm`; ``pose`` (shape ``(3,)``) and ``phi`` (shape ``(n,)``) the
+    ``face`` is :class:`VLTMFace`; ``pose`` (shape ``(3,)``) and ``phi`` (shape ``(n,)``) the
     estimates; ``(rx, ry, psi)`` the reference point and heading; ``(lo, hi)`` the reference speeds
     allowed.
     """
-    L, gain, feedforward, backward, v_max, w_max = (
-        prm[0],
-        prm[1],
-        prm[2] != 0.0,
-        prm[3] != 0.0,
-        prm[4],
-        prm[5],
-    )
+    L, gain, feedforward, backward = face.link_m, face.gain, face.feedforward, face.backward
+    v_max, w_max = face.v_max, face.w_max
     n = phi.shape[0]
     thetas = np.empty(n + 1)
     headings_into(pose[2], phi, thetas)
@@ -108,8 +122,7 @@ class VLTMController:
         feedforward: add ``ṗ_d`` to the feedback.
 
     Attributes:
-        prm, table, state: what the compiled loops need (:mod:`trailersim.control.compiled`):
-            ``(L, k, feedforward, backward, v_max, ω_max)``; no table, no state.
+        face: the compiled settings (:class:`VLTMFace`).
     """
 
     def __init__(
@@ -130,11 +143,14 @@ class VLTMController:
         self.link_m = link_m
         self.gain = gain
         self.feedforward = feedforward
-        self.prm = np.array(
-            [link_m, gain, float(feedforward), float(backward), limits.v_max_mps, limits.w_max_radps]
+        self.face = VLTMFace(
+            float(link_m),
+            float(gain),
+            bool(feedforward),
+            bool(backward),
+            limits.v_max_mps,
+            limits.w_max_radps,
         )
-        self.table = np.zeros((0, 0))
-        self.state = np.zeros(0)
 
     def step(self, obs: Observation) -> Proposal:
         """The proposal for the next control period, with the reference speed chosen for it."""
@@ -143,7 +159,7 @@ class VLTMController:
         v = self.vehicle
         return Proposal(
             *vltm_kernel(
-                self.prm,
+                self.face,
                 v.rear,
                 v.front,
                 np.asarray(obs.pose, dtype=float),

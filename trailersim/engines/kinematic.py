@@ -17,6 +17,7 @@ from trailersim.engines.loop import (
     CONTINUE,
     PLANT_DIVERGED,
     Buffers,
+    K,
     Packed,
     compiled_step,
     python_driven,
@@ -62,7 +63,7 @@ def integrate(vehicle: Vehicle, q: Sequence[float], v0: float, w0: float, dt: fl
 @njit(cache=True)
 def kinematic_read(q, angles, buffers):
     """The kinematic plant's state ``q = (x0, y0, θ0..θn)`` and wheel angles into ``buffers``."""
-    true, sensed, wheels = buffers[0], buffers[1], buffers[2]
+    true, sensed, wheels = buffers.true, buffers.sensed, buffers.wheels
     true[0], true[1], true[2] = q[0], q[1], q[2]
     for i in range(3, true.shape[0]):
         true[i] = q[i - 1] - q[i]  # φ_i = θ_{i−1} − θ_i
@@ -91,13 +92,13 @@ def kinematic_kernel(args, wheel, q, angles, until):
 
     Returns :data:`CONTINUE` when it stopped at ``until``, else how the run ended.
     """
-    lstate, geom = args.lstate, args.geom
-    while lstate[0] < until:
+    lstate, geo = args.lstate, args.geometry
+    while lstate[K] < until:
         kinematic_read(q, angles, args.buffers)
         what, v0, w0 = compiled_step(args)
         if what != CONTINUE:
             return what
-        if not kinematic_advance(geom[0], geom[1], wheel, q, angles, v0, w0, geom[2]):
+        if not kinematic_advance(geo.rear, geo.front, wheel, q, angles, v0, w0, geo.period_s):
             return PLANT_DIVERGED
         stepped(lstate)
     return CONTINUE
@@ -112,7 +113,7 @@ class KinematicPlant:
     Args:
         vehicle: link geometry.
         q0: initial configuration ``(x0, y0, θ0..θn)``, shape ``(n + 3,)``.
-        wheel_radius_m, track_m: the robot's driven wheels (for :meth:`wheel_angles`).
+        wheel_radius_m, track_m: the robot's driven wheels (their angles are what the encoders count).
 
     Attributes:
         q: the configuration, shape ``(n + 3,)`` (float64, advanced in place).
@@ -134,13 +135,6 @@ class KinematicPlant:
         th = self.q[2:]
         return (th[:-1] - th[1:]).tolist()
 
-    sensed_pose = pose  # ideal sensors: the models in trailersim.sensors add the error
-    sensed_hitch = hitch
-
-    def wheel_angles(self) -> tuple[float, float]:
-        """Angles [rad] the driven wheels (left, right) have turned at the commanded speeds."""
-        return float(self.angles[0]), float(self.angles[1])
-
     def read_into(self, buffers: Buffers) -> None:
         kinematic_read(self.q, self.angles, buffers)
 
@@ -151,9 +145,6 @@ class KinematicPlant:
         ):
             return DIVERGED_WHY
         return None
-
-    def extra(self) -> list[float]:
-        return []
 
     def run_compiled(self, args: Packed, until: int) -> tuple[int, str | None]:
         """The whole loop compiled up to step ``until`` (``args``: :meth:`ClosedLoop.packed`).

@@ -9,14 +9,17 @@ their plant.
 The loop's work is compiled (numba): :func:`observe_kernel` (sensors and
 estimators) and :func:`apply_kernel` (reference, safety layer, logging into a
 preallocated trace, termination checks) are the two halves of a control step
-around the controller. With a built-in controller
-(:mod:`trailersim.control.compiled`) the whole step is one compiled call: the
-kinematic engine runs its entire loop compiled
-(:func:`trailersim.engines.kinematic.kinematic_kernel`), the physics engine too
-(:func:`trailersim.engines.physics.physics_kernel`). Any other controller is
-called from Python between the two halves. The kernels' state is the components' own
-arrays (the estimators' ``x`` and ``P``, the reference's ``state``...), packed
-once by :class:`ClosedLoop`, so the Python objects always show where the run is.
+around the controller. With built-in components (:mod:`trailersim.registry`)
+the whole step is one compiled call: the kinematic engine runs its entire loop
+compiled (:func:`trailersim.engines.kinematic.kinematic_kernel`), the physics
+engine too (:func:`trailersim.engines.physics.physics_kernel`). User code (a
+controller or an estimator) is called from Python between the two halves.
+
+Each component hands the kernels one NamedTuple of its settings and state, its
+*face* (``Potentiometers.arrays``, ``HitchKalman.face`` and ``.state``...),
+read by field name; :class:`Packed` gathers them once per run. The arrays in
+a face are the component's own, so the Python objects always show where the
+run is. The row layout of the log is :class:`~trailersim.engines.trace.TraceLayout`.
 """
 
 from __future__ import annotations
@@ -24,30 +27,48 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import NamedTuple, Protocol
 
 import numpy as np
 from numba import njit
 
-from trailersim.control.compiled import PYTHON, controller_kernel, kernel_code
-from trailersim.control.estimators.hitch import hitch_predict, hitch_update
-from trailersim.control.estimators.pose import pose_predict, pose_update
-from trailersim.control.protocol import Observation
-from trailersim.control.safety import limit_kernel
+from trailersim.control.estimators.hitch import HitchState
+from trailersim.control.estimators.pose import PoseState
+from trailersim.control.protocol import EstimatorObservation, Observation
+from trailersim.control.safety import SafetyFace, limit_kernel
 from trailersim.control.stack import ControlStack, StepRecord
 from trailersim.engines import Status
+from trailersim.engines.trace import Trace, TraceLayout, trace_columns, trace_layout
 from trailersim.kinematics.angles import hypot
 from trailersim.kinematics.chain import Vehicle, headings_into, point_kernel
-from trailersim.kinematics.paths import evaluate_kernel
-from trailersim.kinematics.reference import advance_kernel, bounds_kernel
-from trailersim.sensors.encoders import Encoders, odometry_kernel
-from trailersim.sensors.localisation import Localisation, fix_kernel
-from trailersim.sensors.potentiometers import Potentiometers, measure_kernel
+from trailersim.kinematics.reference import ReferenceFace, advance_kernel, bounds_kernel
+from trailersim.kinematics.reference import point_kernel as ref_point
+from trailersim.registry import (
+    PYTHON,
+    ControllerPart,
+    HitchPart,
+    PosePart,
+    control_kernel,
+    controller_part,
+    estimate_hitch,
+    estimate_pose,
+    hitch_part,
+    pose_part,
+)
+from trailersim.sensors.encoders import EncoderFace, Encoders, odometry_kernel
+from trailersim.sensors.localisation import Localisation, LocFace, fix_kernel
+from trailersim.sensors.potentiometers import Potentiometers, PotFace, measure_kernel
+
+__all__ = ["Trace", "trace_columns"]  # re-exported: where version 0.2 had them
 
 # What a step's checks found (apply_kernel's first result).
 CONTINUE, DONE, JACKKNIFE, NONFINITE_STATE, LOST_TRACK, NONFINITE_COMMAND, PLANT_DIVERGED = range(7)
 CHUNK_STEPS = 500  # a compiled loop returns to Python this often (progress bars, time limits)
+# The loop's own state ``lstate``: the step, the rows logged, the commands applied, the last command.
+K, ROWS, APPLIED, LAST_V0, LAST_W0 = range(5)
+# What the controller sees of the reference in ``obs``: time, point, heading, curvature, arc length, and
+# the reference speeds admissible for the next period.
+T, REF_X, REF_Y, REF_PSI, REF_KAPPA, REF_S, SPEED_LO, SPEED_HI = range(8)
 
 
 class PlantError(RuntimeError):
@@ -71,65 +92,11 @@ class Plant(Protocol):
     def hitch(self) -> list[float]:
         """True hitch angles ``φ_1..φ_n`` [rad]."""
 
-    def sensed_pose(self) -> tuple[float, float, float]:
-        """The raw pose sensor reading (before the localisation model)."""
-
-    def sensed_hitch(self) -> list[float]:
-        """The raw potentiometer readings as ``φ_1..φ_n`` (before the potentiometer model)."""
-
-    def wheel_angles(self) -> tuple[float, float]:
-        """Angles [rad] the driven wheels (left, right) have turned since the start (what encoders count)."""
-
     def advance(self, v0: float, w0: float, dt: float) -> str | None:
         """Hold ``(v0, ω0)`` for ``dt`` seconds; return why the state diverged, or None."""
 
-    def extra(self) -> list[float]:
-        """Values of :attr:`extra_columns` now."""
-
     def read_into(self, buffers: Buffers) -> None:
         """Write the true and the sensed state of now into ``buffers`` (one call per control step)."""
-
-
-@dataclass(frozen=True, kw_only=True)
-class Trace:
-    """A closed-loop run: one row per control step.
-
-    Attributes:
-        columns: column names, shape ``(ncol,)``.
-        data: the rows, shape ``(nrow, ncol)``; row k is at ``t = k / rate``.
-        status: how the run ended (never ``Status.ERROR``).
-        reason: human-readable cause ("" when ok).
-        control_steps: commands applied to the plant.
-        wall_time_s: wall-clock time of the loop [s].
-    """
-
-    columns: tuple[str, ...]
-    data: np.ndarray
-    status: Status
-    reason: str
-    control_steps: int
-    wall_time_s: float
-
-    @classmethod
-    def empty(cls, columns: tuple[str, ...], status: Status, reason: str) -> Trace:
-        """A run that ended before its first row (its plant could not be set up)."""
-        return cls(
-            columns=columns,
-            data=np.empty((0, len(columns))),
-            status=status,
-            reason=reason,
-            control_steps=0,
-            wall_time_s=0.0,
-        )
-
-    def column(self, name: str) -> np.ndarray:
-        """One column, shape ``(nrow,)``."""
-        return self.data[:, self.columns.index(name)]
-
-    def columns_like(self, prefix: str) -> np.ndarray:
-        """Columns ``prefix1..prefixN`` stacked, shape ``(nrow, N)``."""
-        idx = [i for i, c in enumerate(self.columns) if c.startswith(prefix) and c[len(prefix) :].isdigit()]
-        return self.data[:, idx]
 
 
 class Buffers(NamedTuple):
@@ -148,166 +115,157 @@ class Buffers(NamedTuple):
     extra: np.ndarray
 
 
-class Packed(NamedTuple):
-    """The compiled step's arguments: each component's settings and state arrays, packed once per run by
-    :meth:`ClosedLoop.packed` (tuples, read by position in the kernels; see each kernel for its part)."""
+class Geometry(NamedTuple):
+    """The train and its tracked point, as the loop's kernels read them.
 
-    geom: tuple  # rear, front, period, point link, backward
-    checks: tuple  # hitch_max_rad, lost_track_m, steps
-    pot: tuple  # the potentiometers' settings, coupler, shaft, started, noise draws and position
-    loc: tuple  # the localisation's settings, last fix index, noise draws and position
-    enc: tuple  # the encoders' settings, last counts, started
-    hitch: tuple  # the hitch estimator's kind, prm, x, P, started
-    pose: tuple  # the pose estimator's kind, prm, x, P, started
-    ref: tuple  # the path's arrays, the profile's grid, caps and acceleration, the reference's state
-    safety: tuple  # the limits per period and the last command
-    ctrl: tuple  # the controller's kernel code, prm, table, state
-    lstate: np.ndarray  # (k, rows, applied, v0, ω0)
-    obs: np.ndarray  # what the controller sees (see observe_kernel)
-    meas: np.ndarray  # the potentiometer readings
-    fix: np.ndarray  # the last localisation fix
-    trace: np.ndarray  # the preallocated log
+    Attributes:
+        rear, front: ``R_0..R_n`` and ``F_1..F_n`` [m].
+        period_s: control period [s].
+        link_m: the tracked point lies this far behind the last axle (backward) or ahead of the robot's [m].
+        backward: the last trailer leads.
+    """
+
+    rear: np.ndarray
+    front: np.ndarray
+    period_s: float
+    link_m: float
+    backward: bool
+
+
+class Checks(NamedTuple):
+    """What ends a run: ``|φ_i|`` beyond ``hitch_max_rad`` [rad], a hinge error beyond ``lost_track_m``
+    [m], or ``steps`` control periods done."""
+
+    hitch_max_rad: float
+    lost_track_m: float
+    steps: int
+
+
+class Readings(NamedTuple):
+    """What the sensor models gave at this step (written by :func:`observe_kernel`).
+
+    Attributes:
+        meas: the potentiometer readings ``φ_1..φ_n`` [rad], shape ``(n,)``.
+        fix: the last localisation fix ``(x0, y0, θ0)``, shape ``(3,)``.
+        due: ``(a fix arrived, odometry over the last period exists)`` as 1.0 / 0.0, shape ``(2,)``.
+        odometry: the wheel odometry ``(v0, ω0)`` of the last period [m/s, rad/s], shape ``(2,)``.
+    """
+
+    meas: np.ndarray
+    fix: np.ndarray
+    due: np.ndarray
+    odometry: np.ndarray
+
+
+class Packed(NamedTuple):
+    """The compiled step's arguments: each component's face (its settings and state, read by name), packed
+    once per run by :meth:`ClosedLoop.packed` from the components' ``arrays``."""
+
+    geometry: Geometry
+    checks: Checks
+    pot: PotFace
+    loc: LocFace
+    enc: EncoderFace
+    hitch: HitchPart
+    pose: PosePart
+    ref: ReferenceFace
+    safety: SafetyFace
+    ctrl: ControllerPart
+    layout: TraceLayout
+    lstate: np.ndarray  # the loop's own state, indexed by K, ROWS, APPLIED, LAST_V0, LAST_W0
+    obs: np.ndarray  # what the controller sees of the reference, indexed by T .. SPEED_HI
+    readings: Readings
+    trace: np.ndarray  # the preallocated log, laid out by ``layout``
     buffers: Buffers  # what the plant reads into
 
 
-def trace_columns(trailers: int, extra: tuple[str, ...] = ()) -> tuple[str, ...]:
-    """Column names of a trace (the CSV contract plus the estimates, reference speed and the safety layer)."""
-    n = range(1, trailers + 1)
-    return (
-        "t",
-        "ref_x",
-        "ref_y",
-        "ref_speed",
-        "hinge_x",
-        "hinge_y",
-        "err_m",
-        "x0",
-        "y0",
-        "theta0",
-        *(f"phi_{i}" for i in n),
-        *(f"phi_meas_{i}" for i in n),
-        *(f"phi_est_{i}" for i in n),
-        "est_x0",
-        "est_y0",
-        "est_theta0",
-        "v0_cmd",
-        "w0_cmd",
-        "saturated",
-        "speed_limited",
-        "rate_limited",
-        *extra,
-    )
-
-
 @njit(cache=True)
-def observe_kernel(geom, pot, loc, enc, hitch, pose, ref, lstate, obs, meas, fix, buffers):
-    """Sensors and estimators at step ``k = lstate[0]``; what the controller sees goes into ``obs``.
+def observe_kernel(args):
+    """Sensors and the built-in estimators at step ``k``; what the controller sees of the reference goes
+    into ``args.obs``, the readings into ``args.readings``, the estimates into the estimators' states.
 
-    ``obs`` (shape ``(8,)``) becomes ``(t, ref_x, ref_y, ref_ψ, ref_κ, ref_s, lo, hi)``, ``meas`` the
-    potentiometer readings; the estimates are ``hitch[2][:n]`` and ``pose[2][:3]``. The tuples are packed by
-    :meth:`ClosedLoop.packed`.
+    ``args`` is :class:`Packed`. An estimator of user code (code :data:`~trailersim.registry.PYTHON`) is
+    left to :meth:`ClosedLoop.observe`.
     """
-    rear, front, dt = geom[0], geom[1], geom[2]
-    n = front.shape[0]
-    t = lstate[0] * dt
-    sensed, wheels = buffers[1], buffers[2]
-    measure_kernel(
-        pot[0],
-        pot[1],
-        pot[2],
-        pot[3],
-        pot[4],
-        pot[5],
-        pot[6],
-        pot[7],
-        pot[8],
-        pot[9],
-        pot[10],
-        pot[11],
-        sensed[3:],
-        meas,
-    )
-    due = fix_kernel(loc[0], loc[1], loc[2], loc[3], loc[4], loc[5], t, sensed[:3], fix)
-    odometry, ov, ow = odometry_kernel(enc[0], enc[1], enc[2], enc[3], enc[4], enc[5], wheels, dt)
+    geo, lstate, obs, rd = args.geometry, args.lstate, args.obs, args.readings
+    dt = geo.period_s
+    t = lstate[K] * dt
+    sensed, wheels = args.buffers.sensed, args.buffers.wheels
+    measure_kernel(args.pot, sensed[3:], rd.meas)
+    due = fix_kernel(args.loc, t, sensed[:3], rd.fix)
+    odometry, ov, ow = odometry_kernel(args.enc, wheels, dt)
+    rd.due[0], rd.due[1] = 1.0 if due else 0.0, 1.0 if odometry else 0.0
+    rd.odometry[0], rd.odometry[1] = ov, ow
     # the chain moved as the robot did: the odometry (else the applied command) times the scales the pose
     # EKF learns for it (1 otherwise)
-    scales = pose[2]
-    hv, hw = (ov, ow) if odometry else (lstate[3], lstate[4])
-    hv, hw = hv * scales[3], hw * scales[4]
-    hitch_predict(hitch[0], rear, front, hitch[1], hitch[2], hitch[3], hitch[4], hv, hw, dt)
-    hitch_update(hitch[0], hitch[1], hitch[2], hitch[3], hitch[4], meas)
-    pose_predict(pose[0], pose[1], pose[2], pose[3], pose[4], odometry, ov, ow, dt)
-    pose_update(pose[0], pose[1], pose[2], pose[3], pose[4], due, fix)
-    path, grid, speed, accel, state = ref[0], ref[1], ref[2], ref[3], ref[4]
-    length = path.starts[path.starts.shape[0] - 1]
-    obs[0] = t
-    obs[1], obs[2], obs[3], obs[4] = evaluate_kernel(path, state[0])
-    obs[5] = state[0]
-    obs[6], obs[7] = bounds_kernel(grid, speed, path.closed, length, accel, state, dt)
-    return n
+    scales = args.pose.state.x
+    hv, hw = (ov, ow) if odometry else (lstate[LAST_V0], lstate[LAST_W0])
+    estimate_hitch(args.hitch, geo.rear, geo.front, hv * scales[3], hw * scales[4], dt, rd.meas)
+    estimate_pose(args.pose, odometry, ov, ow, dt, due, rd.fix)
+    ref = args.ref
+    obs[T] = t
+    obs[REF_X], obs[REF_Y], obs[REF_PSI], obs[REF_KAPPA] = ref_point(ref)
+    obs[REF_S] = ref.state[0]
+    obs[SPEED_LO], obs[SPEED_HI] = bounds_kernel(ref, dt)
 
 
 @njit(cache=True)
-def apply_kernel(geom, checks, hitch, pose, ref, safety, lstate, obs, meas, trace, buffers, v, w, ref_speed):
+def apply_kernel(args, v, w, ref_speed):
     """Log step k with the proposal ``(v, w)`` after the safety layer, and check it.
 
-    Moves the reference on at ``ref_speed`` (NaN: the planned speed), writes row k of ``trace``, and
+    Moves the reference on at ``ref_speed`` (NaN: the planned speed), writes row k of the trace, and
     returns ``(what, v0, ω0)``: :data:`CONTINUE` (hold ``(v0, ω0)`` for a period, then call
     :func:`stepped`), :data:`DONE` or the failure found.
     """
-    rear, front, dt, link, backward = geom[0], geom[1], geom[2], geom[3], geom[4]
-    hitch_max, lost_track, steps = checks[0], checks[1], checks[2]
-    n = front.shape[0]
-    k = int(lstate[0])
-    true, extra = buffers[0], buffers[3]
-    lo, hi = obs[6], obs[7]
+    geo, checks, lay, lstate, obs = args.geometry, args.checks, args.layout, args.lstate, args.obs
+    dt = geo.period_s
+    n = geo.front.shape[0]
+    k = int(lstate[K])
+    true, extra = args.buffers.true, args.buffers.extra
+    lo, hi = obs[SPEED_LO], obs[SPEED_HI]
     speed = hi if not math.isfinite(ref_speed) else min(max(ref_speed, lo), hi)
-    path, state = ref[0], ref[4]
-    advance_kernel(path.closed, path.starts[path.starts.shape[0] - 1], state, speed, dt)
-    v0, w0, saturated, speed_limited, rate_limited = limit_kernel(
-        safety[0], safety[1], safety[2], safety[3], safety[4], v, w
-    )
+    advance_kernel(args.ref, speed, dt)
+    v0, w0, saturated, speed_limited, rate_limited = limit_kernel(args.safety, v, w)
     thetas = np.empty(n + 1)
     headings_into(true[2], true[3:], thetas)
-    hx, hy = point_kernel(rear, front, true[0], true[1], thetas, link, backward)
-    err = hypot(obs[1] - hx, obs[2] - hy)
-    row = trace[k]
-    row[0], row[1], row[2], row[3], row[4], row[5], row[6] = obs[0], obs[1], obs[2], speed, hx, hy, err
-    row[7 : 10 + n] = true  # x0, y0, θ0, φ
-    c = 10 + n
-    row[c : c + n] = meas
-    row[c + n : c + 2 * n] = hitch[2][:n]
-    row[c + 2 * n : c + 2 * n + 3] = pose[2][:3]
-    c += 2 * n + 3
-    row[c], row[c + 1] = v0, w0
-    row[c + 2] = 1.0 if saturated else 0.0
-    row[c + 3] = 1.0 if speed_limited else 0.0
-    row[c + 4] = 1.0 if rate_limited else 0.0
-    row[c + 5 :] = extra
-    lstate[1] = k + 1  # rows logged
+    hx, hy = point_kernel(geo.rear, geo.front, true[0], true[1], thetas, geo.link_m, geo.backward)
+    err = hypot(obs[REF_X] - hx, obs[REF_Y] - hy)
+    row = args.trace[k]
+    row[lay.t], row[lay.ref_x], row[lay.ref_y], row[lay.ref_speed] = obs[T], obs[REF_X], obs[REF_Y], speed
+    row[lay.hinge_x], row[lay.hinge_y], row[lay.err_m] = hx, hy, err
+    row[lay.true : lay.true + n + 3] = true  # x0, y0, θ0, φ
+    row[lay.phi_meas : lay.phi_meas + n] = args.readings.meas
+    row[lay.phi_est : lay.phi_est + n] = args.hitch.state.x[:n]
+    row[lay.est_pose : lay.est_pose + 3] = args.pose.state.x[:3]
+    row[lay.v0_cmd], row[lay.w0_cmd] = v0, w0
+    row[lay.saturated] = 1.0 if saturated else 0.0
+    row[lay.speed_limited] = 1.0 if speed_limited else 0.0
+    row[lay.rate_limited] = 1.0 if rate_limited else 0.0
+    row[lay.extra : lay.width] = extra
+    lstate[ROWS] = k + 1
     worst = 0.0
     for i in range(n):
         worst = max(worst, abs(true[3 + i]))
-    if n and worst > hitch_max:
+    if n and worst > checks.hitch_max_rad:
         return JACKKNIFE, v0, w0
     if not math.isfinite(err):
         return NONFINITE_STATE, v0, w0
-    if err > lost_track:
+    if err > checks.lost_track_m:
         return LOST_TRACK, v0, w0
-    if k == steps:
+    if k == checks.steps:
         return DONE, v0, w0
     if not (math.isfinite(v0) and math.isfinite(w0)):
         return NONFINITE_COMMAND, v0, w0
-    lstate[2] += 1  # commands applied
-    lstate[3], lstate[4] = v0, w0
+    lstate[APPLIED] += 1
+    lstate[LAST_V0], lstate[LAST_W0] = v0, w0
     return CONTINUE, v0, w0
 
 
 def python_driven(plant: Plant, args: Packed, until: int) -> tuple[int, str | None]:
     """Steps up to ``until`` with the plant's own (Python) ``read_into`` and ``advance`` around each compiled
     step: for plants whose subclass or patch changes them. Returns ``(what, the plant's reason or None)``."""
-    lstate, buffers, dt = args.lstate, args.buffers, float(args.geom[2])
-    while lstate[0] < until:
+    lstate, buffers, dt = args.lstate, args.buffers, float(args.geometry.period_s)
+    while lstate[K] < until:
         plant.read_into(buffers)
         what, v0, w0 = compiled_step(args)
         if what != CONTINUE:
@@ -322,39 +280,33 @@ def python_driven(plant: Plant, args: Packed, until: int) -> tuple[int, str | No
 @njit(cache=True)
 def stepped(lstate):
     """The plant held the command for a period: on to the next step."""
-    lstate[0] += 1
+    lstate[K] += 1
 
 
 @njit(cache=True)
 def compiled_step(args):
-    """One whole control step with a built-in controller (after the plant has read into ``args.buffers``).
+    """One whole control step with built-in components (after the plant has read into ``args.buffers``).
 
     ``args`` is :class:`Packed`; returns as :func:`apply_kernel`.
     """
-    (geom, checks, pot, loc, enc, hitch, pose, ref, safety, ctrl, lstate, obs, meas, fix, trace, buffers) = (
-        args
+    observe_kernel(args)
+    geo, obs = args.geometry, args.obs
+    n = geo.front.shape[0]
+    v, w, ref_speed = control_kernel(
+        args.ctrl,
+        geo.rear,
+        geo.front,
+        args.ref.path,
+        args.pose.state.x,
+        args.hitch.state.x[:n],
+        obs[REF_X],
+        obs[REF_Y],
+        obs[REF_PSI],
+        obs[REF_S],
+        obs[SPEED_LO],
+        obs[SPEED_HI],
     )
-    n = observe_kernel(geom, pot, loc, enc, hitch, pose, ref, lstate, obs, meas, fix, buffers)
-    v, w, ref_speed = controller_kernel(
-        ctrl[0],
-        ctrl[1],
-        ctrl[2],
-        ctrl[3],
-        geom[0],
-        geom[1],
-        ref[0],
-        pose[2],
-        hitch[2][:n],
-        obs[1],
-        obs[2],
-        obs[3],
-        obs[5],
-        obs[6],
-        obs[7],
-    )
-    return apply_kernel(
-        geom, checks, hitch, pose, ref, safety, lstate, obs, meas, trace, buffers, v, w, ref_speed
-    )
+    return apply_kernel(args, v, w, ref_speed)
 
 
 class ClosedLoop:
@@ -385,9 +337,11 @@ class ClosedLoop:
         done: the run is over (failed, or all steps applied).
         last_record, last_err: the last logged step's :class:`trailersim.control.stack.StepRecord` and
             hinge error ``err_m`` [m].
-        data: the preallocated log, shape ``(steps + 1, ncol)`` (rows beyond :attr:`rows` unused).
+        data: the preallocated log, shape ``(steps + 1, ncol)`` (rows beyond :attr:`rows` unused), laid
+            out by :attr:`layout`.
         lstate: ``(k, rows, applied, v0, ω0)``, shape ``(5,)``: the step, the rows logged, the commands
-            applied and the last one (what the kernels update).
+            applied and the last one (what the kernels update; indices :data:`K` .. :data:`LAST_W0`).
+        hitch_state, pose_state: the estimators' states (a built-in's own; user code's estimates go there).
     """
 
     def __init__(
@@ -412,13 +366,17 @@ class ClosedLoop:
         self.hitch_max_rad, self.lost_track_m = hitch_max_rad, lost_track_m
         self.dt = stack.period_s
         n = vehicle.trailers
-        self.columns = trace_columns(n, plant.extra_columns)
+        self.columns, self.layout = trace_layout(n, plant.extra_columns)
         self.data = np.full((steps + 1, len(self.columns)), np.nan)
         self.buffers = Buffers(
             np.zeros(n + 3), np.zeros(n + 3), np.zeros(2), np.zeros(len(plant.extra_columns))
         )
         self.lstate = np.zeros(5)
-        self._obs_buf, self._meas, self._fix = np.zeros(8), np.zeros(n), np.zeros(3)
+        self._obs_buf = np.zeros(8)
+        self.readings = Readings(np.zeros(n), np.zeros(3), np.zeros(2), np.zeros(2))
+        # the estimators' states: a built-in's own, or where user code's estimates go
+        self.hitch_state = getattr(stack.hitch, "state", None) or HitchState.zeros(n)
+        self.pose_state = getattr(stack.pose, "state", None) or PoseState.initial()
         self.status, self.reason = Status.OK, ""
         self.done = False
         self._obs: Observation | None = None
@@ -430,80 +388,81 @@ class ClosedLoop:
 
     @property
     def k(self) -> int:
-        return int(self.lstate[0])
+        return int(self.lstate[K])
 
     @property
     def rows(self) -> int:
         """Rows logged so far."""
-        return int(self.lstate[1])
+        return int(self.lstate[ROWS])
 
     @property
     def applied(self) -> int:
         """Commands applied to the plant so far."""
-        return int(self.lstate[2])
+        return int(self.lstate[APPLIED])
 
     @property
     def last_cmd(self) -> tuple[float, float]:
         """The command applied over the last period (``(0, 0)`` at the start)."""
-        return float(self.lstate[3]), float(self.lstate[4])
+        return float(self.lstate[LAST_V0]), float(self.lstate[LAST_W0])
 
     def packed(self) -> Packed:
-        """The kernels' arguments: the components' own state arrays and settings, packed as tuples.
+        """The kernels' arguments: every component's face (``.arrays``, ``.face``), gathered.
 
-        The controller's part (``ctrl``) is read now, so a controller swapped in
-        after construction counts.
+        The controller's part is read now, so a controller swapped in after construction counts.
         """
         st, v = self.stack, self.vehicle
-        h, p, ref, prof = st.hitch, st.pose, st.reference, st.reference.profile
-        controller = st.controller
-        code = kernel_code(controller)
-        if code == PYTHON:
-            ctrl = (PYTHON, np.zeros(0), np.zeros((0, 0)), np.zeros(0))
-        else:
-            ctrl = (code, controller.prm, controller.table, controller.state)
         return Packed(
-            (v.rear, v.front, float(self.dt), float(self.link), bool(self.backward)),
-            (float(self.hitch_max_rad), float(self.lost_track_m), int(self.steps)),
-            (
-                *self.pots.settings,
-                self.pots.coupler,
-                self.pots.shaft,
-                self.pots.started,
-                *self._noise(self.pots),
-            ),
-            (*self.loc.settings, self.loc.last, *self._noise(self.loc)),
-            (*self.encoders.settings, self.encoders.last, self.encoders.started),
-            (h.kind, h.prm, h.x, h.P, h.started),
-            (p.kind, p.prm, p.x, p.P, p.started),
-            (ref.path.arrays, prof.s_m, prof.speed_mps, float(prof.accel_mps2), ref.state),
-            (*st.safety.settings, st.safety.state),
-            ctrl,
-            self.lstate,
-            self._obs_buf,
-            self._meas,
-            self._fix,
-            self.data,
-            self.buffers,
+            geometry=Geometry(v.rear, v.front, float(self.dt), float(self.link), bool(self.backward)),
+            checks=Checks(float(self.hitch_max_rad), float(self.lost_track_m), int(self.steps)),
+            pot=self.pots.arrays,
+            loc=self.loc.arrays,
+            enc=self.encoders.arrays,
+            hitch=hitch_part(st.hitch, self.hitch_state),
+            pose=pose_part(st.pose, self.pose_state),
+            ref=st.reference.arrays,
+            safety=st.safety.arrays,
+            ctrl=controller_part(st.controller),
+            layout=self.layout,
+            lstate=self.lstate,
+            obs=self._obs_buf,
+            readings=self.readings,
+            trace=self.data,
+            buffers=self.buffers,
         )
 
     def compiled(self) -> bool:
-        """Whether the whole step runs compiled: a built-in controller and a plant with a compiled loop."""
-        return kernel_code(self.stack.controller) != PYTHON and hasattr(self.plant, "run_compiled")
+        """Whether the whole step runs compiled: built-in components and a plant with a compiled loop."""
+        args = self._args()
+        codes = (args.ctrl.code, args.hitch.code, args.pose.code)
+        return PYTHON not in codes and hasattr(self.plant, "run_compiled")
 
     def observe(self) -> Observation:
         """Measure the plant at ``t_k`` and update the estimators: what a controller sees."""
         self.plant.read_into(self.buffers)
-        (geom, _, pot, loc, enc, hitch, pose, ref, _, _, lstate, obs, meas, fix, _, buffers) = self._args()
-        n = observe_kernel(geom, pot, loc, enc, hitch, pose, ref, lstate, obs, meas, fix, buffers)
-        o = obs.tolist()
+        args = self._args()
+        observe_kernel(args)
+        obs, rd, n = args.obs.tolist(), args.readings, self.vehicle.trailers
+        if PYTHON in (args.hitch.code, args.pose.code):
+            seen = EstimatorObservation(
+                t=obs[T],
+                hitch_meas=rd.meas.tolist(),
+                fix=tuple(rd.fix.tolist()) if rd.due[0] else None,
+                odometry=tuple(rd.odometry.tolist()) if rd.due[1] else None,
+            )
+            if args.hitch.code == PYTHON:
+                self.hitch_state.x[:n] = self.stack.estimate_hitch(seen, n)
+                self.hitch_state.started[0] = 1.0
+            if args.pose.code == PYTHON:
+                self.pose_state.x[:3] = self.stack.estimate_pose(seen)
+                self.pose_state.started[0] = 1.0
         self._obs = Observation(
-            o[0],
-            tuple(pose[2][:3].tolist()),
-            hitch[2][:n].tolist(),
-            meas.tolist(),
-            tuple(o[1:5]),
-            o[5],
-            (o[6], o[7]),
+            obs[T],
+            tuple(self.pose_state.x[:3].tolist()),
+            self.hitch_state.x[:n].tolist(),
+            rd.meas.tolist(),
+            (obs[REF_X], obs[REF_Y], obs[REF_PSI], obs[REF_KAPPA]),
+            obs[REF_S],
+            (obs[SPEED_LO], obs[SPEED_HI]),
         )
         return self._obs
 
@@ -512,17 +471,13 @@ class ClosedLoop:
         packed = self._packed
         if (
             packed is None
-            or packed.pot[10] is not self.pots.noise.buf
-            or packed.loc[4] is not self.loc.noise.buf
+            or packed.pot.noise is not self.pots.noise.buf
+            or packed.loc.noise is not self.loc.noise.buf
             or self._packed_for is not self.stack.controller
         ):
             packed = self._packed = self.packed()
             self._packed_for = self.stack.controller
         return packed
-
-    @staticmethod
-    def _noise(model: Potentiometers | Localisation) -> tuple[np.ndarray, np.ndarray]:
-        return model.noise.buf, model.noise.pos
 
     def tracked_point(self, x0: float, y0: float, theta0: float, phi) -> tuple[float, float]:
         """The tracked point ``h`` [m] of the configuration ``(x0, y0, θ0)``, ``φ`` (backward: the hinge)."""
@@ -538,26 +493,8 @@ class ClosedLoop:
             Whether the run is over.
         """
         start = time.perf_counter()
-        (geom, checks, _, _, _, hitch, pose, ref, safety, _, lstate, obs, meas, _, trace, buffers) = (
-            self._args()
-        )
         speed = math.nan if ref_speed is None else float(ref_speed)
-        what, v0, w0 = apply_kernel(
-            geom,
-            checks,
-            hitch,
-            pose,
-            ref,
-            safety,
-            lstate,
-            obs,
-            meas,
-            trace,
-            buffers,
-            float(v),
-            float(w),
-            speed,
-        )
+        what, v0, w0 = apply_kernel(self._args(), float(v), float(w), speed)
         if what == CONTINUE:
             why = self.plant.advance(v0, w0, self.dt)
             if why is not None:  # the diverged state is not logged
@@ -569,40 +506,43 @@ class ClosedLoop:
         self._wall += time.perf_counter() - start
         return self.done
 
+    def _last_row(self) -> np.ndarray | None:
+        return self.data[self.rows - 1] if self.rows else None
+
     @property
     def last_err(self) -> float:
         """The hinge error ``err_m`` [m] of the last logged step (0 before the first)."""
-        return float(self.data[self.rows - 1, 6]) if self.rows else 0.0
+        row = self._last_row()
+        return 0.0 if row is None else float(row[self.layout.err_m])
 
     @property
     def last_record(self) -> StepRecord | None:
         """The last logged step as a :class:`trailersim.control.stack.StepRecord` (None before the first)."""
-        if not self.rows:
+        row = self._last_row()
+        if row is None:
             return None
-        n = self.vehicle.trailers
-        row = self.data[self.rows - 1].tolist()
-        c = 10 + 2 * n  # the estimates' first column
+        lay, n = self.layout, self.vehicle.trailers
         return StepRecord(
-            row[1],
-            row[2],
-            row[3],
-            row[c + n : c + n + 3],
-            row[c : c + n],
-            row[c + n + 3],
-            row[c + n + 4],
-            bool(row[c + n + 5]),
-            bool(row[c + n + 6]),
-            bool(row[c + n + 7]),
+            float(row[lay.ref_x]),
+            float(row[lay.ref_y]),
+            float(row[lay.ref_speed]),
+            row[lay.est_pose : lay.est_pose + 3].tolist(),
+            row[lay.phi_est : lay.phi_est + n].tolist(),
+            float(row[lay.v0_cmd]),
+            float(row[lay.w0_cmd]),
+            bool(row[lay.saturated]),
+            bool(row[lay.speed_limited]),
+            bool(row[lay.rate_limited]),
         )
 
     def _conclude(self, what: int, why: str | None = None) -> None:
         """The run is over: its status and reason from what the checks found (``why``: the plant's)."""
         self.done = True
-        n = self.vehicle.trailers
+        lay, n = self.layout, self.vehicle.trailers
         row = self.data[self.rows - 1]
-        t = float(row[0])
+        t = float(row[lay.t])
         if what == JACKKNIFE:
-            phi = np.abs(row[10 : 10 + n])
+            phi = np.abs(row[lay.true + 3 : lay.true + 3 + n])
             worst = int(np.argmax(phi))
             self.status = Status.JACKKNIFE
             self.reason = (
@@ -614,7 +554,8 @@ class ClosedLoop:
         elif what == LOST_TRACK:
             self.status = Status.LOST_TRACK
             self.reason = (
-                f"hinge error {row[6]:.3f} m exceeded lost_track_m {self.lost_track_m:g} at t = {t:.2f} s"
+                f"hinge error {row[lay.err_m]:.3f} m exceeded lost_track_m {self.lost_track_m:g} "
+                f"at t = {t:.2f} s"
             )
         elif what == NONFINITE_COMMAND:
             self.status, self.reason = Status.DIVERGED, f"non-finite command at t = {t:.2f} s"

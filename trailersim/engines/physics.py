@@ -27,6 +27,7 @@ import math
 import re
 from collections.abc import Sequence
 from pathlib import Path
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
@@ -37,12 +38,14 @@ from trailersim.engines.loop import (
     CONTINUE,
     PLANT_DIVERGED,
     Buffers,
+    K,
     Packed,
     PlantError,
     compiled_step,
     python_driven,
     stepped,
 )
+from trailersim.engines.trace import physics_columns
 from trailersim.kinematics.angles import remainder
 from trailersim.kinematics.drive import wheel_speeds
 from trailersim.mjcf.params import ModelParams
@@ -76,17 +79,42 @@ def _yaw(w, x, y, z):
     return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
+class Addresses(NamedTuple):
+    """Where :func:`read_kernel` reads in MuJoCo's ``qpos`` and ``sensordata``, built once from the model's
+    named elements (:class:`~trailersim.mjcf.vehicle.VehicleModel`).
+
+    Attributes:
+        root: the robot's free joint in ``qpos`` (position, then quaternion).
+        pose_pos, pose_quat: the pose sensors (``framepos``, ``framequat``).
+        encoders: the driven wheels' angle sensors (left, right), shape ``(2,)``.
+        hitch_qpos: the hitch joints in ``qpos``, shape ``(n,)``.
+        pots: the potentiometers (``jointpos``), shape ``(n,)``.
+        lateral: each axle midpoint's sideways velocimeter component, shape ``(n + 1,)``.
+        rims: the driven wheels' angular speed sensors, shape ``(2,)``.
+        centres: the driven wheels' centre forward velocimeter components, shape ``(2,)``.
+    """
+
+    root: int
+    pose_pos: int
+    pose_quat: int
+    encoders: np.ndarray
+    hitch_qpos: np.ndarray
+    pots: np.ndarray
+    lateral: np.ndarray
+    rims: np.ndarray
+    centres: np.ndarray
+
+
 @njit(cache=True)
 def read_kernel(qpos, sensordata, adr, theta, radius_m, buffers):
     """The true state from ``qpos`` and the sensors from ``sensordata`` (MuJoCo's arrays, read in place).
 
-    ``adr`` (int64) is ``(root qpos, pose position, pose quaternion, left and right encoder, n hitch
-    qpos, n potentiometers, the lateral velocimeters, the wheels' rim and centre speeds)``, the sensors'
-    addresses; ``theta`` (shape ``(1,)``) the last true heading, kept continuous across ±π.
+    ``adr`` is :class:`Addresses`; ``theta`` (shape ``(1,)``) the last true heading, kept continuous
+    across ±π.
     """
-    true, sensed, wheels, extra = buffers[0], buffers[1], buffers[2], buffers[3]
+    true, sensed, wheels, extra = buffers.true, buffers.sensed, buffers.wheels, buffers.extra
     n = true.shape[0] - 3
-    a, p, q = adr[0], adr[1], adr[2]
+    a, p, q = adr.root, adr.pose_pos, adr.pose_quat
     theta[0] = theta[0] + remainder(
         _yaw(qpos[a + 3], qpos[a + 4], qpos[a + 5], qpos[a + 6]) - theta[0], 2 * math.pi
     )
@@ -94,17 +122,15 @@ def read_kernel(qpos, sensordata, adr, theta, radius_m, buffers):
     sensed[0], sensed[1] = sensordata[p], sensordata[p + 1]
     yaw = _yaw(sensordata[q], sensordata[q + 1], sensordata[q + 2], sensordata[q + 3])
     sensed[2] = theta[0] + remainder(yaw - theta[0], 2 * math.pi)
-    wheels[0], wheels[1] = sensordata[adr[3]], sensordata[adr[4]]
+    wheels[0], wheels[1] = sensordata[adr.encoders[0]], sensordata[adr.encoders[1]]
     for i in range(n):
-        true[3 + i] = HITCH_SIGN * qpos[adr[5 + i]]
-        sensed[3 + i] = HITCH_SIGN * sensordata[adr[5 + n + i]]
-    k = extra.shape[0] - 2  # the lateral velocities, then the two wheels' slip
-    base = 5 + 2 * n
+        true[3 + i] = HITCH_SIGN * qpos[adr.hitch_qpos[i]]
+        sensed[3 + i] = HITCH_SIGN * sensordata[adr.pots[i]]
+    k = adr.lateral.shape[0]  # the lateral velocities, then the two wheels' slip
     for i in range(k):
-        extra[i] = sensordata[adr[base + i]]
-    rim, centre = base + k, base + k + 2
-    extra[k] = radius_m * sensordata[adr[rim]] - sensordata[adr[centre]]
-    extra[k + 1] = radius_m * sensordata[adr[rim + 1]] - sensordata[adr[centre + 1]]
+        extra[i] = sensordata[adr.lateral[i]]
+    for side in range(2):
+        extra[k + side] = radius_m * sensordata[adr.rims[side]] - sensordata[adr.centres[side]]
 
 
 @functools.cache
@@ -151,7 +177,7 @@ def physics_kernel(
     :func:`~trailersim.engines.kinematic.kinematic_kernel`.
     """
     lstate = args.lstate
-    while lstate[0] < until:
+    while lstate[K] < until:
         read_kernel(qpos, sensordata, adr, theta, wheel[0], args.buffers)
         what, v0, w0 = compiled_step(args)
         if what != CONTINUE:
@@ -195,28 +221,25 @@ class PhysicsPlant:
         self.model, self.data = self.physics.model.ptr, self.physics.data.ptr
         self.nstep = round(period_s / params.timestep_s)
         n = params.vehicle.trailers
-        self.extra_columns = (
-            *(f"lat_vel_{i}" for i in range(n + 1)),
-            "wheel_slip_left",
-            "wheel_slip_right",
-        )
+        self.extra_columns = physics_columns(n)
         bind = self.physics.bind
         self._poser = Poser(self.physics, vm, params.hitch_height_m)
         self.actuators = tuple(int(bind(a).element_id) for a in vm.wheel_actuators)
+
         # every address read_kernel reads, in its order
-        self.adr = np.array(
-            [
-                self._poser.root_qpos,
-                int(bind(vm.pose_pos).adr),
-                int(bind(vm.pose_quat).adr),
-                *(int(bind(s).adr) for s in vm.wheel_encoders),
-                *self._poser.hitch_qpos,
-                *(int(bind(s).adr) for s in vm.hitch_sensors),
-                *(int(bind(s).adr) + 1 for s in vm.axle_sensors),  # velocimeter y: sideways
-                *(int(bind(s).adr) for s in vm.wheel_sensors),
-                *(int(bind(s).adr) for s in vm.wheel_centre_sensors),  # velocimeter x: forward
-            ],
-            dtype=np.int64,
+        def ints(values) -> np.ndarray:
+            return np.array(list(values), dtype=np.int64)
+
+        self.adr = Addresses(
+            root=int(self._poser.root_qpos),
+            pose_pos=int(bind(vm.pose_pos).adr),
+            pose_quat=int(bind(vm.pose_quat).adr),
+            encoders=ints(int(bind(s).adr) for s in vm.wheel_encoders),
+            hitch_qpos=ints(self._poser.hitch_qpos),
+            pots=ints(int(bind(s).adr) for s in vm.hitch_sensors),
+            lateral=ints(int(bind(s).adr) + 1 for s in vm.axle_sensors),  # velocimeter y: sideways
+            rims=ints(int(bind(s).adr) for s in vm.wheel_sensors),
+            centres=ints(int(bind(s).adr) for s in vm.wheel_centre_sensors),  # velocimeter x: forward
         )
         self.wheel = np.array([params.robot.wheel_radius_m, params.robot.track_m], dtype=float)
         self.theta = np.array([float(q0[2])])  # the last true heading, continued across ±π
@@ -253,27 +276,12 @@ class PhysicsPlant:
     def hitch(self) -> list[float]:
         return self._read().true[3:].tolist()
 
-    def sensed_hitch(self) -> list[float]:
-        """The potentiometers' ``jointpos`` readings as ``φ_1..φ_n`` [rad]."""
-        return self._read().sensed[3:].tolist()
-
-    def sensed_pose(self) -> tuple[float, float, float]:
-        """The pose sensors' reading ``(x0, y0, θ0)`` (θ0 continued from the true heading)."""
-        return tuple(self._read().sensed[:3].tolist())
-
-    def wheel_angles(self) -> tuple[float, float]:
-        """The driven wheels' ``jointpos`` sensors (left, right) [rad]: what the encoders count."""
-        return tuple(self._read().wheels.tolist())
-
     def advance(self, v0: float, w0: float, dt: float, steps: int | None = None) -> str | None:
         """Drive the wheels at the speeds of ``(v0, ω0)`` for one control period."""
         ctrl = self.data.ctrl
         ctrl[self.actuators[0]], ctrl[self.actuators[1]] = self.wheel_speeds(v0, w0)
         mujoco.mj_step(self.model, self.data, nstep=steps or self.nstep)
         return self.warning()
-
-    def extra(self) -> list[float]:
-        return self._read().extra.tolist()
 
     def warning(self) -> str | None:
         """Every MuJoCo warning is fatal: the first one ends the run. MuJoCo checks qpos, qvel and qacc for

@@ -61,10 +61,10 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from trailersim.build import make_loop
 from trailersim.engines import Engine, Status
 from trailersim.engines.loop import ClosedLoop
 from trailersim.kinematics.chain import controlled_point, headings_from_hitch
-from trailersim.runs.single import make_loop
 from trailersim.scenario import Scenario, read_toml_file, scenario_from_dict
 
 RANDOM_START = {"initial.lateral_offset_m": 0.2, "initial.heading_offset_rad": 0.1}  # ± half-widths

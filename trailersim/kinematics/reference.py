@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -29,7 +30,7 @@ from numba import njit
 from trailersim.kinematics.angles import square
 from trailersim.kinematics.chain import InfeasibleCircleError, SteadyCircle, Vehicle, steady_circle
 from trailersim.kinematics.limits import Limits
-from trailersim.kinematics.paths import Path
+from trailersim.kinematics.paths import Path, PathArrays, evaluate_kernel
 
 PLAN_MARGIN = 0.8  # fraction of each limit the nominal plan may use; the rest is feedback headroom
 GRID_STEP_M = 0.01  # [m] planning grid (the paper samples its trajectories every 0.01 m)
@@ -45,21 +46,50 @@ def cap_kernel(grid, speed, closed, s):
     return speed[j - 1] + (speed[j] - speed[j - 1]) * (s - s0) / (s1 - s0)
 
 
+class ReferenceFace(NamedTuple):
+    """The moving reference as the compiled loop reads it (by name).
+
+    Attributes:
+        path: the path's arrays.
+        length_m: the path's length [m].
+        grid: the profile's arc lengths [m], shape ``(m,)``.
+        cap: the profile's speed caps [m/s], shape ``(m,)``.
+        accel: the profile's acceleration cap [m/s²].
+        state: ``(s [m], ṡ [m/s])``, shape ``(2,)`` (the reference's own, updated in place).
+    """
+
+    path: PathArrays
+    length_m: float
+    grid: np.ndarray
+    cap: np.ndarray
+    accel: float
+    state: np.ndarray
+
+
 @njit(cache=True)
-def bounds_kernel(grid, speed, closed, length, accel, state, dt):
-    """:meth:`Reference.speed_bounds` of a reference whose ``state`` is ``(s, ṡ)``."""
-    if not closed and state[0] >= length:
+def bounds_kernel(ref, dt):
+    """:meth:`Reference.speed_bounds` of a :class:`ReferenceFace`."""
+    state = ref.state
+    closed = ref.path.closed
+    if not closed and state[0] >= ref.length_m:
         return 0.0, 0.0
-    return 0.0, min(cap_kernel(grid, speed, closed, state[0]), state[1] + accel * dt)
+    return 0.0, min(cap_kernel(ref.grid, ref.cap, closed, state[0]), state[1] + ref.accel * dt)
 
 
 @njit(cache=True)
-def advance_kernel(closed, length, state, speed, dt):
-    """:meth:`Reference.advance` of a reference whose ``state`` is ``(s, ṡ)``."""
+def advance_kernel(ref, speed, dt):
+    """:meth:`Reference.advance` of a :class:`ReferenceFace`."""
+    state = ref.state
     state[1] = speed
     state[0] += speed * dt
-    if not closed:
-        state[0] = min(state[0], length)
+    if not ref.path.closed:
+        state[0] = min(state[0], ref.length_m)
+
+
+@njit(cache=True)
+def point_kernel(ref):
+    """``(x, y, ψ, κ)`` of the reference now."""
+    return evaluate_kernel(ref.path, ref.state[0])
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -203,17 +233,22 @@ class Reference:
         """Speed ``ṡ`` over the last period [m/s]."""
         return float(self.state[1])
 
+    @property
+    def arrays(self) -> ReferenceFace:
+        """The reference for the compiled loop (``state`` is this object's own)."""
+        p = self.profile
+        return ReferenceFace(
+            self.path.arrays, float(self.path.length), p.s_m, p.speed_mps, float(p.accel_mps2), self.state
+        )
+
     def point(self) -> tuple[float, float, float, float]:
         """``(x, y, ψ, κ)`` of the reference now."""
         return self.path.evaluate(self.state[0])
 
     def speed_bounds(self, dt: float) -> tuple[float, float]:
         """Admissible ``ṡ`` for the next period: any braking, acceleration up to the plan's."""
-        p = self.profile
-        return bounds_kernel(
-            p.s_m, p.speed_mps, p.closed, self.path.length, p.accel_mps2, self.state, float(dt)
-        )
+        return bounds_kernel(self.arrays, float(dt))
 
     def advance(self, speed: float, dt: float) -> None:
         """Move on at ``speed`` [m/s] for ``dt`` [s]."""
-        advance_kernel(self.path.closed, self.path.length, self.state, float(speed), float(dt))
+        advance_kernel(self.arrays, float(speed), float(dt))

@@ -21,11 +21,11 @@ import numpy as np
 
 import trailersim
 from trailersim.control.params import ControllerParams, EstimatorParams
-from trailersim.control.registry import source_digest
 from trailersim.kinematics import paths
 from trailersim.kinematics.chain import Vehicle
 from trailersim.kinematics.limits import Limits
 from trailersim.mjcf.params import GROUND_EXTENT_M, ModelParams, Patch
+from trailersim.registry import source_digest
 from trailersim.scenario.reader import ScenarioError, apply_overrides, read_toml_file
 from trailersim.scenario.schema import Values, read_values
 from trailersim.sensors.params import SensorParams
@@ -172,7 +172,7 @@ def _build(source: str, v: Values, folder: FsPath) -> Scenario:
             rate_hz=v["controller.rate_hz"],
             params=v["controller.params"],
         ),
-        estimator=_estimator(v),
+        estimator=_estimator(v, folder),
         path=_build_path(source, v),
         path_kind=v["path.kind"],
         speed_mps=v["path.speed_mps"],
@@ -208,38 +208,28 @@ def _build(source: str, v: Values, folder: FsPath) -> Scenario:
         metrics=MetricsParams(
             settle_after_s=v["metrics.settle_after_s"], lost_track_m=v["metrics.lost_track_m"]
         ),
-        fingerprint=fingerprint(v, source_digest(v["controller.kind"], folder)),
+        fingerprint=fingerprint(v, _user_sources(v, folder)),
     )
 
 
 def fingerprint(values: Values, controller_source: str = "") -> str:
-    """SHA-256 of the resolved values (canonical JSON), a user controller's source and the version."""
+    """SHA-256 of the resolved values (canonical JSON), the user code's sources and the version."""
     content = {"values": dict(values), "controller": controller_source, "trailersim": trailersim.__version__}
     text = json.dumps(content, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def _estimator(v: Values) -> EstimatorParams:
-    def get(key: str, scale: float = 1.0) -> float | None:
-        value = v.get(f"estimator.{key}")
-        return None if value is None else value * scale
-
+def _estimator(v: Values, folder: FsPath) -> EstimatorParams:
     return EstimatorParams(
-        hitch=v["estimator.hitch"],
-        pose=v["estimator.pose"],
-        hitch_filter_s=get("hitch_filter_s"),
-        hitch_noise_rad=get("hitch_noise_deg", DEG),
-        hitch_process_radps=get("hitch_process_degps", DEG),
-        bias_prior_rad=get("bias_prior_deg", DEG),
-        bias_walk_radps=get("bias_walk_degps", DEG),
-        hitch_compliance_s=get("hitch_compliance_s"),
-        hitch_backlash_rad=get("hitch_backlash_deg", DEG),
-        fix_noise_m=get("fix_noise_m"),
-        fix_heading_noise_rad=get("fix_heading_noise_deg", DEG),
-        odometry_v_mps=get("odometry_v_mps"),
-        odometry_w_radps=get("odometry_w_radps"),
-        odometry_scale_std=get("odometry_scale_std"),
-        odometry_scale_walk=get("odometry_scale_walk"),
+        hitch=v["estimator.hitch"], pose=v["estimator.pose"], folder=str(folder), params=v["estimator.params"]
+    )
+
+
+def _user_sources(v: Values, folder: FsPath) -> str:
+    """The digests of the user code a scenario names (controller, estimators): edited code is a new run."""
+    return ",".join(
+        source_digest(v[choice], folder, choice)
+        for choice in ("controller.kind", "estimator.hitch", "estimator.pose")
     )
 
 

@@ -22,119 +22,17 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
-from trailersim.control.registry import (
-    HITCH_ESTIMATORS,
-    POSE_ESTIMATORS,
-    ControllerImportError,
-    is_builtin,
-    resolve_controller,
-)
+from trailersim import registry
+from trailersim.engines.trace import physics_columns, trace_layout
 from trailersim.mjcf.params import GROUND_EXTENT_M
-from trailersim.scenario.reader import MISSING, ScenarioError, Table
-
-REQUIRED = MISSING  # the key has no default
-OPTIONAL = None  # the key may be absent (its value is then None)
+from trailersim.registry import controller_keys, estimator_keys
+from trailersim.scenario.keys import OPTIONAL, REQUIRED, Derived, Key, Unmet, Values
+from trailersim.scenario.reader import ScenarioError, Table
 
 PATH_KINDS = ("line", "circle", "polyline", "segments")
 MAX_PATCHES = 20  # friction patches: the tiled floor has (2k + 1)² boxes
 MAX_LOG_VALUES = 5e7  # floats in one run's log (about 2 GB while it is logged as Python tuples)
 TWO_PI = 2 * math.pi
-
-
-class Values(dict):
-    """The values read so far, by dotted key (``values["vehicle.trailers"]``).
-
-    Attributes:
-        stem: the scenario file's stem (the default name).
-        folder: the scenario file's folder (a user's controller file is relative to it).
-    """
-
-    def __init__(self, stem: str, folder: str = ".") -> None:
-        super().__init__()
-        self.stem = stem
-        self.folder = folder
-
-
-@dataclass(frozen=True)
-class Derived:
-    """A default or bound computed from the keys read before it.
-
-    Attributes:
-        doc: how it is computed, for the docs (``"R_n (backward) / R_0 (forward)"``).
-        fn: ``fn(values)`` gives the value; it may raise :class:`Unmet` with what is expected.
-    """
-
-    doc: str
-    fn: Callable[[Values], Any]
-
-
-class Unmet(Exception):
-    """Raised by a :class:`Derived` default that cannot be honoured; the message says what is expected."""
-
-
-@dataclass(frozen=True, kw_only=True)
-class Key:
-    """One scenario key.
-
-    Attributes:
-        name: dotted name (``"vehicle.trailers"``); ``"section.list[].key"`` for a key of
-            the tables in a list.
-        type: ``number``, ``integer``, ``boolean``, ``string``, ``choice``, ``numbers`` (a number
-            or a list of :attr:`count`), ``point`` (``[x, y]``), ``points`` (a list of them),
-            ``tables`` (a list of tables with the keys :attr:`items`).
-        doc: one line: what the key means.
-        default: the value when absent: a value, a :class:`Derived`, :data:`REQUIRED` or
-            :data:`OPTIONAL`.
-        unit: unit of the value (``"m"``, ``"deg"``), or ``""``.
-        gt, ge, lt, le: bounds of a number (each coordinate of a point or list).
-        choices: the values of a ``choice``.
-        count: length of a ``numbers`` list: ``"n"`` (one per trailer) or ``"n+1"`` (one per body).
-        kinds: the values of :attr:`selector` under which the key exists (empty: always).
-        selector: the key of the same table that chooses (default ``kind``).
-        items: the keys of each table of a ``tables`` key.
-        check: extra test ``check(value, values)`` returning what was expected, or None.
-    """
-
-    name: str
-    type: str
-    doc: str
-    default: Any = REQUIRED
-    unit: str = ""
-    gt: float | Derived | None = None
-    ge: float | Derived | None = None
-    lt: float | Derived | None = None
-    le: float | Derived | None = None
-    choices: tuple[str, ...] = ()
-    count: str = ""
-    kinds: tuple[str, ...] = ()
-    selector: str = "kind"
-    items: tuple[Key, ...] = ()
-    check: Callable[[Any, Values], str | None] | None = None
-
-    @property
-    def section(self) -> str:
-        return self.name.rpartition(".")[0]
-
-    @property
-    def leaf(self) -> str:
-        return self.name.rpartition(".")[2]
-
-    @property
-    def selected_by(self) -> str:
-        """Dotted name of the selecting key (``"path.kind"``)."""
-        return f"{self.section}.{self.selector}"
-
-    def applies(self, values: Values) -> bool:
-        """Whether the key exists under the choices read so far."""
-        return not self.kinds or values[self.selected_by] in self.kinds
-
-    def bounds(self, values: Values) -> dict[str, float]:
-        out = {}
-        for b in ("gt", "ge", "lt", "le"):
-            v = getattr(self, b)
-            if v is not None:
-                out[b] = v.fn(values) if isinstance(v, Derived) else v
-        return out
 
 
 @dataclass(frozen=True)
@@ -181,9 +79,10 @@ def _patches_fit(patches: list, values: Values) -> str | None:
 
 
 def _log_fits(values: Values) -> tuple[str, Any] | None:
-    """The run's log (a row of floats per control step) must fit in memory."""
+    """The run's log (a row of floats per control step; the physics engine's is widest) must fit in memory."""
     rows = values["duration_s"] * values["controller.rate_hz"]
-    columns = 32 + 3 * values["vehicle.trailers"]
+    n = values["vehicle.trailers"]
+    columns = trace_layout(n, physics_columns(n))[1].width
     if rows * columns > MAX_LOG_VALUES:
         most = MAX_LOG_VALUES / columns / values["controller.rate_hz"]
         return (
@@ -214,41 +113,32 @@ def _default_pose_estimator(values: Values) -> str:
     return "ekf" if noisy else "dead_reckoning"
 
 
-def _importable_controller(kind: str, values: Values) -> str | None:
-    try:
-        resolve_controller(kind, values.folder)
-    except ControllerImportError as err:
-        return str(err)
-    return None
+def _importable(choice: str) -> Callable[[str, Values], str | None]:
+    """The check of a choice's key: a built-in's name, or user code that imports."""
+
+    def check(kind: str, values: Values) -> str | None:
+        if registry.is_builtin(kind, choice):
+            return None
+        try:
+            registry.import_factory(kind, values.folder, choice)
+        except registry.PluginImportError as err:
+            return str(err)
+        return None
+
+    return check
 
 
 def _controller_params(table: Table, values: Values) -> dict[str, Any]:
     """The kind's own keys: the schema's for a built-in, every other key of the table for a user's."""
     kind = values["controller.kind"]
-    if is_builtin(kind):
+    if registry.is_builtin(kind):
         return {k.leaf: values[k.name] for k in keys_of("controller") if k.kinds and k.applies(values)}
     return {key: table.value(key) for key in table.unused()}
 
 
-def _pot_noise_deg(values: Values) -> float:
-    """The reading error the sensors declare: white noise, the ADC step, and the backlash.
-
-    The backlash error is not white (it sticks, then flips when the turn does); counting the whole
-    band as one standard deviation keeps the filter from chasing it.
-    """
-    quantum = (
-        values["sensors.pot_range_deg"] / 2 ** values["sensors.adc_bits"]
-        if values["sensors.adc_bits"]
-        else 0.0
-    )
-    var = values["sensors.pot_noise_deg"] ** 2 + quantum**2 / 12 + values["sensors.pot_backlash_deg"] ** 2
-    return max(math.sqrt(var), 0.05)
-
-
-def _bias_prior_deg(values: Values) -> float:
-    """The offset a potentiometer may read with: its declared bias, or where the coupler sits in its band."""
-    bias = max((abs(b) for b in values["sensors.pot_bias_deg"]), default=0.0)
-    return max(bias, values["sensors.pot_backlash_deg"] / 2, 0.01)
+def _estimator_params(values: Values) -> dict[str, Any]:
+    """The chosen built-in estimators' own keys, by dotted name."""
+    return {k.name: values[k.name] for k in keys_of("estimator") if k.kinds and k.applies(values)}
 
 
 def _divides_period(timestep: float, values: Values) -> str | None:
@@ -269,7 +159,7 @@ def _hitch_bound(sign: float) -> Derived:
     )
 
 
-REVERSING_ONLY = ("lq_path", "pursuit_lq")  # built-in controllers designed for backward motion only
+REVERSING_ONLY = tuple(e.name for e in registry.CONTROLLERS.values() if e.backward_only)
 
 
 def _reversing_controller(values: Values) -> tuple[str, Any] | None:
@@ -405,7 +295,7 @@ KEYS: tuple[Key, ...] = (
         type="string",
         doc="a built-in controller (`trailersim controllers`), or package.module:factory or file.py:factory",
         default="vltm",
-        check=_importable_controller,
+        check=_importable("controller.kind"),
     ),
     Key(
         name="controller.direction",
@@ -432,83 +322,7 @@ KEYS: tuple[Key, ...] = (
         ge=1.0,
         le=10000.0,
     ),
-    Key(
-        name="controller.gain",
-        type="number",
-        doc="k of the hinge error feedback",
-        default=1.0,
-        unit="1/s",
-        gt=0.0,
-        le=1000.0,
-        kinds=("vltm",),
-    ),
-    Key(
-        name="controller.feedforward",
-        type="boolean",
-        doc="add the reference velocity ṗ_d to the feedback (false: the paper's pure form)",
-        default=True,
-        kinds=("vltm",),
-    ),
-    Key(
-        name="controller.lookahead_m",
-        type="number",
-        doc="pure pursuit's look-ahead along the path from the tracked point",
-        default=0.5,
-        unit="m",
-        ge=0.05,
-        le=100.0,
-        kinds=("pursuit_lq",),
-    ),
-    Key(
-        name="controller.lateral_weight",
-        type="number",
-        doc="LQ weight on the tracked point's lateral offset z",
-        default=100.0,
-        unit="1/m²",
-        gt=0.0,
-        le=1e6,
-        kinds=("lq_path",),
-    ),
-    Key(
-        name="controller.heading_weight",
-        type="number",
-        doc="LQ weight on the last trailer's heading error θ̃",
-        default=10.0,
-        unit="1/rad²",
-        ge=0.0,
-        le=1e6,
-        kinds=("lq_path",),
-    ),
-    Key(
-        name="controller.hitch_weight",
-        type="number",
-        doc="LQ weight on each hitch angle's deviation from the steady state φ_i − φ*_i",
-        default=1.0,
-        unit="1/rad²",
-        ge=0.0,
-        le=1e6,
-        kinds=("lq_path", "pursuit_lq"),
-    ),
-    Key(
-        name="controller.input_weight",
-        type="number",
-        doc="LQ weight on the yaw rate per unit speed (larger: gentler steering)",
-        default=1.0,
-        unit="m²",
-        gt=0.0,
-        le=1e6,
-        kinds=("lq_path", "pursuit_lq"),
-    ),
-    Key(
-        name="controller.speed_gain",
-        type="number",
-        doc="along-track feedback: the tracked point speeds up by this times the arc length it lags",
-        default=1.0,
-        unit="1/s",
-        ge=0.0,
-        le=100.0,
-        kinds=("lq_path", "pursuit_lq"),
-    ),
+    *controller_keys(),
     # [path]
     Key(
         name="path.kind",
@@ -745,176 +559,25 @@ KEYS: tuple[Key, ...] = (
     # [estimator]
     Key(
         name="estimator.hitch",
-        type="choice",
-        doc="how the potentiometer readings become the hitch angles the controller sees",
+        type="string",
+        doc="how the potentiometer readings become the hitch angles the controller sees: a built-in "
+        f"({', '.join(registry.HITCH_ESTIMATORS)}), or package.module:factory or file.py:factory",
         default=Derived(
             '"kalman" when [sensors] declares pot error, else "observer"', _default_hitch_estimator
         ),
-        choices=tuple(HITCH_ESTIMATORS),
+        check=_importable("estimator.hitch"),
     ),
     Key(
         name="estimator.pose",
-        type="choice",
-        doc="how the localisation fixes (and odometry) become the pose the controller sees",
+        type="string",
+        doc="how the localisation fixes (and odometry) become the pose the controller sees: a built-in "
+        f"({', '.join(registry.POSE_ESTIMATORS)}), or package.module:factory or file.py:factory",
         default=Derived(
             '"ekf" when [sensors] declares fix noise, else "dead_reckoning"', _default_pose_estimator
         ),
-        choices=tuple(POSE_ESTIMATORS),
+        check=_importable("estimator.pose"),
     ),
-    Key(
-        name="estimator.hitch_filter_s",
-        type="number",
-        doc="time constant of the observer's pull towards the readings (0: raw readings)",
-        default=0.3,
-        unit="s",
-        ge=0.0,
-        le=100.0,
-        kinds=("observer",),
-        selector="hitch",
-    ),
-    Key(
-        name="estimator.hitch_noise_deg",
-        type="number",
-        doc="the filter's std of a reading's error",
-        default=Derived(
-            "from [sensors]: √(noise² + backlash² + ADC step²/12), at least 0.05°", _pot_noise_deg
-        ),
-        unit="deg",
-        gt=0.0,
-        le=90.0,
-        kinds=("kalman",),
-        selector="hitch",
-    ),
-    Key(
-        name="estimator.hitch_compliance_s",
-        type="number",
-        doc="the filter's lag of the potentiometer shafts behind the kingpins",
-        default=Derived("sensors.pot_compliance_s", lambda v: v["sensors.pot_compliance_s"]),
-        unit="s",
-        ge=0.0,
-        le=100.0,
-        kinds=("kalman",),
-        selector="hitch",
-    ),
-    Key(
-        name="estimator.hitch_backlash_deg",
-        type="number",
-        doc="the filter's dead band of the potentiometer couplers "
-        "(how far the kingpin turns back before the shaft follows)",
-        default=Derived("sensors.pot_backlash_deg", lambda v: v["sensors.pot_backlash_deg"]),
-        unit="deg",
-        ge=0.0,
-        le=90.0,
-        kinds=("kalman",),
-        selector="hitch",
-    ),
-    Key(
-        name="estimator.hitch_process_degps",
-        type="number",
-        doc="the filter's process noise of each angle (model error, slip) per √s: worse readings, more model",
-        default=Derived(
-            "0.15 deg²/√s ÷ estimator.hitch_noise_deg", lambda v: 0.15 / v["estimator.hitch_noise_deg"]
-        ),
-        unit="deg/√s",
-        gt=0.0,
-        le=100.0,
-        kinds=("kalman",),
-        selector="hitch",
-    ),
-    Key(
-        name="estimator.bias_prior_deg",
-        type="number",
-        doc="the filter's initial std of each potentiometer's bias",
-        default=Derived("the declared bias or half the backlash, at least 0.01°", _bias_prior_deg),
-        unit="deg",
-        gt=0.0,
-        le=90.0,
-        kinds=("kalman",),
-        selector="hitch",
-    ),
-    Key(
-        name="estimator.bias_walk_degps",
-        type="number",
-        doc="the filter's random walk of each bias (a backlash offset drifts), std per √s",
-        default=0.0,
-        unit="deg/√s",
-        ge=0.0,
-        le=100.0,
-        kinds=("kalman",),
-        selector="hitch",
-    ),
-    Key(
-        name="estimator.fix_noise_m",
-        type="number",
-        doc="the filter's std of a fix's position error, per axis",
-        default=Derived("sensors.loc_noise_m (at least 1 mm)", lambda v: max(v["sensors.loc_noise_m"], 1e-3)),
-        unit="m",
-        gt=0.0,
-        le=10.0,
-        kinds=("ekf",),
-        selector="pose",
-    ),
-    Key(
-        name="estimator.fix_heading_noise_deg",
-        type="number",
-        doc="the filter's std of a fix's heading error",
-        default=Derived(
-            "sensors.loc_heading_noise_deg (at least 0.05°)",
-            lambda v: max(v["sensors.loc_heading_noise_deg"], 0.05),
-        ),
-        unit="deg",
-        gt=0.0,
-        le=90.0,
-        kinds=("ekf",),
-        selector="pose",
-    ),
-    Key(
-        name="estimator.odometry_v_mps",
-        type="number",
-        doc="the filter's std of the odometry's speed error (wheel slip, encoder)",
-        default=0.002,
-        unit="m/s",
-        gt=0.0,
-        le=10.0,
-        kinds=("ekf",),
-        selector="pose",
-    ),
-    Key(
-        name="estimator.odometry_w_radps",
-        type="number",
-        doc="the filter's std of the odometry's yaw-rate error (wheel slip, encoder)",
-        default=0.005,
-        unit="rad/s",
-        gt=0.0,
-        le=10.0,
-        kinds=("ekf",),
-        selector="pose",
-    ),
-    Key(
-        name="estimator.odometry_scale_std",
-        type="number",
-        doc="the filter's initial std of the odometry's speed and yaw-rate scales (slip, rolling radius): "
-        "it learns them from the fixes (0: the odometry's scale is exact)",
-        default=Derived(
-            "0.02, or 3 × sensors.encoder_scale_std if larger",
-            lambda v: max(0.02, 3.0 * v["sensors.encoder_scale_std"]),
-        ),
-        ge=0.0,
-        le=1.0,
-        kinds=("ekf",),
-        selector="pose",
-    ),
-    Key(
-        name="estimator.odometry_scale_walk",
-        type="number",
-        doc="the filter's random walk of the odometry's scales (slip that changes with the floor), per √s",
-        default=0.0002,
-        unit="1/√s",
-        ge=0.0,
-        le=1.0,
-        kinds=("ekf",),
-        selector="pose",
-    ),
+    *estimator_keys(),
     # [physics]
     Key(
         name="physics.timestep_s",
@@ -1090,6 +753,8 @@ def read_values(source: str, stem: str, data: dict[str, Any], folder: str = ".")
                 values[key.name] = read_key(key, table, values)
         if section == "controller":
             values["controller.params"] = _controller_params(table, values)
+        if section == "estimator":
+            values["estimator.params"] = _estimator_params(values)
         if section:
             table.done(moved=MOVED)
     for rule in RULES:
@@ -1102,4 +767,16 @@ def read_values(source: str, stem: str, data: dict[str, Any], folder: str = ".")
     return values
 
 
-__all__ = ["KEYS", "RULES", "SECTIONS", "Derived", "Key", "Rule", "ScenarioError", "Values", "read_values"]
+__all__ = [
+    "KEYS",
+    "OPTIONAL",
+    "REQUIRED",
+    "RULES",
+    "SECTIONS",
+    "Derived",
+    "Key",
+    "Rule",
+    "ScenarioError",
+    "Values",
+    "read_values",
+]

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -22,46 +23,66 @@ from trailersim.sensors.noise import NormalStream, draw
 from trailersim.sensors.params import SensorParams
 
 
+class PotFace(NamedTuple):
+    """The potentiometers' settings and state, as the compiled loop reads them (by name).
+
+    Attributes:
+        half_play: half the coupler's dead band [rad].
+        lag: the shaft's step towards the coupler per reading (1: no compliance).
+        noise_std: white-noise std [rad].
+        quantum: the ADC step [rad] (0: none).
+        half_range: half the measuring range [rad] (readings clip to it).
+        biased: whether any bias is declared.
+        bias: each potentiometer's bias [rad], shape ``(n,)``.
+        coupler, shaft: the couplers' outputs and the shafts [rad], shape ``(n,)`` (state).
+        started: ``(1,)`` once the first reading initialised them.
+        noise: the white noise drawn ahead (standard normals), shape ``(m,)``; ``noise_pos`` (int64,
+            shape ``(1,)``) is the next one to use.
+    """
+
+    half_play: float
+    lag: float
+    noise_std: float
+    quantum: float
+    half_range: float
+    biased: bool
+    bias: np.ndarray
+    coupler: np.ndarray
+    shaft: np.ndarray
+    started: np.ndarray
+    noise: np.ndarray
+    noise_pos: np.ndarray
+
+
 @njit(cache=True)
-def measure_kernel(
-    half_play,
-    lag,
-    noise_std,
-    quantum,
-    half_range,
-    biased,
-    bias,
-    coupler,
-    shaft,
-    started,
-    noise,
-    noise_pos,
-    phi,
-    out,
-):
-    """:meth:`Potentiometers.measure` into ``out`` (shape ``(n,)``); ``coupler``, ``shaft`` and ``started``
-    (shape ``(1,)``: the first reading initialises them) are the models' state, updated in place."""
+def measure_kernel(pot, phi, out):
+    """:meth:`Potentiometers.measure` into ``out`` (shape ``(n,)``) from the true ``phi``; the state of
+    ``pot`` (:class:`PotFace`) is updated in place (the first reading initialises it)."""
     n = phi.shape[0]
     for i in range(n):
         out[i] = phi[i]
-    first = started[0] == 0.0
-    started[0] = 1.0
+    first = pot.started[0] == 0.0
+    pot.started[0] = 1.0
+    half_play = pot.half_play
     if half_play:
+        coupler = pot.coupler
         for i in range(n):
             c = out[i] if first else coupler[i]
             coupler[i] = min(max(c, out[i] - half_play), out[i] + half_play)
             out[i] = coupler[i]
-    if lag < 1.0:
+    if pot.lag < 1.0:
+        shaft = pot.shaft
         for i in range(n):
             sh = out[i] if first else shaft[i]
-            shaft[i] = sh + lag * (out[i] - sh)
+            shaft[i] = sh + pot.lag * (out[i] - sh)
             out[i] = shaft[i]
-    if biased:
+    if pot.biased:
         for i in range(n):
-            out[i] = out[i] + bias[i]
-    if noise_std:
+            out[i] = out[i] + pot.bias[i]
+    if pot.noise_std:
         for i in range(n):
-            out[i] = out[i] + draw(noise, noise_pos, noise_std)
+            out[i] = out[i] + draw(pot.noise, pot.noise_pos, pot.noise_std)
+    quantum, half_range = pot.quantum, pot.half_range
     if quantum:
         for i in range(n):
             out[i] = min(max(round(out[i] / quantum) * quantum, -half_range), half_range)
@@ -84,34 +105,40 @@ class Potentiometers:
         self.trailers = trailers
         bias = list(params.pot_bias_rad) or [0.0] * trailers
         tau = params.pot_compliance_s
-        self.settings = (
-            0.5 * params.pot_backlash_rad,  # half the coupler's dead band
-            1.0 - math.exp(-period_s / tau) if tau > 0 else 1.0,  # the shaft's step towards the coupler
-            params.pot_noise_rad,
-            params.pot_range_rad / 2**params.adc_bits if params.adc_bits else 0.0,  # ADC quantum
-            0.5 * params.pot_range_rad,
-            any(bias),
-            np.array(bias, dtype=float),
-        )
+        self.half_play = 0.5 * params.pot_backlash_rad
+        self.lag = 1.0 - math.exp(-period_s / tau) if tau > 0 else 1.0
+        self.noise_std = params.pot_noise_rad
+        self.quantum = params.pot_range_rad / 2**params.adc_bits if params.adc_bits else 0.0
+        self.half_range = 0.5 * params.pot_range_rad
+        self.bias = np.array(bias, dtype=float)
         self.coupler, self.shaft, self.started = np.zeros(trailers), np.zeros(trailers), np.zeros(1)
+
+    @property
+    def arrays(self) -> PotFace:
+        """The settings and state for the compiled loop (the arrays are this object's own)."""
+        return PotFace(
+            half_play=self.half_play,
+            lag=self.lag,
+            noise_std=self.noise_std,
+            quantum=self.quantum,
+            half_range=self.half_range,
+            biased=bool(np.any(self.bias)),
+            bias=self.bias,
+            coupler=self.coupler,
+            shaft=self.shaft,
+            started=self.started,
+            noise=self.noise.buf,
+            noise_pos=self.noise.pos,
+        )
 
     def reserve(self, readings: int) -> None:
         """Draw the white noise of ``readings`` more readings ahead (see :mod:`trailersim.sensors.noise`)."""
-        if self.settings[2]:
+        if self.noise_std:
             self.noise.reserve(readings * self.trailers)
 
     def measure(self, phi: Sequence[float]) -> list[float]:
         """Measured ``φ_1..φ_n`` [rad] from the true ones."""
         out = np.empty(len(phi))
         self.reserve(1)
-        measure_kernel(
-            *self.settings,
-            self.coupler,
-            self.shaft,
-            self.started,
-            self.noise.buf,
-            self.noise.pos,
-            np.asarray(phi, dtype=float),
-            out,
-        )
+        measure_kernel(self.arrays, np.asarray(phi, dtype=float), out)
         return out.tolist()

@@ -4,24 +4,28 @@ Why not the raw readings: a quantised or stuck potentiometer makes the
 estimated trailer heading turn rigidly with the robot, and that estimate,
 levered over the train's length, closes a fast loop of the wrong sign (an odd
 number of trailers inverts ``ω``) that the real chain does not have. The
-chain model under the applied command knows how the angles move; the
+chain model under the robot's motion knows how the angles move; the
 estimators below use it to different degrees.
 
-Each has ``predict(v0, w0, dt)`` (the applied command over the last period)
-and ``update(readings) -> estimate``; the first reading initialises.
+Each has ``predict(v0, w0, dt)`` (how the robot moved over the last period:
+the odometry times the scales the pose EKF learns, or the applied command)
+and ``update(readings) -> estimate``; the first reading initialises. Their
+compiled settings are one NamedTuple each (:class:`ObserverFace`,
+:class:`KalmanFace`), their state one :class:`HitchState`; the loop reaches
+them through :mod:`trailersim.registry`.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from trailersim.kinematics.chain import Vehicle, velocities_into
 
-RAW, OBSERVER, KALMAN = 0, 1, 2  # the kernels' codes of the estimators
 FD_STEP_RAD = 1e-7  # finite-difference step of the Kalman filter's Jacobian
 
 
@@ -51,25 +55,100 @@ def jacobian_kernel(rear, front, v0, w0, phi):
     return jac
 
 
-@njit(cache=True)
-def hitch_predict(kind, rear, front, prm, x, P, started, v0, w0, dt):
-    """Propagate a hitch estimator over ``dt`` [s] under the applied ``(v0, ω0)``.
+class HitchState(NamedTuple):
+    """A hitch estimator's state, updated in place by its kernels.
 
-    ``prm`` is :attr:`HitchEstimatorBase.prm`; ``x`` (shape ``(3n,)``, ``φ̂`` first), ``P`` (shape
-    ``(3n, 3n)``, the Kalman filter's) and ``started`` (shape ``(1,)``) its state, updated in place.
+    Attributes:
+        x: shape ``(4n,)``: ``φ̂_1..φ̂_n`` first (the estimate); the Kalman filter adds the shafts
+            ``s``, the offsets ``b`` (which ``P`` covers) and the couplers ``c``.
+        P: the Kalman filter's covariance of ``(φ, s, b)``, shape ``(3n, 3n)`` (unused by the others).
+        started: ``(1,)`` once the first reading arrived.
     """
+
+    x: np.ndarray
+    P: np.ndarray
+    started: np.ndarray
+
+    @classmethod
+    def zeros(cls, n: int) -> HitchState:
+        return cls(np.zeros(4 * n), np.zeros((3 * n, 3 * n)), np.zeros(1))
+
+
+class ObserverFace(NamedTuple):
+    """:class:`HitchObserver`'s compiled settings.
+
+    Attributes:
+        alpha: the correction step towards the readings per period (1: follow them).
+    """
+
+    alpha: float
+
+
+class KalmanFace(NamedTuple):
+    """:class:`HitchKalman`'s compiled settings.
+
+    Attributes:
+        lag: the shafts' step towards the couplers per period (1: no compliance).
+        meas_var: a reading's error variance [rad²].
+        process_var: each angle's process-noise intensity [rad²/s].
+        bias_walk_var: each offset's random-walk intensity [rad²/s].
+        bias_prior_var: each offset's initial variance [rad²].
+        half_play: half the couplers' dead band [rad] (0: none).
+    """
+
+    lag: float
+    meas_var: float
+    process_var: float
+    bias_walk_var: float
+    bias_prior_var: float
+    half_play: float
+
+
+@njit(cache=True)
+def raw_update(state, z):
+    """The readings ``z`` (shape ``(n,)``) [rad] are the estimate."""
+    state.started[0] = 1.0
+    state.x[:] = 0.0
+    state.x[: z.shape[0]] = z
+
+
+@njit(cache=True)
+def observer_predict(face, state, rear, front, v0, w0, dt):
+    """:class:`HitchObserver`'s prediction: Euler over ``dt`` [s] of the chain under ``(v0, ω0)``."""
     n = front.shape[0]
-    if kind == RAW or started[0] == 0.0 or n == 0:
+    if state.started[0] == 0.0 or n == 0:
         return
+    x = state.x
+    rates = np.empty(n)
+    rates_into(rear, front, v0, w0, x[:n], rates)
+    for i in range(n):
+        x[i] = x[i] + rates[i] * dt
+
+
+@njit(cache=True)
+def observer_update(face, state, z):
+    """:class:`HitchObserver`'s correction towards the readings ``z``; the first initialises."""
+    if state.started[0] == 0.0:
+        raw_update(state, z)
+        return
+    x = state.x
+    for i in range(z.shape[0]):
+        x[i] = x[i] + face.alpha * (z[i] - x[i])
+
+
+@njit(cache=True)
+def kalman_predict(face, state, rear, front, v0, w0, dt):
+    """:class:`HitchKalman`'s prediction over ``dt`` [s] under ``(v0, ω0)``: ``x ← f(x)``,
+    ``P ← F P Fᵀ + Q``."""
+    n = front.shape[0]
+    if state.started[0] == 0.0 or n == 0:
+        return
+    x, P = state.x, state.P
     phi = x[:n]  # read before any write below
     rates = np.empty(n)
     rates_into(rear, front, v0, w0, phi, rates)
-    if kind == OBSERVER:
-        for i in range(n):
-            x[i] = x[i] + rates[i] * dt
-        return
-    a = prm[1]
-    q_phi, q_bias, half_play = prm[3], prm[4], prm[6]
+    a = face.lag
+    half_play = face.half_play
     a_phi = np.eye(n) + dt * jacobian_kernel(rear, front, v0, w0, phi)
     x[:n] += dt * rates
     if half_play:  # the coupler follows the kingpin once it has moved half the dead band away
@@ -82,11 +161,9 @@ def hitch_predict(kind, rear, front, prm, x, P, started, v0, w0, dt):
     f[:n, :n] = a_phi
     f[n : 2 * n, :n] = a * a_phi
     f[n : 2 * n, n : 2 * n] = (1.0 - a) * np.eye(n)
-    # P ← F P Fᵀ + Q. The products keep BLAS (NumPy's order of sums: the bits of 0.1); Q, whose entries
-    # are single products (the angles' noise reaching the shafts through the lag, the offsets' walk),
-    # is added in place
+    # Q: the angles' noise (reaching the shafts through the lag) and the offsets' walk, single products
     new = f @ P @ f.T
-    qd, qb = q_phi * dt, q_bias * dt
+    qd, qb = face.process_var * dt, face.bias_walk_var * dt
     for i in range(n):
         new[i, i] += qd * 1.0
         new[i, n + i] += qd * a
@@ -97,29 +174,22 @@ def hitch_predict(kind, rear, front, prm, x, P, started, v0, w0, dt):
 
 
 @njit(cache=True)
-def hitch_update(kind, prm, x, P, started, z):
-    """Take the readings ``z`` (shape ``(n,)``) [rad]; the estimate is then ``x[:n]``."""
+def kalman_update(face, state, z):
+    """:class:`HitchKalman`'s update with the readings ``z`` (shape ``(n,)``) [rad]; the first initialises."""
     n = z.shape[0]
-    alpha, r2, bias_var = prm[0], prm[2], prm[5]
-    if kind == RAW or started[0] == 0.0:
-        started[0] = 1.0
-        x[:] = 0.0
-        x[:n] = z
-        if kind == KALMAN:  # φ = s = z − b at the start, the couplers centred
-            x[n : 2 * n] = z
-            x[3 * n :] = z
-            vs, sb = r2 + bias_var, bias_var
-            block = np.array([[vs, vs, -sb], [vs, vs, -sb], [-sb, -sb, sb]])
-            P[:, :] = np.kron(block, np.eye(n))
-        return
-    if kind == OBSERVER:
-        for i in range(n):
-            x[i] = x[i] + alpha * (z[i] - x[i])
+    x, P = state.x, state.P
+    r2 = face.meas_var
+    if state.started[0] == 0.0:  # φ = s = z − b at the start, the couplers centred
+        raw_update(state, z)
+        x[n : 2 * n] = z
+        x[3 * n :] = z
+        vs, sb = r2 + face.bias_prior_var, face.bias_prior_var
+        block = np.array([[vs, vs, -sb], [vs, vs, -sb], [-sb, -sb, sb]])
+        P[:, :] = np.kron(block, np.eye(n))
         return
     if n == 0:
         return
-    # h = [0 I I]: the reading is shaft plus offset. P hᵀ, h P hᵀ and h x are sums of two terms (exact in any
-    # order): loops; the products of many terms keep BLAS, in NumPy's layouts (the bits of 0.1)
+    # h = [0 I I]: the reading is shaft plus offset. P hᵀ, h P hᵀ and h x are sums of two terms: loops
     m = 3 * n
     ph = np.empty((m, n))
     for i in range(m):
@@ -146,59 +216,55 @@ def hitch_update(kind, prm, x, P, started, z):
 
 
 class HitchEstimatorBase:
-    """What the three hitch estimators share: their state for the kernels, ``predict`` and ``update``.
+    """What the built-in hitch estimators share: their state, ``predict`` and ``update``.
 
     Attributes:
-        kind: the kernels' code (:data:`RAW`, :data:`OBSERVER`, :data:`KALMAN`).
-        prm: ``(α, lag, r², q_φ, q_b, σ_b², h)``, shape ``(7,)``: the observer's correction step, the
-            Kalman filter's shaft lag, reading variance, process and offset-walk intensities, prior
-            offset variance and half the couplers' dead band.
-        x: the state, shape ``(4n,)``: ``φ̂`` (then, for the Kalman filter, shafts and offsets, which
-            ``P`` covers, and the couplers).
-        P: the Kalman filter's covariance, shape ``(3n, 3n)`` (unused by the others).
-        started: ``(1,)`` once the first reading arrived.
+        state: :class:`HitchState` (its arrays are what the compiled loop updates).
+        face: the compiled settings (None for the raw readings).
     """
 
-    kind = RAW
+    face = None
 
-    def __init__(self, vehicle: Vehicle | None, prm: Sequence[float] = (0.0,) * 7) -> None:
+    def __init__(self, vehicle: Vehicle | None) -> None:
         self.vehicle = vehicle
-        n = vehicle.trailers if vehicle is not None else 0
-        self.n = n
-        self.prm = np.array(prm, dtype=float)
-        self.x = np.zeros(4 * n)
-        self.P = np.zeros((3 * n, 3 * n))
-        self.started = np.zeros(1)
+        self.n = vehicle.trailers if vehicle is not None else 0
+        self.state = HitchState.zeros(self.n)
+
+    @property
+    def x(self) -> np.ndarray:
+        return self.state.x
+
+    @property
+    def P(self) -> np.ndarray:
+        return self.state.P
+
+    @property
+    def started(self) -> np.ndarray:
+        return self.state.started
 
     @property
     def phi(self) -> list[float] | None:
         """The angle estimate ``φ̂`` [rad], None before the first reading."""
-        return self.x[: self.n].tolist() if self.started[0] else None
+        return self.state.x[: self.n].tolist() if self.state.started[0] else None
+
+    def _predict(self, rear: np.ndarray, front: np.ndarray, v0: float, w0: float, dt: float) -> None:
+        """The kernel of the prediction (nothing by default)."""
+
+    def _update(self, z: np.ndarray) -> None:
+        raw_update(self.state, z)
 
     def predict(self, v0: float, w0: float, dt: float) -> None:
-        """Propagate the estimate over ``dt`` [s] under the applied ``(v0 [m/s], ω0 [rad/s])``."""
-        if self.vehicle is None:  # a raw estimator: nothing to propagate
-            return
-        v = self.vehicle
-        hitch_predict(
-            self.kind,
-            v.rear,
-            v.front,
-            self.prm,
-            self.x,
-            self.P,
-            self.started,
-            float(v0),
-            float(w0),
-            float(dt),
-        )
+        """Propagate the estimate over ``dt`` [s] under the robot's ``(v0 [m/s], ω0 [rad/s])``."""
+        if self.vehicle is not None:
+            v = self.vehicle
+            self._predict(v.rear, v.front, float(v0), float(w0), float(dt))
 
     def update(self, readings: Sequence[float]) -> list[float]:
         """Take the readings ``φ_1..φ_n`` [rad]; the first initialises. Returns ``φ̂``."""
-        if self.vehicle is None and not self.started[0]:  # a raw estimator made without the train
+        if self.vehicle is None and not self.state.started[0]:  # a raw estimator made without the train
             self.n = len(readings)
-            self.x, self.P = np.zeros(4 * self.n), np.zeros((3 * self.n, 3 * self.n))
-        hitch_update(self.kind, self.prm, self.x, self.P, self.started, np.asarray(readings, dtype=float))
+            self.state = HitchState.zeros(self.n)
+        self._update(np.asarray(readings, dtype=float))
         return self.phi
 
 
@@ -209,8 +275,6 @@ class RawHitch(HitchEstimatorBase):
     it is not enough).
     """
 
-    kind = RAW
-
     def __init__(self, vehicle: Vehicle | None = None) -> None:
         super().__init__(vehicle)
 
@@ -218,7 +282,7 @@ class RawHitch(HitchEstimatorBase):
 class HitchObserver(HitchEstimatorBase):
     """A complementary filter: the chain model predicts ``φ``, the readings pull it back.
 
-    Assumptions: the command applied over the last period is known exactly (no
+    Assumptions: the robot's motion over the last period is known exactly (no
     wheel slip), and the reading error averages out over the time constant
     (white noise does; a bias or a backlash offset does not: they pass through).
 
@@ -228,19 +292,25 @@ class HitchObserver(HitchEstimatorBase):
         time_constant_s: correction time constant [s]; 0 follows the readings.
     """
 
-    kind = OBSERVER
-
     def __init__(self, vehicle: Vehicle, period_s: float, time_constant_s: float) -> None:
-        super().__init__(vehicle, (period_s / (time_constant_s + period_s), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0))
+        super().__init__(vehicle)
+        self.face = ObserverFace(alpha=period_s / (time_constant_s + period_s))
+
+    def _predict(self, rear, front, v0, w0, dt) -> None:
+        observer_predict(self.face, self.state, rear, front, v0, w0, dt)
+
+    def _update(self, z: np.ndarray) -> None:
+        observer_update(self.face, self.state, z)
 
 
 class HitchKalman(HitchEstimatorBase):
     """An extended Kalman filter on the chain model and the potentiometer shafts, offsets as states.
 
-    State ``x = (φ_1..φ_n, s_1..s_n, b_1..b_n)``, shape ``(3n,)``: the hitch
-    angles, the potentiometer shaft angles and the reading offsets; covariance
-    ``P``, shape ``(3n, 3n)``. Prediction: ``φ̇ = ω_{i−1} − ω_i`` of the chain
-    under the applied command (Euler over the period, Jacobian by finite
+    State ``x = (φ_1..φ_n, s_1..s_n, b_1..b_n, c_1..c_n)``, shape ``(4n,)``: the
+    hitch angles, the potentiometer shaft angles, the reading offsets and the
+    couplers; covariance ``P`` of the first three, shape ``(3n, 3n)``.
+    Prediction: ``φ̇ = ω_{i−1} − ω_i`` of the chain under the robot's motion
+    (the odometry times the pose EKF's scales) (Euler over the period, Jacobian by finite
     differences); the shaft follows the kingpin through the coupler's
     torsional compliance, ``s ← s + a (φ − s)`` with ``a = 1 − exp(−dt/τ)``
     (``τ = 0``: ``s = φ``); the offsets are constant up to a slow random walk.
@@ -256,7 +326,7 @@ class HitchKalman(HitchEstimatorBase):
     offset that flips with every reversal, and the controller, fed an
     estimate that lags the reversals, closes a limit cycle on it.
 
-    Assumptions: the applied command moves the chain as the kinematic model
+    Assumptions: the robot's motion moves the chain as the kinematic model
     says, up to white process noise ``process_std`` [rad/√s] on each angle
     (wheel slip, model error); the shaft lags the kingpin with the time
     constant ``compliance_s``; each potentiometer reads with an offset that is
@@ -278,9 +348,6 @@ class HitchKalman(HitchEstimatorBase):
         period_s: control period [s] (the step of the lag).
     """
 
-    kind = KALMAN
-    FD_STEP_RAD = FD_STEP_RAD
-
     def __init__(
         self,
         vehicle: Vehicle,
@@ -293,18 +360,23 @@ class HitchKalman(HitchEstimatorBase):
         backlash: float = 0.0,
         period_s: float = 0.01,
     ) -> None:
-        lag = 1.0 - math.exp(-period_s / compliance_s) if compliance_s > 0 else 1.0
-        super().__init__(
-            vehicle,
-            (0.0, lag, meas_std**2, process_std**2, bias_walk_std**2, bias_prior_std**2, 0.5 * backlash),
+        super().__init__(vehicle)
+        self.face = KalmanFace(
+            lag=1.0 - math.exp(-period_s / compliance_s) if compliance_s > 0 else 1.0,
+            meas_var=meas_std**2,
+            process_var=process_std**2,
+            bias_walk_var=bias_walk_std**2,
+            bias_prior_var=bias_prior_std**2,
+            half_play=0.5 * backlash,
         )
+
+    def _predict(self, rear, front, v0, w0, dt) -> None:
+        kalman_predict(self.face, self.state, rear, front, v0, w0, dt)
+
+    def _update(self, z: np.ndarray) -> None:
+        kalman_update(self.face, self.state, z)
 
     @property
     def bias(self) -> list[float] | None:
         """The offset estimate ``b̂`` [rad]."""
-        return self.x[2 * self.n : 3 * self.n].tolist() if self.started[0] else None
-
-    def jacobian(self, v0: float, w0: float, phi: Sequence[float]) -> np.ndarray:
-        """``∂φ̇/∂φ`` [1/s], shape ``(n, n)``, by forward differences."""
-        v = self.vehicle
-        return jacobian_kernel(v.rear, v.front, float(v0), float(w0), np.asarray(phi, dtype=float))
+        return self.state.x[2 * self.n : 3 * self.n].tolist() if self.state.started[0] else None

@@ -4,13 +4,16 @@ Fixes arrive at the localisation rate (``None`` in between); the odometry is
 ``(v0, ω0)`` over the last control period from the wheel encoders (the
 commanded wheel speeds in the kinematic engine, which has no wheels). Each
 estimator has ``predict(odometry, dt)`` and ``update(fix) -> estimate``; the
-first fix (at ``t = 0``) initialises.
+first fix (at ``t = 0``) initialises. Their state is one :class:`PoseState`,
+the EKF's settings one :class:`EKFFace`; the loop reaches them through
+:mod:`trailersim.registry`.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -19,54 +22,103 @@ from trailersim.kinematics.angles import wrap_pi
 from trailersim.kinematics.drive import unicycle_kernel
 
 Odometry = tuple[float, float] | None
-RAW, DEAD_RECKONING, EKF = 0, 1, 2  # the kernels' codes of the estimators
+
+
+class PoseState(NamedTuple):
+    """A pose estimator's state, updated in place by its kernels.
+
+    Attributes:
+        x: ``(x̂0, ŷ0, θ̂0, k̂_v, k̂_ω)``, shape ``(5,)``: the pose, then the scales the robot's motion
+            is of the odometry (1 but in the EKF).
+        P: the EKF's covariance, shape ``(5, 5)``.
+        started: ``(1,)`` once the first fix arrived.
+    """
+
+    x: np.ndarray
+    P: np.ndarray
+    started: np.ndarray
+
+    @classmethod
+    def initial(cls) -> PoseState:
+        return cls(np.array([0.0, 0.0, 0.0, 1.0, 1.0]), np.zeros((5, 5)), np.zeros(1))
+
+
+class EKFFace(NamedTuple):
+    """:class:`PoseEKF`'s compiled settings (variances).
+
+    Attributes:
+        fix_var: a fix's ``(σ_x², σ_y², σ_θ²)`` [m², m², rad²], shape ``(3,)``.
+        odometry_var: the odometry's ``(σ_v², σ_ω²)`` over a period [m²/s², rad²/s²], shape ``(2,)``.
+        scale_var: the scales' prior variance.
+        scale_walk_var: the scales' random-walk intensity [1/s].
+    """
+
+    fix_var: np.ndarray
+    odometry_var: np.ndarray
+    scale_var: float
+    scale_walk_var: float
 
 
 @njit(cache=True)
-def pose_predict(kind, prm, x, P, started, has_odometry, v, w, dt):
-    """Propagate a pose estimator over ``dt`` [s] with the odometry ``(v, ω)`` (when ``has_odometry``).
-
-    ``prm`` is :attr:`PoseEstimatorBase.prm`; ``x`` (shape ``(5,)``: the pose, then the EKF's odometry
-    scales), ``P`` (shape ``(5, 5)``, the EKF's) and ``started`` (shape ``(1,)``) its state, updated in place.
-    """
-    if kind == RAW or started[0] == 0.0 or not has_odometry:
+def reset_update(state, has_fix, fix):
+    """A fix ``(x0, y0, θ0)`` (when ``has_fix``) is the estimate; the scales are 1."""
+    if not has_fix:
         return
+    x = state.x
+    state.started[0] = 1.0
+    x[:3] = fix
+    x[3], x[4] = 1.0, 1.0
+
+
+@njit(cache=True)
+def dead_reckoning_predict(state, has_odometry, v, w, dt):
+    """Carry the pose over ``dt`` [s] by the exact unicycle step of the odometry ``(v, ω)``."""
+    if state.started[0] == 0.0 or not has_odometry:
+        return
+    x = state.x
+    x[0], x[1], x[2] = unicycle_kernel(x[0], x[1], x[2], v, w, dt)
+
+
+@njit(cache=True)
+def ekf_predict(face, state, has_odometry, v, w, dt):
+    """:class:`PoseEKF`'s prediction over ``dt`` [s] with the odometry ``(v, ω)`` (when ``has_odometry``)."""
+    if state.started[0] == 0.0 or not has_odometry:
+        return
+    x, P = state.x, state.P
     th = x[2]
-    if kind == EKF:
-        kv, kw = x[3], x[4]
-        v, w, nv, nw = kv * v, kw * w, v, w  # the robot's motion: the odometry times its scales
-        mid = th + 0.5 * w * dt
-        co, si = math.cos(mid), math.sin(mid)
-        # Jacobians of the step w.r.t. the state and the odometry's noise (midpoint form: exact to O(w dt)²)
-        f = np.eye(5)
-        f[0, 2], f[1, 2] = -v * dt * si, v * dt * co
-        f[0, 3], f[1, 3] = nv * dt * co, nv * dt * si
-        f[0, 4], f[1, 4], f[2, 4] = -0.5 * v * dt * dt * si * nw, 0.5 * v * dt * dt * co * nw, nw * dt
-        g = np.zeros((5, 2))
-        g[0, 0], g[1, 0] = dt * co * kv, dt * si * kv
-        g[0, 1], g[1, 1], g[2, 1] = -0.5 * v * dt * dt * si * kw, 0.5 * v * dt * dt * co * kw, dt * kw
-        m = np.diag(prm[3:5])
-        P[:, :] = f @ P @ f.T + g @ m @ g.T
-        P[3, 3] += prm[6] * dt
-        P[4, 4] += prm[6] * dt
+    kv, kw = x[3], x[4]
+    v, w, nv, nw = kv * v, kw * w, v, w  # the robot's motion: the odometry times its scales
+    mid = th + 0.5 * w * dt
+    co, si = math.cos(mid), math.sin(mid)
+    # Jacobians of the step w.r.t. the state and the odometry's noise (midpoint form: exact to O(w dt)²)
+    f = np.eye(5)
+    f[0, 2], f[1, 2] = -v * dt * si, v * dt * co
+    f[0, 3], f[1, 3] = nv * dt * co, nv * dt * si
+    f[0, 4], f[1, 4], f[2, 4] = -0.5 * v * dt * dt * si * nw, 0.5 * v * dt * dt * co * nw, nw * dt
+    g = np.zeros((5, 2))
+    g[0, 0], g[1, 0] = dt * co * kv, dt * si * kv
+    g[0, 1], g[1, 1], g[2, 1] = -0.5 * v * dt * dt * si * kw, 0.5 * v * dt * dt * co * kw, dt * kw
+    m = np.diag(face.odometry_var)
+    P[:, :] = f @ P @ f.T + g @ m @ g.T
+    P[3, 3] += face.scale_walk_var * dt
+    P[4, 4] += face.scale_walk_var * dt
     x[0], x[1], x[2] = unicycle_kernel(x[0], x[1], th, v, w, dt)
 
 
 @njit(cache=True)
-def pose_update(kind, prm, x, P, started, has_fix, fix):
-    """Take a fix ``(x0, y0, θ0)`` (when ``has_fix``); the estimate is then ``x[:3]``."""
+def ekf_update(face, state, has_fix, fix):
+    """:class:`PoseEKF`'s update with a fix ``(x0, y0, θ0)`` (when ``has_fix``); the first initialises."""
     if not has_fix:
         return
-    if kind != EKF or started[0] == 0.0:
-        started[0] = 1.0
-        x[:3] = fix
-        x[3], x[4] = 1.0, 1.0
+    x, P = state.x, state.P
+    if state.started[0] == 0.0:
+        reset_update(state, has_fix, fix)
         P[:, :] = 0.0
         for i in range(3):
-            P[i, i] = prm[i]
-        P[3, 3], P[4, 4] = prm[5], prm[5]
+            P[i, i] = face.fix_var[i]
+        P[3, 3], P[4, 4] = face.scale_var, face.scale_var
         return
-    r = np.diag(prm[:3])
+    r = np.diag(face.fix_var)
     y = fix - x[:3]
     y[2] = wrap_pi(y[2])
     s = P[:3, :3] + r
@@ -78,50 +130,46 @@ def pose_update(kind, prm, x, P, started, has_fix, fix):
 
 
 class PoseEstimatorBase:
-    """What the three pose estimators share: their state for the kernels, ``predict`` and ``update``.
+    """What the built-in pose estimators share: their state, ``predict`` and ``update``.
 
     Attributes:
-        kind: the kernels' code (:data:`RAW`, :data:`DEAD_RECKONING`, :data:`EKF`).
-        prm: the EKF's ``(σ_x², σ_y², σ_θ², σ_v², σ_ω², σ_k², q_k)`` of fixes and odometry, and the prior
-            variance and random-walk intensity of the odometry's scales, shape ``(7,)``.
-        x: the estimate ``(x̂0, ŷ0, θ̂0, k̂_v, k̂_ω)``, shape ``(5,)``: the pose, then the scales the
-            robot's motion is of the odometry (1 but in the EKF).
-        P: the EKF's covariance, shape ``(5, 5)``.
-        started: ``(1,)`` once the first fix arrived.
+        state: :class:`PoseState` (its arrays are what the compiled loop updates).
+        face: the compiled settings (None but for the EKF).
     """
 
-    kind = RAW
+    face = None
 
-    def __init__(self, prm: Sequence[float] = (0.0,) * 7) -> None:
-        self.prm = np.array(prm, dtype=float)
-        self.x = np.array([0.0, 0.0, 0.0, 1.0, 1.0])
-        self.P = np.zeros((5, 5))
-        self.started = np.zeros(1)
+    def __init__(self) -> None:
+        self.state = PoseState.initial()
+
+    @property
+    def x(self) -> np.ndarray:
+        return self.state.x
+
+    @property
+    def P(self) -> np.ndarray:
+        return self.state.P
 
     @property
     def pose(self) -> list[float] | None:
         """The estimate ``(x̂0, ŷ0, θ̂0)``, None before the first fix."""
-        return self.x[:3].tolist() if self.started[0] else None
+        return self.state.x[:3].tolist() if self.state.started[0] else None
+
+    def _predict(self, has_odometry: bool, v: float, w: float, dt: float) -> None:
+        """The kernel of the prediction (nothing by default: the last fix is held)."""
+
+    def _update(self, has_fix: bool, fix: np.ndarray) -> None:
+        reset_update(self.state, has_fix, fix)
 
     def predict(self, odometry: Odometry, dt: float) -> None:
         """Propagate over ``dt`` [s] with the odometry ``(v0, ω0)`` of the period (or None)."""
         v, w = odometry if odometry is not None else (0.0, 0.0)
-        pose_predict(
-            self.kind,
-            self.prm,
-            self.x,
-            self.P,
-            self.started,
-            odometry is not None,
-            float(v),
-            float(w),
-            float(dt),
-        )
+        self._predict(odometry is not None, float(v), float(w), float(dt))
 
     def update(self, fix: Sequence[float] | None) -> list[float] | None:
         """Take a fix ``(x0, y0, θ0)`` (or None between fixes); returns the estimate."""
         z = np.zeros(3) if fix is None else np.asarray(fix, dtype=float)
-        pose_update(self.kind, self.prm, self.x, self.P, self.started, fix is not None, z)
+        self._update(fix is not None, z)
         return self.pose
 
 
@@ -131,8 +179,6 @@ class RawPose(PoseEstimatorBase):
     Assumptions: fixes are exact and the robot barely moves between them.
     """
 
-    kind = RAW
-
 
 class DeadReckoning(PoseEstimatorBase):
     """Each fix resets the estimate; between fixes the odometry carries it (exact unicycle steps).
@@ -141,7 +187,8 @@ class DeadReckoning(PoseEstimatorBase):
     two fixes. A noisy fix passes straight into the estimate.
     """
 
-    kind = DEAD_RECKONING
+    def _predict(self, has_odometry: bool, v: float, w: float, dt: float) -> None:
+        dead_reckoning_predict(self.state, has_odometry, v, w, dt)
 
 
 class PoseEKF(PoseEstimatorBase):
@@ -176,8 +223,6 @@ class PoseEKF(PoseEstimatorBase):
         scale_walk_std: random walk of the scales [1/√s].
     """
 
-    kind = EKF
-
     def __init__(
         self,
         *,
@@ -188,19 +233,21 @@ class PoseEKF(PoseEstimatorBase):
         scale_std: float = 0.0,
         scale_walk_std: float = 0.0,
     ) -> None:
-        super().__init__(
-            (
-                fix_std**2,
-                fix_std**2,
-                fix_heading_std**2,
-                odometry_v_std**2,
-                odometry_w_std**2,
-                scale_std**2,
-                scale_walk_std**2,
-            )
+        super().__init__()
+        self.face = EKFFace(
+            fix_var=np.array([fix_std**2, fix_std**2, fix_heading_std**2]),
+            odometry_var=np.array([odometry_v_std**2, odometry_w_std**2]),
+            scale_var=scale_std**2,
+            scale_walk_var=scale_walk_std**2,
         )
+
+    def _predict(self, has_odometry: bool, v: float, w: float, dt: float) -> None:
+        ekf_predict(self.face, self.state, has_odometry, v, w, dt)
+
+    def _update(self, has_fix: bool, fix: np.ndarray) -> None:
+        ekf_update(self.face, self.state, has_fix, fix)
 
     @property
     def scales(self) -> list[float] | None:
         """The odometry's scale estimates ``(k̂_v, k̂_ω)``, None before the first fix."""
-        return self.x[3:].tolist() if self.started[0] else None
+        return self.state.x[3:].tolist() if self.state.started[0] else None

@@ -1,0 +1,135 @@
+"""A run's log: its columns, the one layout the kernels write them in, and the :class:`Trace` of a run.
+
+:func:`trace_layout` is the single source of the row layout: the column names
+(the CSV contract plus the estimates, the reference speed and the safety
+layer's flags) and a :class:`TraceLayout` of the columns' positions that the
+compiled loop writes by name, the loop decodes by name, and the scenario
+schema's memory rule counts. This module imports neither numba nor MuJoCo.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from trailersim.engines import Status
+
+
+class TraceLayout(NamedTuple):
+    """Where each quantity sits in a row of the log (column indices; a block's first column).
+
+    Attributes:
+        t, ref_x, ref_y, ref_speed, hinge_x, hinge_y, err_m: single columns.
+        true: the true state ``x0, y0, θ0, φ_1..φ_n`` (``n + 3`` columns).
+        phi_meas, phi_est: the readings and the estimates (``n`` columns each).
+        est_pose: the pose estimate ``x̂0, ŷ0, θ̂0`` (3 columns).
+        v0_cmd, w0_cmd: the command applied.
+        saturated, speed_limited, rate_limited: the safety layer's flags (1.0 or 0.0).
+        extra: the plant's own columns (to :attr:`width`).
+        trailers: ``n``.
+        width: columns in all.
+    """
+
+    t: int
+    ref_x: int
+    ref_y: int
+    ref_speed: int
+    hinge_x: int
+    hinge_y: int
+    err_m: int
+    true: int
+    phi_meas: int
+    phi_est: int
+    est_pose: int
+    v0_cmd: int
+    w0_cmd: int
+    saturated: int
+    speed_limited: int
+    rate_limited: int
+    extra: int
+    trailers: int
+    width: int
+
+
+def trace_layout(trailers: int, extra: tuple[str, ...] = ()) -> tuple[tuple[str, ...], TraceLayout]:
+    """The column names of a trace of ``trailers`` trailers with the plant's ``extra`` columns, and their
+    :class:`TraceLayout`."""
+    n = range(1, trailers + 1)
+    blocks = {  # block name → its columns, in row order
+        "t": ("t",),
+        "ref_x": ("ref_x",),
+        "ref_y": ("ref_y",),
+        "ref_speed": ("ref_speed",),
+        "hinge_x": ("hinge_x",),
+        "hinge_y": ("hinge_y",),
+        "err_m": ("err_m",),
+        "true": ("x0", "y0", "theta0", *(f"phi_{i}" for i in n)),
+        "phi_meas": tuple(f"phi_meas_{i}" for i in n),
+        "phi_est": tuple(f"phi_est_{i}" for i in n),
+        "est_pose": ("est_x0", "est_y0", "est_theta0"),
+        "v0_cmd": ("v0_cmd",),
+        "w0_cmd": ("w0_cmd",),
+        "saturated": ("saturated",),
+        "speed_limited": ("speed_limited",),
+        "rate_limited": ("rate_limited",),
+        "extra": tuple(extra),
+    }
+    starts, columns = {}, []
+    for name, names in blocks.items():
+        starts[name] = len(columns)
+        columns.extend(names)
+    return tuple(columns), TraceLayout(**starts, trailers=trailers, width=len(columns))
+
+
+def trace_columns(trailers: int, extra: tuple[str, ...] = ()) -> tuple[str, ...]:
+    """Column names of a trace (see :func:`trace_layout`)."""
+    return trace_layout(trailers, extra)[0]
+
+
+def physics_columns(trailers: int) -> tuple[str, ...]:
+    """The physics plant's own columns: each axle's sideways speed, the driven wheels' slip."""
+    return (*(f"lat_vel_{i}" for i in range(trailers + 1)), "wheel_slip_left", "wheel_slip_right")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Trace:
+    """A closed-loop run: one row per control step.
+
+    Attributes:
+        columns: column names, shape ``(ncol,)``.
+        data: the rows, shape ``(nrow, ncol)``; row k is at ``t = k / rate``.
+        status: how the run ended (never ``Status.ERROR``).
+        reason: human-readable cause ("" when ok).
+        control_steps: commands applied to the plant.
+        wall_time_s: wall-clock time of the loop [s].
+    """
+
+    columns: tuple[str, ...]
+    data: np.ndarray
+    status: Status
+    reason: str
+    control_steps: int
+    wall_time_s: float
+
+    @classmethod
+    def empty(cls, columns: tuple[str, ...], status: Status, reason: str) -> Trace:
+        """A run that ended before its first row (its plant could not be set up)."""
+        return cls(
+            columns=columns,
+            data=np.empty((0, len(columns))),
+            status=status,
+            reason=reason,
+            control_steps=0,
+            wall_time_s=0.0,
+        )
+
+    def column(self, name: str) -> np.ndarray:
+        """One column, shape ``(nrow,)``."""
+        return self.data[:, self.columns.index(name)]
+
+    def columns_like(self, prefix: str) -> np.ndarray:
+        """Columns ``prefix1..prefixN`` stacked, shape ``(nrow, N)``."""
+        idx = [i for i, c in enumerate(self.columns) if c.startswith(prefix) and c[len(prefix) :].isdigit()]
+        return self.data[:, idx]
