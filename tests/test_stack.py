@@ -117,3 +117,94 @@ def test_editing_a_user_controller_changes_the_scenarios_fingerprint(tmp_path):
     assert load_scenario(path).fingerprint == before  # deterministic
     (tmp_path / "ctl.py").write_text(code.replace("(0.0, 0.0)", "(0.01, 0.0)"))
     assert load_scenario(path).fingerprint != before  # a resume would run it again
+
+
+# -- user estimators ------------------------------------------------------------------------------------
+
+RAW_HITCH = "class Raw:\n    def step(self, obs):\n        return obs.hitch_meas\n\ndef make(context):\n    return Raw()\n"
+HELD_POSE = (
+    "class Held:\n    def __init__(self):\n        self.last = None\n"
+    "    def step(self, obs):\n        if obs.fix is not None:\n            self.last = obs.fix\n"
+    "        return self.last\n\ndef make(context):\n    return Held()\n"
+)
+NOISY_CIRCLE = {
+    "duration_s": 20.0,
+    "sensors.pot_noise_deg": 0.5,
+    "sensors.adc_bits": 10,
+    "sensors.loc_noise_m": 0.005,
+    "sensors.loc_rate_hz": 10.0,
+}
+
+
+@pytest.mark.parametrize("engine", ["kinematic", "physics"])
+def test_user_estimators_that_copy_the_raw_built_ins_give_their_runs_exactly(tmp_path, engine):
+    """The Python path of user estimators against the compiled built-ins they copy: the same readings and
+    fixes in, so the same estimates, commands and trajectory, bit for bit."""
+    (tmp_path / "raw_hitch.py").write_text(RAW_HITCH)
+    (tmp_path / "held_pose.py").write_text(HELD_POSE)
+    scenario = tmp_path / "s.toml"
+    scenario.write_text('[path]\nkind = "circle"\nradius_m = 2.0\n')
+    runs = {}
+    for label, hitch, pose in (
+        ("built-in", "raw", "raw"),
+        ("user", "raw_hitch.py:make", "held_pose.py:make"),
+    ):
+        sc = load_scenario(scenario, {**NOISY_CIRCLE, "estimator.hitch": hitch, "estimator.pose": pose})
+        runs[label] = run_scenario(sc, [engine]).runs[engine].trace
+    builtin, user = runs["built-in"], runs["user"]
+    assert builtin.columns == user.columns and builtin.status == user.status
+    np.testing.assert_array_equal(user.data, builtin.data)
+    assert np.ptp(user.columns_like("phi_est_")) > 0  # the estimates moved: something was compared
+
+
+def test_the_documented_example_estimator_runs_in_both_engines_and_its_estimate_is_the_median():
+    sc = load_scenario("examples/median_hitch_circle.toml", {"duration_s": 20.0})
+    assert sc.estimator.hitch == "median_hitch.py:make"
+    result = run_scenario(sc, ["kinematic", "physics"])
+    for run in result.runs.values():
+        assert run.summary["status"] == "ok", run.summary["reason"]
+        meas, est = run.trace.columns_like("phi_meas_"), run.trace.columns_like("phi_est_")
+        for k in (0, 5, 100, len(meas) - 1):  # the median of the last nine readings, row by row
+            np.testing.assert_allclose(est[k], np.median(meas[max(0, k - 8) : k + 1], axis=0), rtol=0, atol=0)
+        assert run.summary["tracking"]["settled_rms_m"] < 0.05
+
+
+@pytest.mark.parametrize(
+    ("code", "message"),
+    [
+        (
+            "def make(context):\n    raise RuntimeError('no')\n",
+            "hitch estimator 'est.py:make': its factory failed",
+        ),
+        (
+            "class E:\n    def step(self, obs):\n        return [1.0]\n\ndef make(context):\n    return E()\n",
+            "hitch estimator 'est.py:make' failed at t = 0.00 s: ValueError: expected 2 finite numbers",
+        ),
+        (
+            "class E:\n    def step(self, obs):\n        return [float('nan')] * 2\n\ndef make(c):\n    return E()\n",
+            "expected 2 finite numbers",
+        ),
+    ],
+)
+def test_a_failing_user_estimator_is_reported_with_its_name_and_time(tmp_path, capsys, code, message):
+    (tmp_path / "est.py").write_text(code)
+    scenario = tmp_path / "s.toml"
+    scenario.write_text('duration_s = 1.0\n[vehicle]\ntrailers = 2\n[estimator]\nhitch = "est.py:make"\n')
+    assert (
+        main(["run", str(scenario), "--engine", "kinematic", "--out", str(tmp_path / "out"), "--quiet"]) == 2
+    )
+    assert message in capsys.readouterr().err
+
+
+def test_an_estimator_that_cannot_be_imported_is_bad_input_naming_its_key(tmp_path):
+    scenario = tmp_path / "s.toml"
+    scenario.write_text('[estimator]\npose = "missing.py:make"\n')
+    with pytest.raises(
+        ScenarioError, match=r"estimator\.pose: expected an importable module for 'missing.py:make'"
+    ):
+        load_scenario(scenario)
+    scenario.write_text('[estimator]\nhitch = "nope"\n')
+    with pytest.raises(
+        ScenarioError, match=r"estimator\.hitch: expected a built-in hitch estimator \(raw, observer"
+    ):
+        load_scenario(scenario)
