@@ -129,11 +129,13 @@ def test_with_the_jit_disabled_the_same_source_runs_as_python_and_agrees(tmp_pat
         assert np.allclose(python[key], compiled, rtol=0.0, atol=1e-12), key
 
 
-def test_the_kernel_cache_is_dropped_when_any_source_changes(tmp_path):
+def test_the_kernel_cache_is_dropped_when_any_kernel_source_changes_and_only_then(tmp_path):
     package = tmp_path / "pkg"
     (package / "sub" / "__pycache__").mkdir(parents=True)
-    (package / "a.py").write_text("x = 1\n")
-    (package / "sub" / "b.py").write_text("y = 2\n")
+    (package / "a.py").write_text("from numba import njit\nx = 1\n")
+    (package / "faces.py").write_text("from typing import NamedTuple\n")
+    (package / "cli.py").write_text("print('no kernels here')\n")
+    (package / "sub" / "b.py").write_text("from numba import njit\ny = 2\n")
     cached = package / "sub" / "__pycache__" / "b.f-1.py311.nbi"
     cached.write_text("stale")
     refresh(package)
@@ -141,7 +143,16 @@ def test_the_kernel_cache_is_dropped_when_any_source_changes(tmp_path):
     cached.write_text("fresh")
     refresh(package)  # nothing changed since
     assert cached.exists()
-    (package / "a.py").write_text("x = 10\n")  # another file than the cached function's
+    (package / "cli.py").write_text("print('still no kernels, but longer')\n")
+    refresh(package)  # a file without kernels: the cache stays
+    assert cached.exists()
+    (package / "a.py").write_text(
+        "from numba import njit\nx = 10\n"
+    )  # another file than the cached function's
+    refresh(package)
+    assert not cached.exists()
+    cached.write_text("fresh")
+    (package / "faces.py").write_text("from typing import NamedTuple\n\n")  # what the kernels read
     refresh(package)
     assert not cached.exists()
 

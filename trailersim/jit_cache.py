@@ -5,9 +5,11 @@ The kernels are ``@njit(cache=True)``: a process loads their machine code from
 checks a cached function only against the file it is defined in, but the
 loops call kernels from many files: after an edit elsewhere in a source
 checkout they would run the old code. :func:`refresh`, run when the package
-is imported, drops the package's cached kernels whenever any of its source
-files changed (by size and modification time, as numba's own check).
-An installed package is rewritten whole on upgrade, so there it does nothing.
+is imported, drops the package's cached kernels whenever a source file that
+defines kernels or the NamedTuples they read changed (by size and modification
+time, as numba's own check); editing any other file (the command line, the
+plots) costs no recompile. An installed package is rewritten whole on
+upgrade, so there it does nothing.
 """
 
 from __future__ import annotations
@@ -19,10 +21,18 @@ from pathlib import Path
 STAMP = "numba-sources.txt"  # in the package's __pycache__: the sources the cached kernels were built from
 
 
+KERNEL_MARKS = (b"njit", b"NamedTuple")  # a file with either may change what a compiled kernel does
+
+
+def kernel_sources(package: Path) -> list[Path]:
+    """The package's source files that define kernels or the NamedTuples the kernels read."""
+    return [p for p in sorted(package.rglob("*.py")) if any(mark in p.read_bytes() for mark in KERNEL_MARKS)]
+
+
 def sources_digest(package: Path) -> str:
-    """A digest of the path, size and modification time of every source file of the package."""
+    """A digest of the path, size and modification time of every kernel source of the package."""
     h = hashlib.sha256()
-    for path in sorted(package.rglob("*.py")):
+    for path in kernel_sources(package):
         st = path.stat()
         h.update(f"{path.relative_to(package)}:{st.st_size}:{st.st_mtime_ns}\n".encode())
     return h.hexdigest()
