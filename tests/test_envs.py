@@ -8,6 +8,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import trailersim.envs
+from trailersim.build import initial_configuration
 from trailersim.runs.single import run_engine
 from trailersim.scenario import load_scenario, read_toml_file
 
@@ -115,3 +116,28 @@ def test_random_start_is_an_option_drawn_from_the_reset_seed():
     assert env.reset(seed=4, options={"random_start": False})[0][
         env.observation_structure["reference_ahead"]
     ][:2] == (pytest.approx([0.0, 0.0], abs=1e-9))
+
+
+def test_a_physics_reset_restores_the_state_of_a_new_model_without_building_one():
+    """Gymnasium v5's convention: the model is built once; a reset at the same start gives the episode of a
+    fresh environment bit for bit, and a reset at another start puts the train there at rest."""
+    raw = read_toml_file("scenarios/circle_pot_error.toml") | {"duration_s": 2.0}
+    env = _make(scenario=raw, engine="physics").unwrapped
+    first = _rollout(env, seed=3, steps=150)
+    plant = env.loop.plant
+    _rollout(env, seed=4, steps=30)  # another episode between
+    again = _rollout(env, seed=3, steps=150)
+    assert env.loop.plant is plant  # not rebuilt
+    fresh = _rollout(_make(scenario=raw, engine="physics").unwrapped, seed=3, steps=150)
+    for episode in (again, fresh):
+        assert len(episode) == len(first) and all(
+            np.array_equal(x, y) for x, y in zip(episode, first, strict=True)
+        )
+    start = {"initial.lateral_offset_m": 0.15, "initial.hitch_rad": [0.1, -0.1, 0.05]}
+    sc = load_scenario("scenarios/circle_pot_error.toml", start)
+    q1 = initial_configuration(sc)
+    plant.reset(q1)
+    # where asked, at rest: the settled train moved rigidly (settling had moved the robot by < 0.2 mm)
+    np.testing.assert_allclose(plant.pose(), q1[:3], atol=2e-4)
+    np.testing.assert_allclose(plant.hitch(), sc.initial.hitch_rad, atol=1e-9)
+    assert not plant.data.qvel.any()

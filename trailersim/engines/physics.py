@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import ctypes
 import functools
+import itertools
 import logging
 import math
 import re
@@ -49,10 +50,11 @@ from trailersim.engines.trace import physics_columns
 from trailersim.kinematics.angles import remainder
 from trailersim.kinematics.drive import wheel_speeds
 from trailersim.mjcf.params import ModelParams
-from trailersim.mjcf.pose import HITCH_SIGN, Poser
+from trailersim.mjcf.pose import HITCH_SIGN, Poser, yaw_quat
 from trailersim.mjcf.scene import build_model
 
 SETTLE_S = 0.5  # [s] at rest on the floor before t = 0, so the contacts have settled
+REST_STATE = mujoco.mjtState.mjSTATE_INTEGRATION  # what PhysicsPlant.reset restores
 
 MUJOCO_LOG = logging.getLogger("trailersim.mujoco")
 
@@ -253,6 +255,41 @@ class PhysicsPlant:
         why = self.advance(0.0, 0.0, SETTLE_S, steps=settle)
         if why is not None:
             raise PlantError(f"the model diverged while settling at rest: {why}")
+        # the state at rest, for reset(): MuJoCo's integration state and the sensors read from it
+        self._q0 = [float(q) for q in q0]
+        self._rest = np.empty(mujoco.mj_stateSize(self.model, REST_STATE))
+        mujoco.mj_getState(self.model, self.data, self._rest, REST_STATE)
+        self._rest_sensors = self.data.sensordata.copy()
+
+    def reset(self, q0: Sequence[float]) -> None:
+        """Back to rest at ``q0 = (x0, y0, θ0..θn)`` without building or settling the model again.
+
+        The state at rest after construction is restored (at the construction's ``q0``, exactly the state
+        a new plant would have); another ``q0`` moves that settled train rigidly in the plane to the new
+        pose and sets its hitches, at rest (Gymnasium v5's ``reset_model``: only the state changes).
+        """
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        mujoco.mj_setState(m, d, self._rest, REST_STATE)
+        q0 = [float(q) for q in q0]
+        self.theta[0] = q0[2]
+        if q0 == self._q0:
+            d.sensordata[:] = self._rest_sensors
+            return
+        a = self._poser.root_qpos
+        x, y, _ = self._q0[:3]
+        turn = q0[2] - self._q0[2]
+        c, s = math.cos(turn), math.sin(turn)
+        dx, dy = d.qpos[a] - x, d.qpos[a + 1] - y
+        d.qpos[a], d.qpos[a + 1] = q0[0] + c * dx - s * dy, q0[1] + s * dx + c * dy
+        quat = np.empty(4)
+        mujoco.mju_mulQuat(quat, np.array(yaw_quat(turn)), d.qpos[a + 3 : a + 7])
+        d.qpos[a + 3 : a + 7] = quat
+        thetas = q0[2:]
+        for adr, (ahead, behind) in zip(self._poser.hitch_qpos, itertools.pairwise(thetas), strict=True):
+            d.qpos[adr] = HITCH_SIGN * (ahead - behind)
+        d.qvel[:] = 0.0
+        mujoco.mj_forward(m, d)
 
     def wheel_speeds(self, v0: float, w0: float) -> tuple[float, float]:
         """Driven wheel speed commands ``(left, right)`` [rad/s] for ``(v0 [m/s], ω0 [rad/s])``."""

@@ -46,8 +46,11 @@ physically.
 **Termination** on ``jackknife``, ``lost_track`` and ``diverged``
 (``info["status"]``, ``info["reason"]``); **truncation** at ``duration_s``.
 ``reset(seed=...)`` seeds the sensor noise (the scenario's seed is replaced) and
-the random start. The reference point moves at the planned speed: the agent
-cannot slow it as VLTM's governor does.
+the random start. The physics engine's MuJoCo model is built and settled once, at
+the first reset; later resets only restore its state at rest, moved to the new
+start (Gymnasium v5's convention), and the reference's plan is made once. The
+reference point moves at the planned speed: the agent cannot slow it as VLTM's
+governor does.
 """
 
 from __future__ import annotations
@@ -61,7 +64,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from trailersim.build import make_loop
+from trailersim.build import initial_configuration, make_loop, plan
 from trailersim.engines import Engine, Status
 from trailersim.engines.loop import ClosedLoop
 from trailersim.kinematics.chain import controlled_point, headings_from_hitch
@@ -154,6 +157,23 @@ class TrailerTrackingEnv(gym.Env):
         self.loop: ClosedLoop | None = None
         self.controller_observation = None  # the Observation a built-in controller would get
         self._renderer = None
+        self._profile = None  # the reference's plan, made at the first reset
+        self._plant = None  # the physics plant, built at the first reset and reset after
+
+    def _plant_at(self, sc: Scenario):
+        """The physics plant at the scenario's start: built once, then only its state is reset (the
+        kinematic plant is built anew: it costs nothing)."""
+        if self.engine is not Engine.PHYSICS:
+            return None
+        q0 = initial_configuration(sc)
+        plant = self._plant
+        if plant is not None and plant.params == sc.physics:
+            plant.reset(q0)
+            return plant
+        from trailersim.engines.physics import PhysicsPlant  # imports mujoco only when needed
+
+        self._plant = PhysicsPlant(sc.physics, q0, sc.controller.period_s)
+        return self._plant
 
     def _load(self, overrides: Mapping[str, Any]) -> Scenario:
         return scenario_from_dict(
@@ -170,8 +190,10 @@ class TrailerTrackingEnv(gym.Env):
         if (options or {}).get("random_start", self.random_start):
             for key, half in RANDOM_START.items():
                 overrides[key] = float(self.np_random.uniform(-half, half))
-        self.scenario = self._load(overrides)
-        self.loop = make_loop(self.scenario, self.engine)
+        self.scenario = sc = self._load(overrides)
+        if self._profile is None:  # the overrides (seed, start) leave the path and the limits: planned once
+            self._profile = plan(sc)
+        self.loop = make_loop(sc, self.engine, profile=self._profile, plant=self._plant_at(sc))
         self.controller_observation = self.loop.observe()
         return self._vector(), self._info({})
 
