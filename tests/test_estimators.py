@@ -43,13 +43,13 @@ def test_hitch_kalman_recovers_the_biases_and_its_errors_fit_its_covariance():
         last = (v0, w0)
         if k > 3000:  # past the first transient
             idx = np.r_[0:3, 6:9]  # the angles and the offsets (the shafts are the angles: no compliance)
-            err = kf.x[idx] - np.concatenate([phi, bias])
-            nees.append(err @ np.linalg.solve(kf.P[np.ix_(idx, idx)], err))
+            err = kf.state.x[idx] - np.concatenate([phi, bias])
+            nees.append(err @ np.linalg.solve(kf.state.P[np.ix_(idx, idx)], err))
     # 6 states: the normalised error squared is χ²(6) if the filter is consistent
     nees = np.array(nees)
     assert np.mean(nees > CHI2_99_6DOF) < 0.05
     assert kf.bias == pytest.approx(bias.tolist(), abs=0.1 * DEG)  # recovered to a tenth of a degree
-    assert np.sqrt(np.diag(kf.P)[6:]).max() < 0.1 * DEG
+    assert np.sqrt(np.diag(kf.state.P)[6:]).max() < 0.1 * DEG
 
 
 def test_hitch_kalman_with_the_compliance_modelled_does_not_lag():
@@ -175,7 +175,7 @@ def test_pose_ekf_errors_fit_its_covariance_and_beat_the_fixes():
         odometry = odo
         if k > 500:
             err = np.asarray(est) - truth
-            nees.append(err @ np.linalg.solve(ekf.P[:3, :3], err))
+            nees.append(err @ np.linalg.solve(ekf.state.P[:3, :3], err))
             pos_err.append(math.hypot(err[0], err[1]))
     assert 2.0 < np.mean(nees) < 4.5  # χ²(3) has mean 3
     assert np.sqrt(np.mean(np.square(pos_err))) < 0.6 * np.sqrt(np.mean(np.square(fix_err)))
@@ -202,8 +202,8 @@ def test_pose_ekf_learns_the_odometry_scales_and_its_errors_fit_its_covariance()
             ekf.predict(odometry, DT)
             errs[name].append(math.hypot(*(np.asarray(ekf.update(fix))[:2] - pose[:2])))
         if k > 5000:
-            err = learning.x - np.concatenate([pose, k_true])
-            nees.append(err @ np.linalg.solve(learning.P, err))
+            err = learning.state.x - np.concatenate([pose, k_true])
+            nees.append(err @ np.linalg.solve(learning.state.P, err))
         # the odometry reports the commanded motion; the robot makes k_true of it
         odometry = (v / k_true[0] + rng.normal(0.0, v_std), w / k_true[1] + rng.normal(0.0, w_std))
         pose = unicycle_step(pose, v, w, DT)

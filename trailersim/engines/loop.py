@@ -40,7 +40,13 @@ from trailersim.control.stack import ControlStack, StepRecord
 from trailersim.engines import Status
 from trailersim.engines.trace import Trace, TraceLayout, trace_columns, trace_layout
 from trailersim.kinematics.angles import hypot
-from trailersim.kinematics.chain import Vehicle, headings_into, point_kernel
+from trailersim.kinematics.chain import (
+    Vehicle,
+    controlled_point,
+    headings_from_hitch,
+    headings_into,
+    point_kernel,
+)
 from trailersim.kinematics.reference import ReferenceFace, advance_kernel, bounds_kernel
 from trailersim.kinematics.reference import point_kernel as ref_point
 from trailersim.registry import (
@@ -481,10 +487,8 @@ class ClosedLoop:
 
     def tracked_point(self, x0: float, y0: float, theta0: float, phi) -> tuple[float, float]:
         """The tracked point ``h`` [m] of the configuration ``(x0, y0, θ0)``, ``φ`` (backward: the hinge)."""
-        thetas = np.empty(len(phi) + 1)
-        headings_into(float(theta0), np.asarray(phi, dtype=float), thetas)
-        v = self.vehicle
-        return point_kernel(v.rear, v.front, float(x0), float(y0), thetas, float(self.link), self.backward)
+        thetas = headings_from_hitch(theta0, phi)
+        return controlled_point(self.vehicle, x0, y0, thetas, self.link, self.backward)
 
     def apply(self, v: float, w: float, ref_speed: float | None = None) -> bool:
         """Log step k with the command ``(v, w)`` (after the safety layer), check it, advance the plant.

@@ -67,7 +67,7 @@ from gymnasium import spaces
 from trailersim.build import initial_configuration, make_loop, plan
 from trailersim.engines import Engine, Status
 from trailersim.engines.loop import ClosedLoop
-from trailersim.kinematics.chain import controlled_point, headings_from_hitch
+from trailersim.kinematics.chain import headings_from_hitch
 from trailersim.scenario import Scenario, read_toml_file, scenario_from_dict
 
 RANDOM_START = {"initial.lateral_offset_m": 0.2, "initial.heading_offset_rad": 0.1}  # ± half-widths
@@ -256,7 +256,7 @@ class TrailerTrackingEnv(gym.Env):
     def _reach(self) -> float:
         """A bound on any distance in the observation [m]: the train, the lost-track bound, the lookahead."""
         sc = self.scenario
-        train = sum(sc.vehicle.hitch_rear_m) + sum(sc.vehicle.hitch_front_m) + sc.controller.virtual_link_m
+        train = sc.vehicle.length_m + sc.controller.virtual_link_m
         return train + sc.metrics.lost_track_m + max(self.lookahead_m, default=0.0) + 1.0
 
     def _error_now(self) -> float:
@@ -272,7 +272,7 @@ class TrailerTrackingEnv(gym.Env):
         c, lim = sc.controller, sc.limits
         x0, y0, th0 = obs.pose
         thetas = headings_from_hitch(th0, obs.hitch)
-        hx, hy = controlled_point(sc.vehicle, x0, y0, thetas, c.virtual_link_m, c.backward)
+        hx, hy = self.loop.tracked_point(x0, y0, th0, obs.hitch)
         heading = thetas[-1] + math.pi if c.backward else thetas[0]
         co, si = math.cos(heading), math.sin(heading)
 

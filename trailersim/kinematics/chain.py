@@ -75,6 +75,12 @@ class Vehicle:
         """Number of trailers n."""
         return len(self.hitch_front_m)
 
+    @property
+    def length_m(self) -> float:
+        """The chain's length along its links, robot axle to the last trailer's rear hitch: ``ΣR_i + ΣF_i``
+        [m]."""
+        return sum(self.hitch_rear_m) + sum(self.hitch_front_m)
+
     @classmethod
     def uniform(cls, trailers: int, rear_m: float = 0.52, front_m: float = 0.52) -> Vehicle:
         """A chain with equal links (the PSR2: n = 3, R = F = 0.52 m)."""
@@ -98,14 +104,19 @@ def headings_from_hitch(theta0: float, phi: Sequence[float]) -> list[float]:
 
 
 @njit(cache=True)
+def link_kernel(v, w, phi, r_prev, f):
+    """One step of the forward recursion: ``(v_i, ω_i)`` of trailer i from ``(v_{i−1}, ω_{i−1})``, ``φ_i``,
+    ``R_{i−1}`` and ``F_i``."""
+    c, s = math.cos(phi), math.sin(phi)
+    return v * c + r_prev * w * s, (v * s - r_prev * w * c) / f
+
+
+@njit(cache=True)
 def velocities_into(rear, front, v0, w0, phi, v, w):
     """Forward recursion into ``v``, ``w`` (shapes ``(n + 1,)``): body speeds [m/s] and yaw rates [rad/s]."""
     v[0], w[0] = v0, w0
     for i in range(1, phi.shape[0] + 1):
-        c, s = math.cos(phi[i - 1]), math.sin(phi[i - 1])
-        r_prev = rear[i - 1]
-        v[i] = v[i - 1] * c + r_prev * w[i - 1] * s
-        w[i] = (v[i - 1] * s - r_prev * w[i - 1] * c) / front[i - 1]
+        v[i], w[i] = link_kernel(v[i - 1], w[i - 1], phi[i - 1], rear[i - 1], front[i - 1])
 
 
 @njit(cache=True)
@@ -132,10 +143,7 @@ def derivative_into(rear, front, q, v0, w0, out):
     out[2] = w0
     v, w = v0, w0
     for i in range(1, q.shape[0] - 2):
-        p = q[i + 1] - q[i + 2]  # φ_i = θ_{i−1} − θ_i
-        c, s = math.cos(p), math.sin(p)
-        r_prev = rear[i - 1]
-        v, w = v * c + r_prev * w * s, (v * s - r_prev * w * c) / front[i - 1]
+        v, w = link_kernel(v, w, q[i + 1] - q[i + 2], rear[i - 1], front[i - 1])  # φ_i = θ_{i−1} − θ_i
         out[i + 2] = w
 
 

@@ -182,7 +182,7 @@ def plan_speed_profile(
     # A curvature jump Δκ is taken over roughly the shortest link ℓ of arc
     # length, so |dω0/dt| ≈ ṡ² Δκ / ℓ; cap ṡ there, over a train's length on either side.
     shortest = min((link_m, *vehicle.hitch_front_m))
-    train = sum(vehicle.hitch_rear_m) + sum(vehicle.hitch_front_m) + link_m
+    train = vehicle.length_m + link_m
     for s_break, jump in path.curvature_breaks():
         limit = math.sqrt(PLAN_MARGIN * limits.dw_max_radps2 * shortest / jump)
         d = np.abs(s - s_break)

@@ -251,7 +251,7 @@ def add_vehicle(root: mjcf.RootElement, p: ModelParams) -> VehicleModel:
     ]
     rear = robot.add("site", name="rear_hitch", pos=[-v.hitch_rear_m[0], 0, 0], size=[0.015])
     # Tracking camera: keeps its offset from the whole train's centre of mass, seen from the right side.
-    length = sum(v.hitch_rear_m) + sum(v.hitch_front_m)
+    length = v.length_m
     target = np.array([-0.5 * length, 0.0, 0.0])
     eye = target + np.array([-0.4 * length - 1.0, -0.9 * length - 2.5, 0.6 * length + 2.0])
     robot.add("camera", name="track", mode="trackcom", pos=eye, xyaxes=_look_at_xyaxes(eye, target), fovy=45)

@@ -231,18 +231,6 @@ class HitchEstimatorBase:
         self.state = HitchState.zeros(self.n)
 
     @property
-    def x(self) -> np.ndarray:
-        return self.state.x
-
-    @property
-    def P(self) -> np.ndarray:
-        return self.state.P
-
-    @property
-    def started(self) -> np.ndarray:
-        return self.state.started
-
-    @property
     def phi(self) -> list[float] | None:
         """The angle estimate ``φ̂`` [rad], None before the first reading."""
         return self.state.x[: self.n].tolist() if self.state.started[0] else None

@@ -143,14 +143,6 @@ class PoseEstimatorBase:
         self.state = PoseState.initial()
 
     @property
-    def x(self) -> np.ndarray:
-        return self.state.x
-
-    @property
-    def P(self) -> np.ndarray:
-        return self.state.P
-
-    @property
     def pose(self) -> list[float] | None:
         """The estimate ``(x̂0, ŷ0, θ̂0)``, None before the first fix."""
         return self.state.x[:3].tolist() if self.state.started[0] else None
