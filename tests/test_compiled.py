@@ -13,11 +13,11 @@ import numpy as np
 import pytest
 
 from trailersim.build import initial_configuration, make_loop
-from trailersim.engines.kinematic import integrate
+from trailersim.engines.kinematic import MAX_SUBSTEP_S, MAX_TURN_RAD, integrate
 from trailersim.engines.loop import run_closed_loop
 from trailersim.engines.physics import PhysicsPlant
 from trailersim.jit_cache import STAMP, refresh
-from trailersim.kinematics.chain import Vehicle
+from trailersim.kinematics.chain import Vehicle, state_derivative
 from trailersim.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -83,14 +83,22 @@ def _rk4_reference(vehicle, q, v0, w0, dt, substeps):
 
 
 @pytest.mark.parametrize("n", [1, 3, 5])
-def test_the_rk4_kernel_is_the_textbook_rk4(n):
+@pytest.mark.parametrize(("v0", "w0"), [(-0.08, 0.03), (-2.0, 1.0)])
+def test_the_rk4_kernel_is_the_textbook_rk4_on_the_substeps_its_error_bound_asks(n, v0, w0):
     rng = np.random.default_rng(n)
     vehicle = Vehicle(
         hitch_rear_m=tuple(rng.uniform(0.2, 0.8, n + 1)), hitch_front_m=tuple(rng.uniform(0.2, 0.8, n))
     )
     q = [0.3, -0.2, *rng.uniform(-0.5, 0.5, n + 1)]
-    got = integrate(vehicle, q, -0.08, 0.03, 0.01)  # 4 substeps of 2.5 ms
-    assert got == pytest.approx(_rk4_reference(vehicle, q, -0.08, 0.03, 0.01, 4), abs=1e-15)
+    # the bound: no heading turns by more than MAX_TURN_RAD per substep (at the rates of the period's start)
+    fastest = max(abs(r) for r in state_derivative(vehicle, q, v0, w0)[2:])
+    substeps = max(round(0.01 / MAX_SUBSTEP_S), math.ceil(fastest * 0.01 / MAX_TURN_RAD))
+    assert (substeps == 4) == (abs(v0) < 1)  # the PSR2's speeds take four of 2.5 ms, a fast run more
+    got = integrate(vehicle, q, v0, w0, 0.01)
+    assert got == pytest.approx(_rk4_reference(vehicle, q, v0, w0, 0.01, substeps), abs=1e-15)
+    # and the result holds: a reference on a hundred times finer steps agrees (the kernel's docstring)
+    fine = _rk4_reference(vehicle, q, v0, w0, 0.01, 100 * substeps)
+    assert got == pytest.approx(fine, abs=1e-14 if substeps == 4 else 1e-11)  # round-off at 4
 
 
 JIT_OFF_SCRIPT = """

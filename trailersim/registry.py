@@ -629,7 +629,7 @@ def pose_part(estimator: object, state: PoseState) -> PosePart:
     return PosePart(code, estimator.face if code == 3 else idle, state)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def control_kernel(part, rear, front, path, pose, phi, ref_x, ref_y, ref_psi, ref_s, lo, hi):
     """The built-in controller's step: ``(v0, ω0, ref_speed)`` (see each kernel)."""
     if part.code == 1:
@@ -641,7 +641,7 @@ def control_kernel(part, rear, front, path, pose, phi, ref_x, ref_y, ref_psi, re
     raise ValueError("no built-in controller has this kernel code")
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def estimate_hitch(part, rear, front, v0, w0, dt, readings):
     """The built-in hitch estimator's prediction under the robot's ``(v0, ω0)`` over ``dt`` [s], then its
     update with the readings (user code: nothing here)."""
@@ -658,7 +658,7 @@ def estimate_hitch(part, rear, front, v0, w0, dt, readings):
         raise ValueError("no built-in hitch estimator has this kernel code")
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def estimate_pose(part, has_odometry, v, w, dt, has_fix, fix):
     """The built-in pose estimator's prediction with the odometry, then its update with a fix (user code:
     nothing here)."""

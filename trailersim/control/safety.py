@@ -49,7 +49,7 @@ class SafetyFace(NamedTuple):
     last: np.ndarray
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def limit_kernel(safety, v, w):
     """The safety layer on a proposal ``(v, w)``: ``(v0, ω0, saturated, speed_limited, rate_limited)``.
 

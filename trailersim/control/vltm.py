@@ -33,7 +33,7 @@ from trailersim.kinematics.chain import Vehicle, headings_into, input_map_kernel
 from trailersim.kinematics.limits import Limits
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def interval(a, b, lo, hi):
     """Set of x with ``lo ≤ a x + b ≤ hi`` as an interval (possibly empty: first > second)."""
     if a == 0.0:
@@ -61,7 +61,7 @@ class VLTMFace(NamedTuple):
     w_max: float
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def vltm_kernel(face, rear, front, pose, phi, rx, ry, psi, lo, hi):
     """One VLTM step (see :meth:`VLTMController.step`): ``(v0, ω0, ref_speed)``.
 

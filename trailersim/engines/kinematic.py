@@ -1,8 +1,19 @@
 """The kinematic engine: the exact chain ODE as a plant.
 
 Each command is held over its control period and integrated with classical
-RK4 on substeps of at most :data:`MAX_SUBSTEP_S`; at the PSR2's speeds the
-local error per period is below 1e-15 m, invisible in every metric.
+RK4 on substeps of at most :data:`MAX_SUBSTEP_S`, and more where an error
+bound asks: no heading may turn by more than :data:`MAX_TURN_RAD` per
+substep (at the rates of the period's start). RK4's local error is of fifth
+order in that turn. At the PSR2's speeds the substep bound decides (four
+substeps per 10 ms period, a period's error below 1e-14 m, round-off, against a
+reference on a hundred times finer steps); at 2 m/s the turn bound adds
+substeps (a period's error below 1e-11 m).
+
+Fewer substeps at slow speeds would be as accurate for the physics (one
+substep: below 1e-12 m per period) and 15 % cheaper, but under the ADC's
+quantisation (16 bits by default, so in every scenario) an error of 1e-13 m
+flips a reading by a quantum within minutes, and the summaries of the
+repository's scenarios move by a quantum (1e-4 rad): the step is kept.
 """
 
 from __future__ import annotations
@@ -26,20 +37,28 @@ from trailersim.engines.loop import (
 from trailersim.kinematics.chain import Vehicle, derivative_into
 from trailersim.kinematics.drive import wheel_speeds
 
-MAX_SUBSTEP_S = 0.0025  # [s] RK4 substep bound
+MAX_TURN_RAD = 0.005  # [rad] the fastest heading's turn per RK4 substep
+MAX_SUBSTEP_S = 0.0025  # [s] the longest RK4 substep
 DIVERGED_WHY = "non-finite kinematic state"
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def integrate_into(rear, front, q, v0, w0, dt):
-    """Hold ``(v0, ω0)`` for ``dt`` [s]: ``q`` (shape ``(n + 3,)``) advanced in place by RK4 substeps."""
-    substeps = max(1, math.ceil(dt / MAX_SUBSTEP_S - 1e-9))
-    h = dt / substeps
+    """Hold ``(v0, ω0)`` for ``dt`` [s]: ``q`` (shape ``(n + 3,)``) advanced in place by RK4 substeps, as
+    many as keep every heading's turn per substep within :data:`MAX_TURN_RAD` (at the period's start) and
+    every substep within :data:`MAX_SUBSTEP_S`."""
     m = q.shape[0]
     scratch = np.empty((5, m))  # one allocation for the stages and the trial state
     k1, k2, k3, k4, tmp = scratch[0], scratch[1], scratch[2], scratch[3], scratch[4]
-    for _ in range(substeps):
-        derivative_into(rear, front, q, v0, w0, k1)
+    derivative_into(rear, front, q, v0, w0, k1)
+    fastest = 0.0
+    for j in range(2, m):
+        fastest = max(fastest, abs(k1[j]))
+    substeps = max(1, math.ceil(dt / MAX_SUBSTEP_S - 1e-9), math.ceil(fastest * dt / MAX_TURN_RAD))
+    h = dt / substeps
+    for sub in range(substeps):
+        if sub:
+            derivative_into(rear, front, q, v0, w0, k1)
         for j in range(m):
             tmp[j] = q[j] + 0.5 * h * k1[j]
         derivative_into(rear, front, tmp, v0, w0, k2)
@@ -54,13 +73,14 @@ def integrate_into(rear, front, q, v0, w0, dt):
 
 
 def integrate(vehicle: Vehicle, q: Sequence[float], v0: float, w0: float, dt: float) -> list[float]:
-    """Configuration after holding ``(v0, ω0)`` for ``dt`` seconds (classical RK4 substeps)."""
+    """Configuration after holding ``(v0, ω0)`` for ``dt`` seconds (classical RK4 substeps, see
+    :func:`integrate_into`)."""
     out = np.array(q, dtype=float)
     integrate_into(vehicle.rear, vehicle.front, out, float(v0), float(w0), float(dt))
     return out.tolist()
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def kinematic_read(q, angles, buffers):
     """The kinematic plant's state ``q = (x0, y0, θ0..θn)`` and wheel angles into ``buffers``."""
     true, sensed, wheels = buffers.true, buffers.sensed, buffers.wheels
@@ -71,7 +91,7 @@ def kinematic_read(q, angles, buffers):
     wheels[:] = angles
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def kinematic_advance(rear, front, wheel, q, angles, v0, w0, dt):
     """Hold ``(v0, ω0)`` for ``dt`` [s]: the wheels turn at the commanded speeds, the chain by RK4.
 

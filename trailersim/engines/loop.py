@@ -185,7 +185,7 @@ class Packed(NamedTuple):
     buffers: Buffers  # what the plant reads into
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def observe_kernel(args):
     """Sensors and the built-in estimators at step ``k``; what the controller sees of the reference goes
     into ``args.obs``, the readings into ``args.readings``, the estimates into the estimators' states.
@@ -204,9 +204,9 @@ def observe_kernel(args):
     rd.odometry[0], rd.odometry[1] = ov, ow
     # the chain moved as the robot did: the odometry (else the applied command) times the scales the pose
     # EKF learns for it (1 otherwise)
-    scales = args.pose.state.x
+    scales = args.pose.state.scales
     hv, hw = (ov, ow) if odometry else (lstate[LAST_V0], lstate[LAST_W0])
-    estimate_hitch(args.hitch, geo.rear, geo.front, hv * scales[3], hw * scales[4], dt, rd.meas)
+    estimate_hitch(args.hitch, geo.rear, geo.front, hv * scales[0], hw * scales[1], dt, rd.meas)
     estimate_pose(args.pose, odometry, ov, ow, dt, due, rd.fix)
     ref = args.ref
     obs[T] = t
@@ -215,7 +215,7 @@ def observe_kernel(args):
     obs[SPEED_LO], obs[SPEED_HI] = bounds_kernel(ref, dt)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def apply_kernel(args, v, w, ref_speed):
     """Log step k with the proposal ``(v, w)`` after the safety layer, and check it.
 
@@ -241,8 +241,8 @@ def apply_kernel(args, v, w, ref_speed):
     row[lay.hinge_x], row[lay.hinge_y], row[lay.err_m] = hx, hy, err
     row[lay.true : lay.true + n + 3] = true  # x0, y0, θ0, φ
     row[lay.phi_meas : lay.phi_meas + n] = args.readings.meas
-    row[lay.phi_est : lay.phi_est + n] = args.hitch.state.x[:n]
-    row[lay.est_pose : lay.est_pose + 3] = args.pose.state.x[:3]
+    row[lay.phi_est : lay.phi_est + n] = args.hitch.state.phi
+    row[lay.est_pose : lay.est_pose + 3] = args.pose.state.pose
     row[lay.v0_cmd], row[lay.w0_cmd] = v0, w0
     row[lay.saturated] = 1.0 if saturated else 0.0
     row[lay.speed_limited] = 1.0 if speed_limited else 0.0
@@ -289,7 +289,7 @@ def stepped(lstate):
     lstate[K] += 1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def compiled_step(args):
     """One whole control step with built-in components (after the plant has read into ``args.buffers``).
 
@@ -297,14 +297,13 @@ def compiled_step(args):
     """
     observe_kernel(args)
     geo, obs = args.geometry, args.obs
-    n = geo.front.shape[0]
     v, w, ref_speed = control_kernel(
         args.ctrl,
         geo.rear,
         geo.front,
         args.ref.path,
-        args.pose.state.x,
-        args.hitch.state.x[:n],
+        args.pose.state.pose,
+        args.hitch.state.phi,
         obs[REF_X],
         obs[REF_Y],
         obs[REF_PSI],
@@ -456,15 +455,15 @@ class ClosedLoop:
                 odometry=tuple(rd.odometry.tolist()) if rd.due[1] else None,
             )
             if args.hitch.code == PYTHON:
-                self.hitch_state.x[:n] = self.stack.estimate_hitch(seen, n)
+                self.hitch_state.phi[:] = self.stack.estimate_hitch(seen, n)
                 self.hitch_state.started[0] = 1.0
             if args.pose.code == PYTHON:
-                self.pose_state.x[:3] = self.stack.estimate_pose(seen)
+                self.pose_state.pose[:] = self.stack.estimate_pose(seen)
                 self.pose_state.started[0] = 1.0
         self._obs = Observation(
             obs[T],
-            tuple(self.pose_state.x[:3].tolist()),
-            self.hitch_state.x[:n].tolist(),
+            tuple(self.pose_state.pose.tolist()),
+            self.hitch_state.phi.tolist(),
             rd.meas.tolist(),
             (obs[REF_X], obs[REF_Y], obs[REF_PSI], obs[REF_KAPPA]),
             obs[REF_S],

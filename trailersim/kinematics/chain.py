@@ -103,7 +103,7 @@ def headings_from_hitch(theta0: float, phi: Sequence[float]) -> list[float]:
     return thetas.tolist()
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def link_kernel(v, w, phi, r_prev, f):
     """One step of the forward recursion: ``(v_i, ω_i)`` of trailer i from ``(v_{i−1}, ω_{i−1})``, ``φ_i``,
     ``R_{i−1}`` and ``F_i``."""
@@ -111,7 +111,7 @@ def link_kernel(v, w, phi, r_prev, f):
     return v * c + r_prev * w * s, (v * s - r_prev * w * c) / f
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def velocities_into(rear, front, v0, w0, phi, v, w):
     """Forward recursion into ``v``, ``w`` (shapes ``(n + 1,)``): body speeds [m/s] and yaw rates [rad/s]."""
     v[0], w[0] = v0, w0
@@ -119,7 +119,7 @@ def velocities_into(rear, front, v0, w0, phi, v, w):
         v[i], w[i] = link_kernel(v[i - 1], w[i - 1], phi[i - 1], rear[i - 1], front[i - 1])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def input_map_kernel(rear, front, phi):
     """:func:`input_map_matrix` over arrays."""
     a, b, c, d = 1.0, 0.0, 0.0, 1.0  # rows: (v_i, ω_i) in terms of (v_n, ω_n)
@@ -135,7 +135,7 @@ def input_map_kernel(rear, front, phi):
     return a, b, c, d
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def derivative_into(rear, front, q, v0, w0, out):
     """``dq/dt`` of ``q = (x0, y0, θ0..θn)`` under ``(v0, ω0)`` into ``out``, shape ``(n + 3,)``."""
     out[0] = v0 * math.cos(q[2])
@@ -147,7 +147,7 @@ def derivative_into(rear, front, q, v0, w0, out):
         out[i + 2] = w
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def headings_into(theta0, phi, thetas):
     """Absolute headings ``θ_0..θ_n`` into ``thetas``, shape ``(n + 1,)``, from ``θ0`` and ``φ_1..φ_n``."""
     thetas[0] = theta0
@@ -155,7 +155,7 @@ def headings_into(theta0, phi, thetas):
         thetas[i + 1] = thetas[i] - phi[i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def axle_kernel(rear, front, x0, y0, thetas, i):
     """Axle midpoint ``p_i`` [m] of body i: ``p_j = p_{j-1} − R_{j-1} e(θ_{j-1}) − F_j e(θ_j)``."""
     x, y = x0, y0
@@ -168,7 +168,7 @@ def axle_kernel(rear, front, x0, y0, thetas, i):
     return x, y
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def point_kernel(rear, front, x0, y0, thetas, link_m, backward):
     """:func:`controlled_point` over arrays."""
     if not backward:

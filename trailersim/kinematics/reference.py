@@ -66,7 +66,7 @@ class ReferenceFace(NamedTuple):
     state: np.ndarray
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def bounds_kernel(ref, dt):
     """:meth:`Reference.speed_bounds` of a :class:`ReferenceFace`."""
     state = ref.state
@@ -76,7 +76,7 @@ def bounds_kernel(ref, dt):
     return 0.0, min(cap_kernel(ref.grid, ref.cap, closed, state[0]), state[1] + ref.accel * dt)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def advance_kernel(ref, speed, dt):
     """:meth:`Reference.advance` of a :class:`ReferenceFace`."""
     state = ref.state
@@ -86,7 +86,7 @@ def advance_kernel(ref, speed, dt):
         state[0] = min(state[0], ref.length_m)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def point_kernel(ref):
     """``(x, y, ψ, κ)`` of the reference now."""
     return evaluate_kernel(ref.path, ref.state[0])

@@ -46,7 +46,7 @@ class EncoderFace(NamedTuple):
     started: np.ndarray
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def odometry_kernel(enc, angles, dt):
     """:meth:`Encoders.odometry`: ``(due, v0, ω0)``; the state of ``enc`` (:class:`EncoderFace`) is
     updated in place."""

@@ -36,7 +36,7 @@ class LocFace(NamedTuple):
     noise_pos: np.ndarray
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def fix_kernel(loc, t, pose, out):
     """:meth:`Localisation.fix` into ``out`` (shape ``(3,)``); returns whether a fix was due. ``loc``
     (:class:`LocFace`) keeps the index of the last fix, updated in place."""

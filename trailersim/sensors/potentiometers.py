@@ -54,7 +54,7 @@ class PotFace(NamedTuple):
     noise_pos: np.ndarray
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def measure_kernel(pot, phi, out):
     """:meth:`Potentiometers.measure` into ``out`` (shape ``(n,)``) from the true ``phi``; the state of
     ``pot`` (:class:`PotFace`) is updated in place (the first reading initialises it)."""

@@ -29,7 +29,7 @@ from trailersim.kinematics.chain import Vehicle, velocities_into
 FD_STEP_RAD = 1e-7  # finite-difference step of the Kalman filter's Jacobian
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def rates_into(rear, front, v0, w0, phi, out):
     """``dφ_i/dt = ω_{i−1} − ω_i`` [rad/s] under ``(v0, ω0)`` into ``out``, shape ``(n,)``."""
     n = phi.shape[0]
@@ -63,15 +63,18 @@ class HitchState(NamedTuple):
             ``s``, the offsets ``b`` (which ``P`` covers) and the couplers ``c``.
         P: the Kalman filter's covariance of ``(φ, s, b)``, shape ``(3n, 3n)`` (unused by the others).
         started: ``(1,)`` once the first reading arrived.
+        phi: the estimate ``φ̂``, a view of ``x[:n]``.
     """
 
     x: np.ndarray
     P: np.ndarray
     started: np.ndarray
+    phi: np.ndarray
 
     @classmethod
     def zeros(cls, n: int) -> HitchState:
-        return cls(np.zeros(4 * n), np.zeros((3 * n, 3 * n)), np.zeros(1))
+        x = np.zeros(4 * n)
+        return cls(x, np.zeros((3 * n, 3 * n)), np.zeros(1), x[:n])
 
 
 class ObserverFace(NamedTuple):
@@ -104,7 +107,7 @@ class KalmanFace(NamedTuple):
     half_play: float
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def raw_update(state, z):
     """The readings ``z`` (shape ``(n,)``) [rad] are the estimate."""
     state.started[0] = 1.0
@@ -112,7 +115,7 @@ def raw_update(state, z):
     state.x[: z.shape[0]] = z
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def observer_predict(face, state, rear, front, v0, w0, dt):
     """:class:`HitchObserver`'s prediction: Euler over ``dt`` [s] of the chain under ``(v0, ω0)``."""
     n = front.shape[0]
@@ -125,7 +128,7 @@ def observer_predict(face, state, rear, front, v0, w0, dt):
         x[i] = x[i] + rates[i] * dt
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def observer_update(face, state, z):
     """:class:`HitchObserver`'s correction towards the readings ``z``; the first initialises."""
     if state.started[0] == 0.0:

@@ -32,15 +32,19 @@ class PoseState(NamedTuple):
             is of the odometry (1 but in the EKF).
         P: the EKF's covariance, shape ``(5, 5)``.
         started: ``(1,)`` once the first fix arrived.
+        pose, scales: the estimate ``(x̂0, ŷ0, θ̂0)`` and the scales ``(k̂_v, k̂_ω)``, views of ``x``.
     """
 
     x: np.ndarray
     P: np.ndarray
     started: np.ndarray
+    pose: np.ndarray
+    scales: np.ndarray
 
     @classmethod
     def initial(cls) -> PoseState:
-        return cls(np.array([0.0, 0.0, 0.0, 1.0, 1.0]), np.zeros((5, 5)), np.zeros(1))
+        x = np.array([0.0, 0.0, 0.0, 1.0, 1.0])
+        return cls(x, np.zeros((5, 5)), np.zeros(1), x[:3], x[3:])
 
 
 class EKFFace(NamedTuple):
@@ -59,7 +63,7 @@ class EKFFace(NamedTuple):
     scale_walk_var: float
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def reset_update(state, has_fix, fix):
     """A fix ``(x0, y0, θ0)`` (when ``has_fix``) is the estimate; the scales are 1."""
     if not has_fix:
@@ -70,7 +74,7 @@ def reset_update(state, has_fix, fix):
     x[3], x[4] = 1.0, 1.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def dead_reckoning_predict(state, has_odometry, v, w, dt):
     """Carry the pose over ``dt`` [s] by the exact unicycle step of the odometry ``(v, ω)``."""
     if state.started[0] == 0.0 or not has_odometry:
