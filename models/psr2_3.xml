@@ -8,6 +8,9 @@
       <default class="body">
         <geom contype="0" conaffinity="0"/>
       </default>
+      <default class="chassis">
+        <geom contype="2" conaffinity="2"/>
+      </default>
       <default class="wheel">
         <geom condim="3" group="3" priority="0" friction="1 0.005 0.0001" rgba="0.1 0.1 0.1 0.3"/>
       </default>
@@ -21,6 +24,9 @@
     <default class="trailer_1/">
       <default class="trailer_1/body">
         <geom contype="0" conaffinity="0"/>
+      </default>
+      <default class="trailer_1/chassis">
+        <geom contype="2" conaffinity="2"/>
       </default>
       <default class="trailer_1/wheel">
         <geom condim="3" group="3" priority="0" friction="1 0.005 0.0001" rgba="0.1 0.1 0.1 0.3"/>
@@ -36,6 +42,9 @@
       <default class="trailer_1/trailer_2/body">
         <geom contype="0" conaffinity="0"/>
       </default>
+      <default class="trailer_1/trailer_2/chassis">
+        <geom contype="2" conaffinity="2"/>
+      </default>
       <default class="trailer_1/trailer_2/wheel">
         <geom condim="3" group="3" priority="0" friction="1 0.005 0.0001" rgba="0.1 0.1 0.1 0.3"/>
       </default>
@@ -49,6 +58,9 @@
     <default class="trailer_1/trailer_2/trailer_3/">
       <default class="trailer_1/trailer_2/trailer_3/body">
         <geom contype="0" conaffinity="0"/>
+      </default>
+      <default class="trailer_1/trailer_2/trailer_3/chassis">
+        <geom contype="2" conaffinity="2"/>
       </default>
       <default class="trailer_1/trailer_2/trailer_3/wheel">
         <geom condim="3" group="3" priority="0" friction="1 0.005 0.0001" rgba="0.1 0.1 0.1 0.3"/>
@@ -64,12 +76,14 @@
   <worldbody>
     <body name="robot" pos="0 0 0.12">
       <freejoint name="root"/>
-      <geom name="chassis" class="body" type="box" size="0.3 0.225 0.175" mass="60" pos="0 0 0.175" rgba="0.85 0.3 0.25 1"/>
+      <geom name="chassis" class="chassis" type="box" size="0.3 0.225 0.175" mass="60" pos="0 0 0.175" rgba="0.85 0.3 0.25 1"/>
+      <geom name="wheel_left_fender" class="chassis" type="box" group="3" size="0.1 0.02 0.1" mass="0" pos="0 0.25 -0.02" rgba="0 0 0 0"/>
       <body name="wheel_left" pos="0 0.25 -0.02">
         <joint name="wheel_left" class="/" type="hinge" axis="0 1 0" damping="0"/>
         <geom name="wheel_left_tyre" class="wheel" type="sphere" size="0.1" mass="1.5"/>
         <geom name="wheel_left_visual" class="visual" type="cylinder" size="0.1 0.02" mass="0" zaxis="0 1 0"/>
       </body>
+      <geom name="wheel_right_fender" class="chassis" type="box" group="3" size="0.1 0.02 0.1" mass="0" pos="0 -0.25 -0.02" rgba="0 0 0 0"/>
       <body name="wheel_right" pos="0 -0.25 -0.02">
         <joint name="wheel_right" class="/" type="hinge" axis="0 1 0" damping="0"/>
         <geom name="wheel_right_tyre" class="wheel" type="sphere" size="0.1" mass="1.5"/>
@@ -85,12 +99,14 @@
         <body name="trailer_1/chassis">
           <joint name="trailer_1/hitch" class="trailer_1/" type="hinge" axis="0 0 1" damping="0.05"/>
           <geom name="trailer_1/tongue" class="trailer_1/body" type="capsule" size="0.015" mass="0.5" fromto="0 0 0 -0.52 0 0"/>
-          <geom name="trailer_1/chassis" class="trailer_1/body" type="box" size="0.25 0.18 0.06" mass="12" pos="-0.52 0 0.06" rgba="0.2 0.45 0.8 1"/>
+          <geom name="trailer_1/chassis" class="trailer_1/chassis" type="box" size="0.25 0.18 0.06" mass="12" pos="-0.52 0 0.06" rgba="0.2 0.45 0.8 1"/>
+          <geom name="trailer_1/wheel_left_fender" class="trailer_1/chassis" type="box" group="3" size="0.075 0.015 0.075" mass="0" pos="-0.52 0.2 -0.045" rgba="0 0 0 0"/>
           <body name="trailer_1/wheel_left" pos="-0.52 0.2 -0.045">
             <joint name="trailer_1/wheel_left" class="trailer_1/" type="hinge" axis="0 1 0" damping="0.02"/>
             <geom name="trailer_1/wheel_left_tyre" class="trailer_1/wheel" type="sphere" size="0.075" mass="0.5"/>
             <geom name="trailer_1/wheel_left_visual" class="trailer_1/visual" type="cylinder" size="0.075 0.015" mass="0" zaxis="0 1 0"/>
           </body>
+          <geom name="trailer_1/wheel_right_fender" class="trailer_1/chassis" type="box" group="3" size="0.075 0.015 0.075" mass="0" pos="-0.52 -0.2 -0.045" rgba="0 0 0 0"/>
           <body name="trailer_1/wheel_right" pos="-0.52 -0.2 -0.045">
             <joint name="trailer_1/wheel_right" class="trailer_1/" type="hinge" axis="0 1 0" damping="0.02"/>
             <geom name="trailer_1/wheel_right_tyre" class="trailer_1/wheel" type="sphere" size="0.075" mass="0.5"/>
@@ -104,12 +120,14 @@
             <body name="trailer_1/trailer_2/chassis">
               <joint name="trailer_1/trailer_2/hitch" class="trailer_1/trailer_2/" type="hinge" axis="0 0 1" damping="0.05"/>
               <geom name="trailer_1/trailer_2/tongue" class="trailer_1/trailer_2/body" type="capsule" size="0.015" mass="0.5" fromto="0 0 0 -0.52 0 0"/>
-              <geom name="trailer_1/trailer_2/chassis" class="trailer_1/trailer_2/body" type="box" size="0.25 0.18 0.06" mass="12" pos="-0.52 0 0.06" rgba="0.2 0.45 0.8 1"/>
+              <geom name="trailer_1/trailer_2/chassis" class="trailer_1/trailer_2/chassis" type="box" size="0.25 0.18 0.06" mass="12" pos="-0.52 0 0.06" rgba="0.2 0.45 0.8 1"/>
+              <geom name="trailer_1/trailer_2/wheel_left_fender" class="trailer_1/trailer_2/chassis" type="box" group="3" size="0.075 0.015 0.075" mass="0" pos="-0.52 0.2 -0.045" rgba="0 0 0 0"/>
               <body name="trailer_1/trailer_2/wheel_left" pos="-0.52 0.2 -0.045">
                 <joint name="trailer_1/trailer_2/wheel_left" class="trailer_1/trailer_2/" type="hinge" axis="0 1 0" damping="0.02"/>
                 <geom name="trailer_1/trailer_2/wheel_left_tyre" class="trailer_1/trailer_2/wheel" type="sphere" size="0.075" mass="0.5"/>
                 <geom name="trailer_1/trailer_2/wheel_left_visual" class="trailer_1/trailer_2/visual" type="cylinder" size="0.075 0.015" mass="0" zaxis="0 1 0"/>
               </body>
+              <geom name="trailer_1/trailer_2/wheel_right_fender" class="trailer_1/trailer_2/chassis" type="box" group="3" size="0.075 0.015 0.075" mass="0" pos="-0.52 -0.2 -0.045" rgba="0 0 0 0"/>
               <body name="trailer_1/trailer_2/wheel_right" pos="-0.52 -0.2 -0.045">
                 <joint name="trailer_1/trailer_2/wheel_right" class="trailer_1/trailer_2/" type="hinge" axis="0 1 0" damping="0.02"/>
                 <geom name="trailer_1/trailer_2/wheel_right_tyre" class="trailer_1/trailer_2/wheel" type="sphere" size="0.075" mass="0.5"/>
@@ -123,12 +141,14 @@
                 <body name="trailer_1/trailer_2/trailer_3/chassis">
                   <joint name="trailer_1/trailer_2/trailer_3/hitch" class="trailer_1/trailer_2/trailer_3/" type="hinge" axis="0 0 1" damping="0.05"/>
                   <geom name="trailer_1/trailer_2/trailer_3/tongue" class="trailer_1/trailer_2/trailer_3/body" type="capsule" size="0.015" mass="0.5" fromto="0 0 0 -0.52 0 0"/>
-                  <geom name="trailer_1/trailer_2/trailer_3/chassis" class="trailer_1/trailer_2/trailer_3/body" type="box" size="0.25 0.18 0.06" mass="12" pos="-0.52 0 0.06" rgba="0.2 0.45 0.8 1"/>
+                  <geom name="trailer_1/trailer_2/trailer_3/chassis" class="trailer_1/trailer_2/trailer_3/chassis" type="box" size="0.25 0.18 0.06" mass="12" pos="-0.52 0 0.06" rgba="0.2 0.45 0.8 1"/>
+                  <geom name="trailer_1/trailer_2/trailer_3/wheel_left_fender" class="trailer_1/trailer_2/trailer_3/chassis" type="box" group="3" size="0.075 0.015 0.075" mass="0" pos="-0.52 0.2 -0.045" rgba="0 0 0 0"/>
                   <body name="trailer_1/trailer_2/trailer_3/wheel_left" pos="-0.52 0.2 -0.045">
                     <joint name="trailer_1/trailer_2/trailer_3/wheel_left" class="trailer_1/trailer_2/trailer_3/" type="hinge" axis="0 1 0" damping="0.02"/>
                     <geom name="trailer_1/trailer_2/trailer_3/wheel_left_tyre" class="trailer_1/trailer_2/trailer_3/wheel" type="sphere" size="0.075" mass="0.5"/>
                     <geom name="trailer_1/trailer_2/trailer_3/wheel_left_visual" class="trailer_1/trailer_2/trailer_3/visual" type="cylinder" size="0.075 0.015" mass="0" zaxis="0 1 0"/>
                   </body>
+                  <geom name="trailer_1/trailer_2/trailer_3/wheel_right_fender" class="trailer_1/trailer_2/trailer_3/chassis" type="box" group="3" size="0.075 0.015 0.075" mass="0" pos="-0.52 -0.2 -0.045" rgba="0 0 0 0"/>
                   <body name="trailer_1/trailer_2/trailer_3/wheel_right" pos="-0.52 -0.2 -0.045">
                     <joint name="trailer_1/trailer_2/trailer_3/wheel_right" class="trailer_1/trailer_2/trailer_3/" type="hinge" axis="0 1 0" damping="0.02"/>
                     <geom name="trailer_1/trailer_2/trailer_3/wheel_right_tyre" class="trailer_1/trailer_2/trailer_3/wheel" type="sphere" size="0.075" mass="0.5"/>
@@ -161,11 +181,26 @@
     <velocimeter name="axle_vel" site="axle"/>
     <jointpos name="wheel_left_angle" joint="wheel_left"/>
     <jointpos name="wheel_right_angle" joint="wheel_right"/>
+    <contact name="chassis_touch" geom1="chassis" data="found"/>
+    <contact name="wheel_left_tyre_ground" geom1="wheel_left_tyre" data="found"/>
+    <contact name="wheel_right_tyre_ground" geom1="wheel_right_tyre" data="found"/>
     <jointpos name="trailer_1/hitch_pot" joint="trailer_1/hitch"/>
     <velocimeter name="trailer_1/axle_vel" site="trailer_1/axle"/>
+    <contact name="trailer_1/chassis_touch" geom1="trailer_1/chassis" data="found"/>
+    <contact name="trailer_1/wheel_left_tyre_ground" geom1="trailer_1/wheel_left_tyre" data="found"/>
+    <contact name="trailer_1/wheel_right_tyre_ground" geom1="trailer_1/wheel_right_tyre" data="found"/>
+    <framequat name="trailer_1/axle_quat" objtype="site" objname="trailer_1/axle"/>
     <jointpos name="trailer_1/trailer_2/hitch_pot" joint="trailer_1/trailer_2/hitch"/>
     <velocimeter name="trailer_1/trailer_2/axle_vel" site="trailer_1/trailer_2/axle"/>
+    <contact name="trailer_1/trailer_2/chassis_touch" geom1="trailer_1/trailer_2/chassis" data="found"/>
+    <contact name="trailer_1/trailer_2/wheel_left_tyre_ground" geom1="trailer_1/trailer_2/wheel_left_tyre" data="found"/>
+    <contact name="trailer_1/trailer_2/wheel_right_tyre_ground" geom1="trailer_1/trailer_2/wheel_right_tyre" data="found"/>
+    <framequat name="trailer_1/trailer_2/axle_quat" objtype="site" objname="trailer_1/trailer_2/axle"/>
     <jointpos name="trailer_1/trailer_2/trailer_3/hitch_pot" joint="trailer_1/trailer_2/trailer_3/hitch"/>
     <velocimeter name="trailer_1/trailer_2/trailer_3/axle_vel" site="trailer_1/trailer_2/trailer_3/axle"/>
+    <contact name="trailer_1/trailer_2/trailer_3/chassis_touch" geom1="trailer_1/trailer_2/trailer_3/chassis" data="found"/>
+    <contact name="trailer_1/trailer_2/trailer_3/wheel_left_tyre_ground" geom1="trailer_1/trailer_2/trailer_3/wheel_left_tyre" data="found"/>
+    <contact name="trailer_1/trailer_2/trailer_3/wheel_right_tyre_ground" geom1="trailer_1/trailer_2/trailer_3/wheel_right_tyre" data="found"/>
+    <framequat name="trailer_1/trailer_2/trailer_3/axle_quat" objtype="site" objname="trailer_1/trailer_2/trailer_3/axle"/>
   </sensor>
 </mujoco>

@@ -28,6 +28,7 @@ from trailersim.scenario import Scenario
 from trailersim.sensors.encoders import Encoders
 from trailersim.sensors.localisation import Localisation
 from trailersim.sensors.potentiometers import Potentiometers
+from trailersim.world.geometry import world_face
 
 
 def plan(sc: Scenario) -> SpeedProfile:
@@ -127,7 +128,8 @@ def make_plant(sc: Scenario, engine: Engine, q0: Sequence[float]) -> Plant:
     """The plant of ``engine`` placed at ``q0``."""
     if engine is Engine.KINEMATIC:
         robot = sc.physics.robot
-        return KinematicPlant(sc.vehicle, q0, robot.wheel_radius_m, robot.track_m)
+        face = world_face(sc.world, sc.footprints)
+        return KinematicPlant(sc.vehicle, q0, robot.wheel_radius_m, robot.track_m, sc.world, face)
     from trailersim.engines.physics import PhysicsPlant  # imports mujoco only when needed
 
     return PhysicsPlant(sc.physics, q0, sc.controller.period_s)

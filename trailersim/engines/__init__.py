@@ -27,13 +27,15 @@ ENGINES: tuple[Engine, ...] = tuple(Engine)
 
 
 class Status(StrEnum):
-    """How a run ended: ``ok``, a physical failure, or (in a batch) an error of the program; in a league,
+    """How a run ended: ``ok``, a physical failure (``collision``: the train touched a wall or a box; a fold
+    of the train is a ``jackknife``), or (in a batch) an error of the program; in a league,
     ``unsupported`` marks a scenario outside a controller's coverage (not run)."""
 
     OK = "ok"
     JACKKNIFE = "jackknife"
     DIVERGED = "diverged"
     LOST_TRACK = "lost_track"
+    COLLISION = "collision"
     ERROR = "error"
     UNSUPPORTED = "unsupported"
 

@@ -25,17 +25,24 @@ import numpy as np
 from numba import njit
 
 from trailersim.engines.loop import (
+    COLLISION,
     CONTINUE,
+    FOLD,
     PLANT_DIVERGED,
     Buffers,
     K,
     Packed,
+    Stop,
     compiled_step,
     python_driven,
     stepped,
 )
 from trailersim.kinematics.chain import Vehicle, derivative_into
 from trailersim.kinematics.drive import wheel_speeds
+from trailersim.world.geometry import COLLISION as TOUCHED_OBSTACLE
+from trailersim.world.geometry import FOLD as TOUCHED_BODY
+from trailersim.world.geometry import WorldFace, check_kernel, check_reason
+from trailersim.world.records import World
 
 MAX_TURN_RAD = 0.005  # [rad] the fastest heading's turn per RK4 substep
 MAX_SUBSTEP_S = 0.0025  # [s] the longest RK4 substep
@@ -106,8 +113,20 @@ def kinematic_advance(rear, front, wheel, q, angles, v0, w0, dt):
     return True
 
 
+@njit(cache=True, inline="always")
+def touched(world, rear, front, q):
+    """After a period: :data:`COLLISION`, :data:`FOLD` or :data:`CONTINUE` (see
+    :func:`trailersim.world.geometry.check_kernel`)."""
+    found = check_kernel(world, rear, front, q)
+    if found == TOUCHED_OBSTACLE:
+        return COLLISION
+    if found == TOUCHED_BODY:
+        return FOLD
+    return CONTINUE
+
+
 @njit(cache=True)
-def kinematic_kernel(args, wheel, q, angles, until):
+def kinematic_kernel(args, wheel, q, angles, world, until):
     """The kinematic engine's whole loop, compiled, from step ``args.lstate[0]`` to at most step ``until``.
 
     Returns :data:`CONTINUE` when it stopped at ``until``, else how the run ended.
@@ -120,6 +139,9 @@ def kinematic_kernel(args, wheel, q, angles, until):
             return what
         if not kinematic_advance(geo.rear, geo.front, wheel, q, angles, v0, w0, geo.period_s):
             return PLANT_DIVERGED
+        what = touched(world, geo.rear, geo.front, q)
+        if what != CONTINUE:
+            return what
         stepped(lstate)
     return CONTINUE
 
@@ -134,6 +156,10 @@ class KinematicPlant:
         vehicle: link geometry.
         q0: initial configuration ``(x0, y0, θ0..θn)``, shape ``(n + 3,)``.
         wheel_radius_m, track_m: the robot's driven wheels (their angles are what the encoders count).
+        world, face: the walls and boxes and the footprints, checked after every period (None: an empty
+            floor, no footprints).
+
+    The engine is flat: it ignores the world's ramps, bumps and height field.
 
     Attributes:
         q: the configuration, shape ``(n + 3,)`` (float64, advanced in place).
@@ -142,11 +168,21 @@ class KinematicPlant:
 
     extra_columns: tuple[str, ...] = ()
 
-    def __init__(self, vehicle: Vehicle, q0: Sequence[float], wheel_radius_m: float, track_m: float) -> None:
+    def __init__(
+        self,
+        vehicle: Vehicle,
+        q0: Sequence[float],
+        wheel_radius_m: float,
+        track_m: float,
+        world: World | None = None,
+        face: WorldFace | None = None,
+    ) -> None:
         self.vehicle = vehicle
         self.q = np.array(q0, dtype=float)
         self.wheel = np.array([wheel_radius_m, track_m], dtype=float)
         self.angles = np.zeros(2)
+        self.world = world or World()
+        self.face = face or WorldFace(np.zeros((0, 3)), np.zeros((0, 5)), np.zeros(3, dtype=np.int64))
 
     def pose(self) -> tuple[float, float, float]:
         return float(self.q[0]), float(self.q[1]), float(self.q[2])
@@ -158,13 +194,14 @@ class KinematicPlant:
     def read_into(self, buffers: Buffers) -> None:
         kinematic_read(self.q, self.angles, buffers)
 
-    def advance(self, v0: float, w0: float, dt: float) -> str | None:
+    def advance(self, v0: float, w0: float, dt: float) -> str | Stop | None:
         v = self.vehicle
         if not kinematic_advance(
             v.rear, v.front, self.wheel, self.q, self.angles, float(v0), float(w0), float(dt)
         ):
             return DIVERGED_WHY
-        return None
+        what = touched(self.face, v.rear, v.front, self.q)
+        return None if what == CONTINUE else Stop(what, check_reason(self.face, self.world))
 
     def run_compiled(self, args: Packed, until: int) -> tuple[int, str | None]:
         """The whole loop compiled up to step ``until`` (``args``: :meth:`ClosedLoop.packed`).
@@ -174,7 +211,9 @@ class KinematicPlant:
         cls = type(self)
         if cls.advance is not _ADVANCE or cls.read_into is not _READ_INTO:
             return python_driven(self, args, until)
-        what = kinematic_kernel(args, self.wheel, self.q, self.angles, until)
+        what = kinematic_kernel(args, self.wheel, self.q, self.angles, self.face, until)
+        if what in (COLLISION, FOLD):
+            return what, check_reason(self.face, self.world)
         return what, DIVERGED_WHY if what == PLANT_DIVERGED else None
 
 

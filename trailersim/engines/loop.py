@@ -69,12 +69,21 @@ __all__ = ["Trace", "trace_columns"]  # re-exported: where version 0.2 had them
 
 # What a step's checks found (apply_kernel's first result).
 CONTINUE, DONE, JACKKNIFE, NONFINITE_STATE, LOST_TRACK, NONFINITE_COMMAND, PLANT_DIVERGED = range(7)
+COLLISION, FOLD = 7, 8  # what a plant found after a period: the train touched an obstacle, or itself
 CHUNK_STEPS = 500  # a compiled loop returns to Python this often (progress bars, time limits)
 # The loop's own state ``lstate``: the step, the rows logged, the commands applied, the last command.
 K, ROWS, APPLIED, LAST_V0, LAST_W0 = range(5)
 # What the controller sees of the reference in ``obs``: time, point, heading, curvature, arc length, and
 # the reference speeds admissible for the next period.
 T, REF_X, REF_Y, REF_PSI, REF_KAPPA, REF_S, SPEED_LO, SPEED_HI = range(8)
+
+
+class Stop(NamedTuple):
+    """What a plant's ``advance`` returns when the period ended the run other than by diverging:
+    ``what`` (:data:`COLLISION` or :data:`FOLD`) and ``why`` (the bodies and the obstacle, in words)."""
+
+    what: int
+    why: str
 
 
 class PlantError(RuntimeError):
@@ -98,8 +107,9 @@ class Plant(Protocol):
     def hitch(self) -> list[float]:
         """True hitch angles ``φ_1..φ_n`` [rad]."""
 
-    def advance(self, v0: float, w0: float, dt: float) -> str | None:
-        """Hold ``(v0, ω0)`` for ``dt`` seconds; return why the state diverged, or None."""
+    def advance(self, v0: float, w0: float, dt: float) -> str | Stop | None:
+        """Hold ``(v0, ω0)`` for ``dt`` seconds; return why the state diverged, a :class:`Stop` (the train
+        touched an obstacle or itself), or None."""
 
     def read_into(self, buffers: Buffers) -> None:
         """Write the true and the sensed state of now into ``buffers`` (one call per control step)."""
@@ -277,6 +287,8 @@ def python_driven(plant: Plant, args: Packed, until: int) -> tuple[int, str | No
         if what != CONTINUE:
             return what, None
         why = plant.advance(v0, w0, dt)
+        if isinstance(why, Stop):
+            return why
         if why is not None:
             return PLANT_DIVERGED, why
         stepped(lstate)
@@ -500,7 +512,9 @@ class ClosedLoop:
         what, v0, w0 = apply_kernel(self._args(), float(v), float(w), speed)
         if what == CONTINUE:
             why = self.plant.advance(v0, w0, self.dt)
-            if why is not None:  # the diverged state is not logged
+            if isinstance(why, Stop):  # the touching state is not logged
+                self._conclude(*why)
+            elif why is not None:  # the diverged state is not logged
                 self._conclude(PLANT_DIVERGED, why)
             else:
                 stepped(self.lstate)
@@ -564,6 +578,10 @@ class ClosedLoop:
             self.status, self.reason = Status.DIVERGED, f"non-finite command at t = {t:.2f} s"
         elif what == PLANT_DIVERGED:
             self.status, self.reason = Status.DIVERGED, f"{why} at t = {t + self.dt:.2f} s"
+        elif what == COLLISION:
+            self.status, self.reason = Status.COLLISION, f"{why} at t = {t + self.dt:.2f} s"
+        elif what == FOLD:
+            self.status, self.reason = Status.JACKKNIFE, f"{why} at t = {t + self.dt:.2f} s"
 
     def run_compiled(self, progress: Callable[[int], None] | None = None) -> None:
         """Run to the end with the compiled step, in chunks of :data:`CHUNK_STEPS` (see :meth:`compiled`)."""

@@ -36,12 +36,15 @@ from dm_control import mjcf
 from numba import njit
 
 from trailersim.engines.loop import (
+    COLLISION,
     CONTINUE,
+    FOLD,
     PLANT_DIVERGED,
     Buffers,
     K,
     Packed,
     PlantError,
+    Stop,
     compiled_step,
     python_driven,
     stepped,
@@ -52,6 +55,7 @@ from trailersim.kinematics.drive import wheel_speeds
 from trailersim.mjcf.params import ModelParams
 from trailersim.mjcf.pose import HITCH_SIGN, Poser, yaw_quat
 from trailersim.mjcf.scene import build_model
+from trailersim.world.geometry import body_name
 
 SETTLE_S = 0.5  # [s] at rest on the floor before t = 0, so the contacts have settled
 REST_STATE = mujoco.mjtState.mjSTATE_INTEGRATION  # what PhysicsPlant.reset restores
@@ -94,6 +98,10 @@ class Addresses(NamedTuple):
         lateral: each axle midpoint's sideways velocimeter component, shape ``(n + 1,)``.
         rims: the driven wheels' angular speed sensors, shape ``(2,)``.
         centres: the driven wheels' centre forward velocimeter components, shape ``(2,)``.
+        quats: each body's orientation (``framequat`` at its axle), shape ``(n + 1,)``.
+        ground: each wheel's contacts with the ground (``contact``, found), shape ``(2 (n + 1),)``.
+        obstacles: each wall's and box's contacts (found), shape ``(m,)``.
+        chassis: each chassis' contacts, with an obstacle or another chassis (found), shape ``(n + 1,)``.
     """
 
     root: int
@@ -105,6 +113,10 @@ class Addresses(NamedTuple):
     lateral: np.ndarray
     rims: np.ndarray
     centres: np.ndarray
+    quats: np.ndarray
+    ground: np.ndarray
+    obstacles: np.ndarray
+    chassis: np.ndarray
 
 
 @njit(cache=True)
@@ -128,11 +140,35 @@ def read_kernel(qpos, sensordata, adr, theta, radius_m, buffers):
     for i in range(n):
         true[3 + i] = HITCH_SIGN * qpos[adr.hitch_qpos[i]]
         sensed[3 + i] = HITCH_SIGN * sensordata[adr.pots[i]]
-    k = adr.lateral.shape[0]  # the lateral velocities, then the two wheels' slip
+    k = adr.lateral.shape[0]  # the lateral velocities, the two wheels' slip, pitch, roll, wheels lifted
     for i in range(k):
         extra[i] = sensordata[adr.lateral[i]]
     for side in range(2):
         extra[k + side] = radius_m * sensordata[adr.rims[side]] - sensordata[adr.centres[side]]
+    pitch, roll = 0.0, 0.0
+    for b in range(adr.quats.shape[0]):
+        a = adr.quats[b]
+        w, x, y, z = sensordata[a], sensordata[a + 1], sensordata[a + 2], sensordata[a + 3]
+        pitch = max(pitch, abs(math.asin(min(1.0, max(-1.0, 2.0 * (w * y - z * x))))))
+        roll = max(roll, abs(math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))))
+    lifted = 0.0
+    for g in range(adr.ground.shape[0]):
+        if sensordata[adr.ground[g]] == 0.0:
+            lifted += 1.0
+    extra[k + 2], extra[k + 3], extra[k + 4] = pitch, roll, lifted
+
+
+@njit(cache=True, inline="always")
+def touch_kernel(sensordata, adr):
+    """After a period: :data:`COLLISION` (a wall or a box is touched), :data:`FOLD` (a chassis touches
+    another) or :data:`CONTINUE`."""
+    for i in range(adr.obstacles.shape[0]):
+        if sensordata[adr.obstacles[i]] > 0.0:
+            return COLLISION
+    for i in range(adr.chassis.shape[0]):
+        if sensordata[adr.chassis[i]] > 0.0:
+            return FOLD
+    return CONTINUE
 
 
 @functools.cache
@@ -190,6 +226,9 @@ def physics_kernel(
         for count in warnings:
             if count:
                 return PLANT_DIVERGED
+        what = touch_kernel(sensordata, adr)
+        if what != CONTINUE:
+            return what
         stepped(lstate)
     return CONTINUE
 
@@ -215,6 +254,7 @@ class PhysicsPlant:
 
     def __init__(self, params: ModelParams, q0: Sequence[float], period_s: float) -> None:
         self.params = params
+        self.world = params.world
         try:
             vm = build_model(params)
             self.physics = mjcf.Physics.from_mjcf_model(vm.root)
@@ -242,7 +282,13 @@ class PhysicsPlant:
             lateral=ints(int(bind(s).adr) + 1 for s in vm.axle_sensors),  # velocimeter y: sideways
             rims=ints(int(bind(s).adr) for s in vm.wheel_sensors),
             centres=ints(int(bind(s).adr) for s in vm.wheel_centre_sensors),  # velocimeter x: forward
+            quats=ints(int(bind(s).adr) for s in vm.body_quats),
+            ground=ints(int(bind(s).adr) for s in vm.ground_sensors),
+            obstacles=ints(int(bind(s).adr) for s in vm.obstacle_sensors),
+            chassis=ints(int(bind(s).adr) for s in vm.chassis_sensors),
         )
+        self._chassis_geoms = {int(bind(s.geom1).element_id): i for i, s in enumerate(vm.chassis_sensors)}
+        self._obstacle_geoms = {int(bind(s.geom1).element_id): i for i, s in enumerate(vm.obstacle_sensors)}
         self.wheel = np.array([params.robot.wheel_radius_m, params.robot.track_m], dtype=float)
         self.theta = np.array([float(q0[2])])  # the last true heading, continued across ±π
         self._act = np.array(self.actuators, dtype=np.int64)
@@ -313,12 +359,43 @@ class PhysicsPlant:
     def hitch(self) -> list[float]:
         return self._read().true[3:].tolist()
 
-    def advance(self, v0: float, w0: float, dt: float, steps: int | None = None) -> str | None:
+    def advance(self, v0: float, w0: float, dt: float, steps: int | None = None) -> str | Stop | None:
         """Drive the wheels at the speeds of ``(v0, ω0)`` for one control period."""
         ctrl = self.data.ctrl
         ctrl[self.actuators[0]], ctrl[self.actuators[1]] = self.wheel_speeds(v0, w0)
         mujoco.mj_step(self.model, self.data, nstep=steps or self.nstep)
-        return self.warning()
+        why = self.warning()
+        if why is None and steps is None:
+            what = touch_kernel(self.data.sensordata, self.adr)
+            if what != CONTINUE:
+                return Stop(what, self.touch_reason())
+        return why
+
+    def touch_reason(self) -> str:
+        """Which body touched which obstacle (or which chassis touched which), from MuJoCo's contacts."""
+        d = self.data
+        body_of = self._body_of_geom()
+        for c in d.contact[: d.ncon]:
+            g1, g2 = int(c.geom1), int(c.geom2)
+            for a, b in ((g1, g2), (g2, g1)):
+                if a in self._obstacle_geoms and b in body_of:
+                    return (
+                        f"{body_name(body_of[b])} touched {self.world.obstacles[self._obstacle_geoms[a]][0]}"
+                    )
+            if g1 in self._chassis_geoms and g2 in self._chassis_geoms:
+                i, j = sorted((self._chassis_geoms[g1], self._chassis_geoms[g2]))
+                return f"{body_name(i)} and {body_name(j)} touched (a fold)"
+        return "a contact of the train with an obstacle or itself (between MuJoCo's steps)"
+
+    def _body_of_geom(self) -> dict[int, int]:
+        """Each of the train's geoms' body (0: the robot), from the bodies' names (``trailer_1/.../``)."""
+        m, out = self.model, {}
+        for g in range(m.ngeom):
+            body = int(m.geom_bodyid[g])
+            if body:  # not the world's
+                parts = m.body(body).name.split("/")[:-1]
+                out[g] = sum(part.startswith("trailer_") for part in parts)
+        return out
 
     def warning(self) -> str | None:
         """Every MuJoCo warning is fatal: the first one ends the run. MuJoCo checks qpos, qvel and qacc for
@@ -356,6 +433,8 @@ class PhysicsPlant:
                 self.nstep,
                 until,
             )
+            if what in (COLLISION, FOLD):
+                return what, self.touch_reason()
             return what, self.warning() if what == PLANT_DIVERGED else None
         return python_driven(self, args, until)
 

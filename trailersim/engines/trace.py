@@ -89,8 +89,16 @@ def trace_columns(trailers: int, extra: tuple[str, ...] = ()) -> tuple[str, ...]
 
 
 def physics_columns(trailers: int) -> tuple[str, ...]:
-    """The physics plant's own columns: each axle's sideways speed, the driven wheels' slip."""
-    return (*(f"lat_vel_{i}" for i in range(trailers + 1)), "wheel_slip_left", "wheel_slip_right")
+    """The physics plant's own columns: each axle's sideways speed, the driven wheels' slip, the largest
+    pitch and roll of any body [rad] and how many wheels are off the ground."""
+    return (
+        *(f"lat_vel_{i}" for i in range(trailers + 1)),
+        "wheel_slip_left",
+        "wheel_slip_right",
+        "pitch_max",
+        "roll_max",
+        "wheels_off",
+    )
 
 
 @dataclass(frozen=True, kw_only=True)

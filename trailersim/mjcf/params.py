@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from trailersim.kinematics.chain import Vehicle
+from trailersim.world.records import Footprint, World
 
 GROUND_EXTENT_M = 100.0  # [m] half-size of the collision floor when it is tiled (friction patches)
 
@@ -77,7 +78,7 @@ class Patch:
 class ModelParams:
     """Everything the generator needs.
 
-    The first six fields come from the scenario; the rest are the PSR2-like
+    The first eight fields come from the scenario; the rest are the PSR2-like
     body: a 60 kg robot with 0.1 m driven wheels on a 0.5 m track, 12 kg
     trailers with 0.075 m wheels on a 0.4 m track, all hitches 0.12 m above the
     floor.
@@ -89,6 +90,9 @@ class ModelParams:
         timestep_s: MuJoCo timestep [s].
         floor_friction: sliding friction of the floor.
         patches: floor rectangles with their own friction.
+        footprints: each body's chassis box on the floor, robot first (None: ``robot`` and ``trailer``'s
+            ``size_m``, centred on the axle).
+        world: the walls, boxes, ramps, bumps and height field of the scene.
     """
 
     vehicle: Vehicle
@@ -97,6 +101,8 @@ class ModelParams:
     timestep_s: float
     floor_friction: float
     patches: tuple[Patch, ...]
+    footprints: tuple[Footprint, ...] | None = None  # each body's chassis on the floor (None: the bodies')
+    world: World = field(default_factory=World)
     robot: BodyParams = field(default=PSR2_ROBOT)
     trailer: BodyParams = field(default=PSR2_TRAILER)
     hitch_height_m: float = 0.12  # [m] of every body frame
@@ -106,4 +112,15 @@ class ModelParams:
     wheel_torque_max_nm: float = 25.0  # [N·m] torque bound of a driven wheel
     wheel_damping: float = 0.02  # [N·m·s/rad] bearing damping of passive wheels
     hitch_damping: float = 0.05  # [N·m·s/rad] kingpin damping
+    hitch_tilt: bool = False  # the hitches also pitch and roll (on uneven ground: see mjcf.vehicle)
+    hitch_pitch_range_rad: float = 0.6  # [rad] either way
+    hitch_roll_range_rad: float = 0.3  # [rad] either way
+
+    def footprint(self, body: int) -> Footprint:
+        """Body ``body``'s chassis on the floor (0: the robot)."""
+        if self.footprints is not None:
+            return self.footprints[body]
+        length, width, _ = (self.robot if body == 0 else self.trailer).size_m
+        return Footprint(width_m=width, front_m=length / 2, rear_m=length / 2)
+
     impratio: float = 10.0  # elliptic-cone friction-to-normal impedance ratio: stiff rolling

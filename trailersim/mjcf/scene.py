@@ -3,8 +3,8 @@
 Following MuJoCo Menagerie, the vehicle and the scene are separate:
 ``models/psr2_N.xml`` is the vehicle alone and ``models/scene_psr2_N.xml``
 ``<include>``s it with the floor, light and cameras (:func:`scene_xml`). A
-scenario's run needs no files: :func:`build_model` adds the scene and the
-vehicle to one generated tree.
+scenario's run needs no files: :func:`build_model` adds the scene, its world
+(:mod:`trailersim.mjcf.world`) and the vehicle to one generated tree.
 
 Contact: the floor and patches have priority 1 (their friction is used, not
 the element-wise maximum with a wheel's), ``condim = 3``, and a ground contact
@@ -13,6 +13,7 @@ stiffer than MuJoCo's default (:data:`GROUND_SOLREF_S`).
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 
 from dm_control import mjcf
@@ -20,6 +21,7 @@ from lxml import etree
 
 from trailersim.mjcf.params import GROUND_EXTENT_M, ModelParams
 from trailersim.mjcf.vehicle import XML_PRECISION, VehicleModel, add_vehicle, new_root
+from trailersim.mjcf.world import add_world
 
 # Stiffer ground contact than MuJoCo's default (8 ms time constant instead of 20 ms, critically
 # damped; refsafe keeps it at least two timesteps): at 20 ms the wheels creep and ring at ~10 Hz
@@ -93,8 +95,9 @@ def _ground(wb, p: ModelParams) -> None:
             )
 
 
-def add_scene(root: mjcf.RootElement, p: ModelParams) -> None:
-    """Add the off-screen buffer, sky and floor textures, light, floor and the ``top`` camera to ``root``."""
+def add_scene(root: mjcf.RootElement, p: ModelParams) -> list:
+    """Add the off-screen buffer, sky and floor textures, light, floor, the world's elements and the ``top``
+    camera to ``root``; returns the obstacles' contact sensors (:func:`trailersim.mjcf.world.add_world`)."""
     root.visual.__getattr__("global").offwidth = OFFSCREEN_SIZE_PX[0]
     root.visual.__getattr__("global").offheight = OFFSCREEN_SIZE_PX[1]
     root.visual.quality.shadowsize = 2048
@@ -123,13 +126,14 @@ def add_scene(root: mjcf.RootElement, p: ModelParams) -> None:
     wb.add("light", name="sun", pos=[0, 0, 6], dir=[0, 0, -1], directional=True, diffuse=[0.7, 0.7, 0.7])
     _ground(wb, p)
     wb.add("camera", name="top", pos=[0, 0, 14], xyaxes=[1, 0, 0, 0, 1, 0], fovy=45)
+    return add_world(root, p.world, _ground_contact(), p.floor_friction)
 
 
 def build_model(p: ModelParams) -> VehicleModel:
-    """A scenario's whole model: the scene and the vehicle in one generated tree."""
+    """A scenario's whole model: the scene (with its world) and the vehicle in one generated tree."""
     root = new_root(p)
-    add_scene(root, p)
-    return add_vehicle(root, p)
+    obstacles = add_scene(root, p)
+    return dataclasses.replace(add_vehicle(root, p), obstacle_sensors=list(obstacles))
 
 
 def scene_xml(vehicle_file: str, p: ModelParams) -> str:

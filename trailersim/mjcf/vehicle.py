@@ -10,6 +10,12 @@ way in every trailer: ``chassis``, ``hitch`` (the hinge to the body ahead),
 ``axle_vel`` (velocimeter there), ``wheel_left`` / ``wheel_right``,
 ``caster_1`` (front) / ``caster_2`` (rear), ``rear_hitch`` (site), ``payload``.
 
+On a flat floor each hitch is a hinge about the vertical (the kingpin); where
+the world has ramps, bumps or a height field (``ModelParams.hitch_tilt``) it
+also pitches and rolls within limits, as a trailer's coupling does: with a
+kingpin alone the train would be one rigid plank in pitch, lifted off its
+wheels by the first slope under a caster.
+
 Body frames sit at hitch height above the floor projection of their
 reference point: the robot's at its axle midpoint, a trailer's at its hitch,
 with the axle ``F_i`` behind and the rear hitch a further ``R_i`` behind.
@@ -34,8 +40,10 @@ import numpy as np
 from dm_control import mjcf
 
 from trailersim.mjcf.params import BodyParams, ModelParams
+from trailersim.world.records import Footprint
 
 XML_PRECISION = 8  # significant digits written to MJCF files
+CHASSIS_BIT = 2  # collision bit of the chassis (the ground, wheels and casters have bit 1)
 
 
 def trailer_prefix(i: int) -> str:
@@ -62,9 +70,15 @@ class VehicleModel:
     wheel_encoders: tuple  # jointpos of the driven wheels (left, right): what the encoders count
     pose_pos: object  # framepos of the robot's axle site
     pose_quat: object  # framequat of the robot's axle site
+    chassis_sensors: list  # contact (found) of the chassis of bodies 0..n: an obstacle or another chassis
+    ground_sensors: list  # contact (found) of each wheel tyre with the ground, robot's first (0: lifted)
+    body_quats: list  # framequat of the axle sites of bodies 0..n (the robot's is pose_quat)
+    obstacle_sensors: list = ()  # contact (found) of each wall and box (the scene's: see add_world)
 
 
-def _wheel(body, name: str, pos, radius: float, width: float, mass: float, passive_damping: float | None):
+def _wheel(
+    body, name: str, pos, radius: float, width: float, mass: float, passive_damping: float | None, tyres: list
+):
     """A wheel body on a hinge about its axle (y).
 
     It touches the floor through a sphere of the wheel's radius: one contact
@@ -72,9 +86,24 @@ def _wheel(body, name: str, pos, radius: float, width: float, mass: float, passi
     and those two points scrub against each other whenever the body turns.
     The cylinder is only seen.
     """
+    # the wheel's outline as the obstacles and the other chassis see it (its collision sphere is the tyre's,
+    # for the ground): a massless box on the body, not turning with the wheel
+    body.add(
+        "geom",
+        name=f"{name}_fender",
+        type="box",
+        size=[radius, width / 2, radius],
+        pos=pos,
+        mass=0.0,
+        dclass="chassis",
+        rgba=[0, 0, 0, 0],
+        group=3,
+    )
     wheel = body.add("body", name=name, pos=pos)
     joint = wheel.add("joint", name=name, type="hinge", axis=[0, 1, 0], damping=passive_damping or 0.0)
-    wheel.add("geom", name=f"{name}_tyre", type="sphere", size=[radius], mass=mass, dclass="wheel")
+    tyres.append(
+        wheel.add("geom", name=f"{name}_tyre", type="sphere", size=[radius], mass=mass, dclass="wheel")
+    )
     wheel.add(
         "geom",
         name=f"{name}_visual",
@@ -119,25 +148,30 @@ def _casters(body, p: ModelParams, bp: BodyParams, axle_x: float) -> None:
         )
 
 
-def _chassis_geoms(body, bp: BodyParams, axle_x: float, colour) -> None:
-    length, width, height = bp.size_m
-    body.add(
+def _chassis_geoms(body, bp: BodyParams, fp: Footprint, axle_x: float, colour):
+    """The chassis box on the footprint (its height the body's): it collides with the obstacles and with the
+    other chassis (``contype`` = ``conaffinity`` = 2), never with the floor or the wheels."""
+    height = bp.size_m[2]
+    return body.add(
         "geom",
         name="chassis",
         type="box",
-        size=[length / 2, width / 2, height / 2],
-        pos=[axle_x, 0.0, height / 2],
+        size=[(fp.front_m + fp.rear_m) / 2, fp.width_m / 2, height / 2],
+        pos=[axle_x + (fp.front_m - fp.rear_m) / 2, 0.0, height / 2],
         mass=bp.mass_kg,
         rgba=colour,
-        dclass="body",
+        dclass="chassis",
     )
 
 
 def _add_defaults(model: mjcf.RootElement) -> None:
     """Default classes of a model or component (each component carries its own)."""
     d_body = model.default.add("default", dclass="body")
-    d_body.geom.contype = 0  # chassis, tongues and payloads never touch anything
+    d_body.geom.contype = 0  # tongues and payloads never touch anything
     d_body.geom.conaffinity = 0
+    d_chassis = model.default.add("default", dclass="chassis")
+    d_chassis.geom.contype = CHASSIS_BIT  # the chassis touch obstacles and each other, not the ground
+    d_chassis.geom.conaffinity = CHASSIS_BIT
     d_wheel = model.default.add("default", dclass="wheel")
     d_wheel.geom.friction = [1.0, 0.005, 0.0001]
     d_wheel.geom.condim = 3
@@ -165,6 +199,14 @@ def _trailer(i: int, p: ModelParams, parent_site) -> dict:
     _add_defaults(model)
     chassis = model.worldbody.add("body", name="chassis")
     hitch = chassis.add("joint", name="hitch", type="hinge", axis=[0, 0, 1], damping=p.hitch_damping)
+    if p.hitch_tilt:  # off a flat floor the trailer pitches and rolls about its hitch (a ball-like coupling)
+        for name, axis, limit in (
+            ("hitch_pitch", [0, 1, 0], p.hitch_pitch_range_rad),
+            ("hitch_roll", [1, 0, 0], p.hitch_roll_range_rad),
+        ):
+            chassis.add(
+                "joint", name=name, type="hinge", axis=axis, range=[-limit, limit], damping=p.hitch_damping
+            )
     chassis.add(
         "geom",
         name="tongue",
@@ -174,7 +216,7 @@ def _trailer(i: int, p: ModelParams, parent_site) -> dict:
         mass=0.5,
         dclass="body",
     )
-    _chassis_geoms(chassis, bp, -f, [0.2, 0.45, 0.8, 1])
+    chassis_geom = _chassis_geoms(chassis, bp, p.footprint(i), -f, [0.2, 0.45, 0.8, 1])
     payload = p.payload_kg[i - 1]
     if payload > 0:
         chassis.add(
@@ -188,6 +230,7 @@ def _trailer(i: int, p: ModelParams, parent_site) -> dict:
             dclass="body",
         )
     zw = bp.wheel_radius_m - p.hitch_height_m
+    tyres = []
     for side, y in (("left", bp.track_m / 2), ("right", -bp.track_m / 2)):
         _wheel(
             chassis,
@@ -197,14 +240,33 @@ def _trailer(i: int, p: ModelParams, parent_site) -> dict:
             bp.wheel_width_m,
             bp.wheel_mass_kg,
             p.wheel_damping,
+            tyres,
         )
     _casters(chassis, p, bp, -f)
     axle = chassis.add("site", name="axle", pos=[-f, 0.0, 0.0], size=[0.02])
     rear = chassis.add("site", name="rear_hitch", pos=[-f - r, 0.0, 0.0], size=[0.015])
     pot = model.sensor.add("jointpos", name="hitch_pot", joint=hitch)
     axle_vel = model.sensor.add("velocimeter", name="axle_vel", site=axle)
+    touch, ground = _contact_sensors(model, chassis_geom, tyres)
+    quat = model.sensor.add("framequat", name="axle_quat", objtype="site", objname=axle)
     parent_site.attach(model)
-    return {"hitch": hitch, "pot": pot, "axle_vel": axle_vel, "rear": rear}
+    return {
+        "hitch": hitch,
+        "pot": pot,
+        "axle_vel": axle_vel,
+        "rear": rear,
+        "touch": touch,
+        "ground": ground,
+        "quat": quat,
+    }
+
+
+def _contact_sensors(model: mjcf.RootElement, chassis, tyres: list) -> tuple:
+    """A body's ``contact`` sensors: its chassis' contacts (with an obstacle or another chassis) and each
+    wheel's with the ground (0: lifted)."""
+    touch = model.sensor.add("contact", name="chassis_touch", geom1=chassis, data="found")
+    ground = [model.sensor.add("contact", name=f"{t.name}_ground", geom1=t, data="found") for t in tyres]
+    return touch, ground
 
 
 def _look_at_xyaxes(eye: np.ndarray, target: np.ndarray) -> list[float]:
@@ -235,11 +297,19 @@ def add_vehicle(root: mjcf.RootElement, p: ModelParams) -> VehicleModel:
     _add_defaults(root)
     robot = root.worldbody.add("body", name="robot", pos=[0, 0, p.hitch_height_m])
     root_joint = robot.add("freejoint", name="root")
-    _chassis_geoms(robot, bp, 0.0, [0.85, 0.3, 0.25, 1])
+    chassis = _chassis_geoms(robot, bp, p.footprint(0), 0.0, [0.85, 0.3, 0.25, 1])
     zw = bp.wheel_radius_m - p.hitch_height_m
+    tyres: list = []
     wheel_joints = tuple(
         _wheel(
-            robot, f"wheel_{side}", [0.0, y, zw], bp.wheel_radius_m, bp.wheel_width_m, bp.wheel_mass_kg, None
+            robot,
+            f"wheel_{side}",
+            [0.0, y, zw],
+            bp.wheel_radius_m,
+            bp.wheel_width_m,
+            bp.wheel_mass_kg,
+            None,
+            tyres,
         )
         for side, y in (("left", bp.track_m / 2), ("right", -bp.track_m / 2))
     )
@@ -273,6 +343,8 @@ def add_vehicle(root: mjcf.RootElement, p: ModelParams) -> VehicleModel:
     centre_sensors = tuple(root.sensor.add("velocimeter", name=f"{s.name}_vel", site=s) for s in centres)
     axle_sensors = [root.sensor.add("velocimeter", name="axle_vel", site=axle)]
     encoders = tuple(root.sensor.add("jointpos", name=f"{j.name}_angle", joint=j) for j in wheel_joints)
+    touch, ground = _contact_sensors(root, chassis, tyres)
+    chassis_sensors, ground_sensors, quats = [touch], list(ground), [pose_quat]
 
     hitches, pots = [], []
     site = rear
@@ -281,6 +353,9 @@ def add_vehicle(root: mjcf.RootElement, p: ModelParams) -> VehicleModel:
         hitches.append(t["hitch"])
         pots.append(t["pot"])
         axle_sensors.append(t["axle_vel"])
+        chassis_sensors.append(t["touch"])
+        ground_sensors.extend(t["ground"])
+        quats.append(t["quat"])
         site = t["rear"]
     return VehicleModel(
         root=root,
@@ -294,6 +369,9 @@ def add_vehicle(root: mjcf.RootElement, p: ModelParams) -> VehicleModel:
         wheel_encoders=encoders,
         pose_pos=pose_pos,
         pose_quat=pose_quat,
+        chassis_sensors=chassis_sensors,
+        ground_sensors=ground_sensors,
+        body_quats=quats,
     )
 
 

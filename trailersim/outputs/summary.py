@@ -140,6 +140,18 @@ def slip(trace: Trace) -> dict[str, Any]:
     }
 
 
+def terrain(trace: Trace, period_s: float) -> dict[str, Any]:
+    """The ``terrain`` block of a physics trace: the largest pitch and roll of any body [rad] and the time
+    [s] any wheel (driven or a trailer's; not the casters) was off the ground."""
+    if not len(trace.data):
+        return {"max_pitch_rad": None, "max_roll_rad": None, "wheel_lift_s": None}
+    return {
+        "max_pitch_rad": float(np.max(trace.column("pitch_max"))),
+        "max_roll_rad": float(np.max(trace.column("roll_max"))),
+        "wheel_lift_s": float(np.count_nonzero(trace.column("wheels_off") > 0) * period_s),
+    }
+
+
 def summarize(trace: Trace, *, settle_after_s: float, period_s: float) -> dict[str, Any]:
     """The engine-independent blocks of a SUMMARY.
 

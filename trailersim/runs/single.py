@@ -14,6 +14,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from trailersim.build import make_loop, plan
 from trailersim.engines import ENGINES, Engine, Status, primary_engine
 from trailersim.engines.loop import PlantError, run_closed_loop
@@ -60,7 +62,39 @@ def run_engine(
     figures = summary.engine_summary(
         trace, engine, settle_after_s=sc.metrics.settle_after_s, period_s=c.period_s, reference=reference
     )
+    figures.update(world_summary(sc, engine, trace))
     return EngineRun(engine=engine, trace=trace, summary=figures)
+
+
+def world_summary(sc: Scenario, engine: Engine, trace: Trace) -> dict[str, Any]:
+    """The world's figures of a run: ``clearance``, ``swept``, ``offtracking_m`` and ``terrain``
+    (the kinematic engine says that it ignores elevation)."""
+    from trailersim.world.geometry import world_figures
+
+    dt = sc.controller.period_s
+    speed = trace.column("ref_speed") if len(trace.data) else np.zeros(0)
+    ref_s = np.concatenate([[0.0], np.cumsum(speed[:-1] * dt)])[: len(speed)]  # the reference's arc length
+    if not sc.path.closed:
+        ref_s = np.minimum(ref_s, sc.path.length)
+    out = world_figures(
+        trace.columns,
+        trace.data,
+        rear=sc.vehicle.rear,
+        front=sc.vehicle.front,
+        footprints=sc.footprints,
+        world=sc.world,
+        path=sc.path,
+        ref_s=ref_s,
+        settle_after_s=sc.metrics.settle_after_s,
+        backward=sc.controller.backward,
+    )
+    if engine is Engine.PHYSICS:
+        out["terrain"] = summary.terrain(trace, dt)
+    elif sc.world.has_elevation:
+        out["terrain"] = {
+            "ignored": "the kinematic engine is flat: it ignores ramps, bumps and height fields"
+        }
+    return out
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -39,6 +39,8 @@ This page is generated from the schema in `trailersim/scenario/schema.py`
 SECTION_TITLES = {
     "": "Top level",
     "vehicle": "`[vehicle]`: the links",
+    "vehicle.robot": "`[vehicle.robot]`: the robot's footprint (its chassis box in physics)",
+    "vehicle.trailer": "`[vehicle.trailer]`: the trailers' footprints (a number, or a list of n)",
     "limits": "`[limits]`: input limits and the jackknife threshold",
     "controller": "`[controller]`: the controller and the control loop",
     "path": "`[path]`: the reference path of the controlled point",
@@ -46,6 +48,8 @@ SECTION_TITLES = {
     "sensors": "`[sensors]`: sensor error (default: ideal, 16-bit ADC)",
     "estimator": "`[estimator]`: how measurements become the controller's state",
     "physics": "`[physics]`: the MuJoCo engine",
+    "world": "`[world]`: walls, boxes, ramps and sills (absent: a flat, empty floor)",
+    "world.heightfield": "`[world.heightfield]`: uneven ground (absent: none)",
     "metrics": "`[metrics]`: what the summary counts",
 }
 
@@ -71,7 +75,9 @@ def _type(key: Key) -> str:
         "integer": "integer",
         "boolean": "boolean",
         "string": "string",
-        "numbers": "number or list of " + ("n" if key.count == "n" else "n + 1"),
+        "numbers": f"number or list of {key.count}"
+        if key.count.isdigit()
+        else "number or list of " + ("n" if key.count == "n" else "n + 1"),
         "point": "`[x, y]`",
         "points": "list of `[x, y]`",
         "tables": "list of tables",

@@ -22,13 +22,15 @@ import numpy as np
 import trailersim
 from trailersim.control.params import ControllerParams, EstimatorParams
 from trailersim.kinematics import paths
-from trailersim.kinematics.chain import Vehicle
+from trailersim.kinematics.chain import Vehicle, axle_positions
 from trailersim.kinematics.limits import Limits
 from trailersim.mjcf.params import GROUND_EXTENT_M, ModelParams, Patch
 from trailersim.registry import source_digest
 from trailersim.scenario.reader import ScenarioError, apply_overrides, read_toml_file
 from trailersim.scenario.schema import Values, read_values
 from trailersim.sensors.params import SensorParams
+from trailersim.world import terrain
+from trailersim.world.records import Box, Bump, Footprint, Ramp, Wall, World, footprint_array
 
 DEG = math.pi / 180.0  # [rad/deg]
 
@@ -81,6 +83,9 @@ class Scenario:
         sensors: sensor error settings.
         physics: the MJCF generator's parameters (vehicle, payloads, casters, floor, timestep).
         metrics: settled window and the lost-track bound.
+        footprints: each body's rectangle on its axle, robot first (``[vehicle.robot]``,
+            ``[vehicle.trailer]``).
+        world: the walls, boxes, ramps, bumps and height field (``[world]``).
         fingerprint: a hash of every resolved key (defaults and overrides included, the seed too), a
             user controller's source and the trailersim version: two scenarios with equal
             fingerprints run the same experiment.
@@ -101,6 +106,8 @@ class Scenario:
     sensors: SensorParams
     physics: ModelParams
     metrics: MetricsParams
+    footprints: tuple[Footprint, ...]
+    world: World
     fingerprint: str
 
     @property
@@ -151,7 +158,9 @@ def scenario_from_dict(
 
 def _build(source: str, v: Values, folder: FsPath) -> Scenario:
     vehicle = Vehicle(hitch_rear_m=v["vehicle.hitch_rear_m"], hitch_front_m=v["vehicle.hitch_front_m"])
-    return Scenario(
+    footprints = _footprints(v)
+    world = _world(v, folder)
+    sc = Scenario(
         source=source,
         name=v["name"],
         duration_s=v["duration_s"],
@@ -196,6 +205,9 @@ def _build(source: str, v: Values, folder: FsPath) -> Scenario:
         ),
         physics=ModelParams(
             vehicle=vehicle,
+            footprints=footprints,
+            world=world,
+            hitch_tilt=world.has_elevation,
             payload_kg=v["physics.payload_kg"],
             caster=v["physics.caster"],
             timestep_s=v["physics.timestep_s"],
@@ -208,8 +220,102 @@ def _build(source: str, v: Values, folder: FsPath) -> Scenario:
         metrics=MetricsParams(
             settle_after_s=v["metrics.settle_after_s"], lost_track_m=v["metrics.lost_track_m"]
         ),
+        footprints=footprints,
+        world=world,
         fingerprint=fingerprint(v, _user_sources(v, folder)),
     )
+    _check_world(source, sc)
+    return sc
+
+
+def _footprints(v: Values) -> tuple[Footprint, ...]:
+    robot = Footprint(
+        width_m=v["vehicle.robot.width_m"],
+        front_m=v["vehicle.robot.front_m"],
+        rear_m=v["vehicle.robot.rear_m"],
+    )
+    trailers = zip(
+        v["vehicle.trailer.width_m"], v["vehicle.trailer.front_m"], v["vehicle.trailer.rear_m"], strict=True
+    )
+    return (robot, *(Footprint(width_m=w, front_m=f, rear_m=r) for w, f, r in trailers))
+
+
+def _world(v: Values, folder: FsPath) -> World:
+    field = None
+    if v["world.heightfield.roughness"] is not None:
+        size = tuple(v["world.heightfield.size"] or (20.0, 20.0))
+        # its own stream of the seed, beside the sensors' three (trailersim.build.sensor_models)
+        rng = np.random.default_rng(np.random.SeedSequence(v["seed"], spawn_key=(3,)))
+        heights = terrain.iso8608_heights(
+            size, v["world.heightfield.resolution_m"], v["world.heightfield.roughness"], rng
+        )
+        source = f"ISO 8608 class {v['world.heightfield.roughness']}, seed {v['seed']}"
+        field = terrain.heightfield(
+            heights, v["world.heightfield.center"], v["world.heightfield.resolution_m"], source
+        )
+    elif v["world.heightfield.file"] is not None:
+        path = (folder / v["world.heightfield.file"]).resolve()
+        heights = terrain.load_heights(path)
+        field = terrain.heightfield(
+            heights, v["world.heightfield.center"], v["world.heightfield.resolution_m"], path.name
+        )
+    return World(
+        walls=tuple(
+            Wall(start=w["from"], end=w["to"], thickness_m=w["thickness_m"], height_m=w["height_m"])
+            for w in v["world.walls"]
+        ),
+        boxes=tuple(Box(center=b["center"], size=b["size"], yaw_rad=b["yaw_rad"]) for b in v["world.boxes"]),
+        ramps=tuple(
+            Ramp(center=r["center"], size=r["size"], yaw_rad=r["yaw_rad"], rise_m=r["rise_m"])
+            for r in v["world.ramps"]
+        ),
+        bumps=tuple(
+            Bump(
+                center=b["center"],
+                length_m=b["length_m"],
+                width_m=b["width_m"],
+                height_m=b["height_m"],
+                yaw_rad=b["yaw_rad"],
+            )
+            for b in v["world.bumps"]
+        ),
+        heightfield=field,
+    )
+
+
+def _check_world(source: str, sc: Scenario) -> None:
+    """What the schema cannot see alone: an obstacle on the train's start, a path off the height field."""
+    world = sc.world
+    if world.empty:
+        return
+    from trailersim.build import initial_configuration  # the start the engines will use
+    from trailersim.world.geometry import rect_distance, rects_into
+
+    q0 = np.array(initial_configuration(sc))
+    rects = np.empty((sc.vehicle.trailers + 1, 5))
+    fps = footprint_array(sc.footprints)
+    rects_into(sc.vehicle.rear, sc.vehicle.front, fps, q0[0], q0[1], q0[2:], rects)
+    named = [(f"world.walls[{i}]", w.rectangle) for i, w in enumerate(world.walls)]
+    named += [(f"world.boxes[{i}]", b.rectangle) for i, b in enumerate(world.boxes)]
+    for key, rect in named:
+        for body in range(len(rects)):
+            if rect_distance(rects[body], np.array(rect)) == 0.0:
+                who = "the robot" if body == 0 else f"trailer {body}"
+                raise ScenarioError(
+                    f"{source}: {key}: expected an obstacle clear of the train's start, it overlaps {who}"
+                )
+    field = world.heightfield
+    if field is not None:
+        (cx, cy), (sx, sy) = field.center, field.size
+        points = sc.path.sample(np.linspace(0.0, sc.path.length, 257))[:, :2]
+        axles = np.array(axle_positions(sc.vehicle, q0[0], q0[1], q0[2:]))
+        reach = np.vstack([points, axles])
+        if np.any(np.abs(reach[:, 0] - cx) > sx / 2 - 0.5) or np.any(np.abs(reach[:, 1] - cy) > sy / 2 - 0.5):
+            raise ScenarioError(
+                f"{source}: world.heightfield.size: expected a height field under the whole path and the "
+                f"train's start (0.5 m inside its edges), it spans {sx:g} x {sy:g} m "
+                f"around {list(field.center)}"
+            )
 
 
 def fingerprint(values: Values, controller_source: str = "") -> str:

@@ -24,12 +24,16 @@ from typing import Any
 
 from trailersim import registry
 from trailersim.engines.trace import physics_columns, trace_layout
-from trailersim.mjcf.params import GROUND_EXTENT_M
+from trailersim.mjcf.params import GROUND_EXTENT_M, PSR2_ROBOT, PSR2_TRAILER
 from trailersim.registry import controller_keys, estimator_keys
 from trailersim.scenario.keys import OPTIONAL, REQUIRED, Derived, Key, Unmet, Values
 from trailersim.scenario.reader import ScenarioError, Table
+from trailersim.world.terrain import MAX_CELLS, grid_shape
 
 PATH_KINDS = ("line", "circle", "polyline", "segments")
+MAX_OBSTACLES = 200  # walls and boxes: each is checked against every footprint every control step
+MAX_TERRAIN = 100  # ramps and bumps
+MAX_RAMP_GRADE = 0.25  # rise over length: 1:4 (14°), steeper than any wheelchair or service ramp
 MAX_PATCHES = 20  # friction patches: the tiled floor has (2k + 1)² boxes
 MAX_LOG_VALUES = 5e7  # floats in one run's log (about 2 GB while it is logged as Python tuples)
 TWO_PI = 2 * math.pi
@@ -96,6 +100,182 @@ def _log_fits(values: Values) -> tuple[str, Any] | None:
 def _plain_name(name: str, values: Values) -> str | None:
     if "/" in name or "\\" in name or name.strip() in (".", "..") or name != name.strip():
         return "a name without path separators or surrounding spaces (it names the output folder)"
+    return None
+
+
+def _footprint_length(body: str) -> Callable[[Any, Values], str | None]:
+    def check(rear: Any, values: Values) -> str | None:
+        fronts = values[f"vehicle.{body}.front_m"]
+        pairs = zip(fronts, rear, strict=True) if body == "trailer" else [(fronts, rear)]
+        if any(f + r <= 0.01 for f, r in pairs):
+            return f"a footprint longer than 1 cm (vehicle.{body}.front_m + rear_m)"
+        return None
+
+    return check
+
+
+_WALL = (
+    Key(name="world.walls[].from", type="point", doc="start of the wall's centre line", unit="m"),
+    Key(name="world.walls[].to", type="point", doc="end of the wall's centre line", unit="m"),
+    Key(
+        name="world.walls[].thickness_m",
+        type="number",
+        doc="thickness",
+        default=0.1,
+        unit="m",
+        gt=0.005,
+        le=10.0,
+    ),
+    Key(name="world.walls[].height_m", type="number", doc="height", default=1.0, unit="m", gt=0.01, le=20.0),
+)
+_BOX = (
+    Key(name="world.boxes[].center", type="point", doc="centre on the floor", unit="m"),
+    Key(
+        name="world.boxes[].size",
+        type="numbers",
+        count="3",
+        doc="full size (x, y, z)",
+        unit="m",
+        gt=0.005,
+        le=100.0,
+    ),
+    Key(
+        name="world.boxes[].yaw_rad",
+        type="number",
+        doc="turn about z",
+        default=0.0,
+        unit="rad",
+        ge=-TWO_PI,
+        le=TWO_PI,
+    ),
+)
+_RAMP = (
+    Key(name="world.ramps[].center", type="point", doc="centre on the floor", unit="m"),
+    Key(
+        name="world.ramps[].size",
+        type="numbers",
+        count="2",
+        doc="full length (along its climb) and width",
+        unit="m",
+        gt=0.05,
+        le=100.0,
+    ),
+    Key(
+        name="world.ramps[].yaw_rad",
+        type="number",
+        doc="heading of its climb",
+        default=0.0,
+        unit="rad",
+        ge=-TWO_PI,
+        le=TWO_PI,
+    ),
+    Key(name="world.ramps[].rise_m", type="number", doc="height of its high edge", unit="m", gt=0.0, le=5.0),
+)
+_BUMP = (
+    Key(name="world.bumps[].center", type="point", doc="centre on the floor", unit="m"),
+    Key(
+        name="world.bumps[].length_m",
+        type="number",
+        doc="length (along its own x)",
+        unit="m",
+        gt=0.01,
+        le=100.0,
+    ),
+    Key(name="world.bumps[].width_m", type="number", doc="width across it", unit="m", gt=0.005, le=10.0),
+    Key(name="world.bumps[].height_m", type="number", doc="height", unit="m", gt=0.001, le=0.3),
+    Key(
+        name="world.bumps[].yaw_rad",
+        type="number",
+        doc="turn about z",
+        default=0.0,
+        unit="rad",
+        ge=-TWO_PI,
+        le=TWO_PI,
+    ),
+)
+
+
+def _on_floor(points: list, what: str) -> str | None:
+    for i, (x, y) in points:
+        if max(abs(x), abs(y)) > GROUND_EXTENT_M:
+            return f"{what} on the floor (within ±{GROUND_EXTENT_M:g} m): {what.rstrip('s')} {i} is not"
+    return None
+
+
+def _walls_ok(walls: list, values: Values) -> str | None:
+    for i, w in enumerate(walls):
+        if w["from"] == w["to"]:
+            return f"walls of non-zero length: wall {i} goes from {list(w['from'])} to the same point"
+    return _on_floor([(i, p) for i, w in enumerate(walls) for p in (w["from"], w["to"])], "walls")
+
+
+def _boxes_ok(boxes: list, values: Values) -> str | None:
+    count = len(values["world.walls"]) + len(boxes)
+    if count > MAX_OBSTACLES:
+        return f"at most {MAX_OBSTACLES} walls and boxes (each is checked every control step), got {count}"
+    return _on_floor([(i, b["center"]) for i, b in enumerate(boxes)], "boxes")
+
+
+def _ramps_ok(ramps: list, values: Values) -> str | None:
+    for i, r in enumerate(ramps):
+        grade = r["rise_m"] / r["size"][0]
+        if grade > MAX_RAMP_GRADE:
+            return (
+                f"ramps of grade rise_m / size[0] <= {MAX_RAMP_GRADE:g} (1:{1 / MAX_RAMP_GRADE:g}): "
+                f"ramp {i} climbs {grade:.3g}"
+            )
+    return _on_floor([(i, r["center"]) for i, r in enumerate(ramps)], "ramps")
+
+
+def _bumps_ok(bumps: list, values: Values) -> str | None:
+    count = len(values["world.ramps"]) + len(bumps)
+    if count > MAX_TERRAIN:
+        return f"at most {MAX_TERRAIN} ramps and bumps, got {count}"
+    return _on_floor([(i, b["center"]) for i, b in enumerate(bumps)], "bumps")
+
+
+def _heightfield_file(file: str | None, values: Values) -> str | None:
+    if file is None:
+        return None
+    if values["world.heightfield.roughness"] is not None:
+        return "either world.heightfield.roughness or a file, not both"
+    from pathlib import Path
+
+    import numpy as np
+
+    path = (Path(values.folder) / file).resolve()
+    if not path.is_file():
+        return f"a .npy file of heights [m] (no such file {path})"
+    try:
+        heights = np.load(path, allow_pickle=False)
+    except (OSError, ValueError) as err:
+        return f"a .npy file of heights [m] ({type(err).__name__}: {err})"
+    if heights.ndim != 2 or min(heights.shape) < 2 or heights.dtype.kind not in "fiu":
+        return f"a 2-D array of heights [m], at least 2 x 2, got shape {heights.shape} of {heights.dtype}"
+    if heights.size > MAX_CELLS:
+        return f"at most {MAX_CELLS:.0e} heights, got {heights.shape[0]} x {heights.shape[1]}"
+    if not np.all(np.isfinite(heights)):
+        return "finite heights (the file holds NaN or infinity)"
+    if np.ptp(heights) > 5.0:
+        return f"heights within 5 m of each other (the file's span {np.ptp(heights):.3g} m)"
+    return None
+
+
+def _heightfield_grid(resolution: float, values: Values) -> str | None:
+    size = values["world.heightfield.size"]
+    if values["world.heightfield.file"] is not None or values["world.heightfield.roughness"] is None:
+        return None
+    rows, cols = grid_shape(size or (20.0, 20.0), resolution)
+    if rows * cols > MAX_CELLS:
+        return f"at most {MAX_CELLS:.0e} grid points (size / resolution_m), got {rows} x {cols}"
+    return None
+
+
+def _heightfield_size(values: Values) -> tuple[str, Any] | None:
+    if values["world.heightfield.file"] is not None and values["world.heightfield.size"] is not None:
+        return "no size with a file (its shape and resolution_m give it)", list(
+            values["world.heightfield.size"]
+        )
     return None
 
 
@@ -248,6 +428,66 @@ KEYS: tuple[Key, ...] = (
         unit="m",
         ge=0.0,
         le=100.0,
+    ),
+    # [vehicle.robot], [vehicle.trailer]: the footprints (the chassis boxes of the generated model)
+    Key(
+        name="vehicle.robot.width_m",
+        type="number",
+        doc="the robot's footprint (and chassis) width",
+        default=PSR2_ROBOT.size_m[1],
+        unit="m",
+        gt=0.01,
+        le=20.0,
+    ),
+    Key(
+        name="vehicle.robot.front_m",
+        type="number",
+        doc="from the robot's axle to the front edge of its footprint",
+        default=PSR2_ROBOT.size_m[0] / 2,
+        unit="m",
+        ge=0.0,
+        le=20.0,
+    ),
+    Key(
+        name="vehicle.robot.rear_m",
+        type="number",
+        doc="from the robot's axle to the rear edge of its footprint",
+        default=PSR2_ROBOT.size_m[0] / 2,
+        unit="m",
+        ge=0.0,
+        le=20.0,
+        check=_footprint_length("robot"),
+    ),
+    Key(
+        name="vehicle.trailer.width_m",
+        type="numbers",
+        count="n",
+        doc="each trailer's footprint (and chassis) width",
+        default=PSR2_TRAILER.size_m[1],
+        unit="m",
+        gt=0.01,
+        le=20.0,
+    ),
+    Key(
+        name="vehicle.trailer.front_m",
+        type="numbers",
+        count="n",
+        doc="from each trailer's axle to the front edge of its footprint",
+        default=PSR2_TRAILER.size_m[0] / 2,
+        unit="m",
+        ge=0.0,
+        le=20.0,
+    ),
+    Key(
+        name="vehicle.trailer.rear_m",
+        type="numbers",
+        count="n",
+        doc="from each trailer's axle to the rear edge of its footprint",
+        default=PSR2_TRAILER.size_m[0] / 2,
+        unit="m",
+        ge=0.0,
+        le=20.0,
+        check=_footprint_length("trailer"),
     ),
     # [limits]
     Key(
@@ -622,6 +862,84 @@ KEYS: tuple[Key, ...] = (
         default="ball",
         choices=("ball", "swivel"),
     ),
+    # [world]
+    Key(
+        name="world.walls",
+        type="tables",
+        doc=f"walls, each from its centre line's start to its end (at most {MAX_OBSTACLES} walls and boxes)",
+        default=[],
+        items=_WALL,
+        check=_walls_ok,
+    ),
+    Key(
+        name="world.boxes",
+        type="tables",
+        doc="fixed boxes standing on the floor",
+        default=[],
+        items=_BOX,
+        check=_boxes_ok,
+    ),
+    Key(
+        name="world.ramps",
+        type="tables",
+        doc=f"inclined planes climbing along their own +x, at most 1:{1 / MAX_RAMP_GRADE:g} "
+        f"(at most {MAX_TERRAIN} ramps and bumps)",
+        default=[],
+        items=_RAMP,
+        check=_ramps_ok,
+    ),
+    Key(
+        name="world.bumps",
+        type="tables",
+        doc="sills (door thresholds) lying across the way: boxes on the floor",
+        default=[],
+        items=_BUMP,
+        check=_bumps_ok,
+    ),
+    Key(
+        name="world.heightfield.roughness",
+        type="choice",
+        doc="uneven ground of an ISO 8608 roughness class (A: very good … H: very poor), drawn from the seed",
+        default=OPTIONAL,
+        choices=tuple("ABCDEFGH"),
+    ),
+    Key(
+        name="world.heightfield.file",
+        type="string",
+        doc="or heights read from a .npy file of shape (rows, cols), relative to the scenario file",
+        default=OPTIONAL,
+        check=_heightfield_file,
+    ),
+    Key(
+        name="world.heightfield.size",
+        type="numbers",
+        count="2",
+        doc="extent (x, y) of a generated height field: [20, 20] m if not given (a file's follows from its "
+        "shape and resolution_m)",
+        default=OPTIONAL,
+        unit="m",
+        gt=0.0,
+        le=2 * GROUND_EXTENT_M,
+    ),
+    Key(
+        name="world.heightfield.center",
+        type="point",
+        doc="centre of the height field",
+        default=[0.0, 0.0],
+        unit="m",
+        ge=-GROUND_EXTENT_M,
+        le=GROUND_EXTENT_M,
+    ),
+    Key(
+        name="world.heightfield.resolution_m",
+        type="number",
+        doc=f"grid spacing of the height field (at most {MAX_CELLS:.0e} grid points)",
+        default=0.05,
+        unit="m",
+        ge=0.01,
+        le=5.0,
+        check=_heightfield_grid,
+    ),
     # [metrics]
     Key(
         name="metrics.settle_after_s",
@@ -645,6 +963,11 @@ KEYS: tuple[Key, ...] = (
 
 RULES: tuple[Rule, ...] = (
     Rule(
+        key="world.heightfield.size",
+        doc="a height field read from a file takes its size from its shape and resolution_m",
+        test=_heightfield_size,
+    ),
+    Rule(
         key="duration_s",
         doc="the run's log (one row per control step) must fit in memory: duration × rate × columns ≤ 5e7",
         test=_log_fits,
@@ -664,6 +987,8 @@ RULES: tuple[Rule, ...] = (
 SECTIONS: tuple[str, ...] = (
     "",
     "vehicle",
+    "vehicle.robot",
+    "vehicle.trailer",
     "limits",
     "controller",
     "path",
@@ -671,6 +996,8 @@ SECTIONS: tuple[str, ...] = (
     "sensors",
     "estimator",
     "physics",
+    "world",
+    "world.heightfield",
     "metrics",
 )
 MOVED = {  # keys of version 0.1 that moved
@@ -685,6 +1012,8 @@ def keys_of(section: str) -> Iterator[Key]:
 
 
 def _count(key: Key, values: Values) -> int:
+    if key.count.isdigit():
+        return int(key.count)
     return _n(values) + (1 if key.count == "n+1" else 0)
 
 
@@ -746,8 +1075,16 @@ def read_values(source: str, stem: str, data: dict[str, Any], folder: str = ".")
     """
     values = Values(stem, folder)
     top = Table(source, "", data)
-    for section in SECTIONS:
-        table = top if not section else top.table(section)
+    tables: dict[str, Table] = {"": top}  # the open tables: a parent stays open until its subtables are read
+
+    def table_of(section: str) -> Table:
+        if section not in tables:
+            parent, _, leaf = section.rpartition(".")
+            tables[section] = table_of(parent).table(leaf)
+        return tables[section]
+
+    for k, section in enumerate(SECTIONS):
+        table = table_of(section)
         for key in keys_of(section):
             if key.applies(values):
                 values[key.name] = read_key(key, table, values)
@@ -755,8 +1092,9 @@ def read_values(source: str, stem: str, data: dict[str, Any], folder: str = ".")
             values["controller.params"] = _controller_params(table, values)
         if section == "estimator":
             values["estimator.params"] = _estimator_params(values)
-        if section:
-            table.done(moved=MOVED)
+        following = SECTIONS[k + 1] if k + 1 < len(SECTIONS) else ""
+        for name in [t for t in tables if t and not following.startswith(t + ".") and t != following]:
+            tables.pop(name).done(moved=MOVED)
     for rule in RULES:
         broken = rule.test(values)
         if broken is not None:
