@@ -51,6 +51,7 @@ from trailersim.engines.loop import (
 )
 from trailersim.engines.trace import physics_columns
 from trailersim.kinematics.angles import remainder
+from trailersim.kinematics.chain import axle_positions
 from trailersim.kinematics.drive import wheel_speeds
 from trailersim.mjcf.params import ModelParams
 from trailersim.mjcf.pose import HITCH_SIGN, Poser, yaw_quat
@@ -295,6 +296,7 @@ class PhysicsPlant:
         thetas = q0[2:]
         phi = [thetas[i - 1] - thetas[i] for i in range(1, len(thetas))]
         self._poser.set(self.data.qpos, q0[0], q0[1], q0[2], phi)
+        self.data.qpos[self._poser.root_qpos + 2] += self._ground_under(q0)
         mujoco.mj_forward(self.model, self.data)
         self._warnings = self.data.warning.number  # a live view of MuJoCo's warning counters
         settle = round(SETTLE_S / params.timestep_s)
@@ -306,6 +308,23 @@ class PhysicsPlant:
         self._rest = np.empty(mujoco.mj_stateSize(self.model, REST_STATE))
         mujoco.mj_getState(self.model, self.data, self._rest, REST_STATE)
         self._rest_sensors = self.data.sensordata.copy()
+
+    def _ground_under(self, q0: Sequence[float]) -> float:
+        """How high the height field rises under the train at ``q0`` [m] (0 without one): the train is placed
+        that much higher, and settles onto it."""
+        field = self.world.heightfield
+        if field is None:
+            return 0.0
+        v = self.params.vehicle
+        thetas = list(q0[2:])
+        axles = np.array(axle_positions(v, q0[0], q0[1], thetas))
+        (cx, cy), (sx, sy), res = field.center, field.size, field.resolution_m
+        reach = 1.0  # [m] around each axle: its wheels and casters
+        lo = np.floor((axles.min(axis=0) - reach - [cx - sx / 2, cy - sy / 2]) / res).astype(int)
+        hi = np.ceil((axles.max(axis=0) + reach - [cx - sx / 2, cy - sy / 2]) / res).astype(int) + 1
+        rows, cols = field.heights.shape
+        patch = field.heights[max(lo[1], 0) : min(hi[1], rows), max(lo[0], 0) : min(hi[0], cols)]
+        return float(patch.max()) + 0.002 if patch.size else 0.0
 
     def reset(self, q0: Sequence[float]) -> None:
         """Back to rest at ``q0 = (x0, y0, θ0..θn)`` without building or settling the model again.
@@ -382,8 +401,8 @@ class PhysicsPlant:
                     return (
                         f"{body_name(body_of[b])} touched {self.world.obstacles[self._obstacle_geoms[a]][0]}"
                     )
-            if g1 in self._chassis_geoms and g2 in self._chassis_geoms:
-                i, j = sorted((self._chassis_geoms[g1], self._chassis_geoms[g2]))
+            if g1 in body_of and g2 in body_of and body_of[g1] != body_of[g2]:
+                i, j = sorted((body_of[g1], body_of[g2]))
                 return f"{body_name(i)} and {body_name(j)} touched (a fold)"
         return "a contact of the train with an obstacle or itself (between MuJoCo's steps)"
 

@@ -5,7 +5,8 @@ ISO 8608 classes a road's roughness by the displacement power spectral density o
 good) to H (very poor) have ``G_d(n0) = 16 · 4^k · 10⁻⁶ m³`` (k = 0 for A). A floor is two-dimensional:
 the generator draws an isotropic Gaussian field whose spectrum falls as ``|k|⁻³``, the 2-D spectrum whose
 every straight profile has the 1-D spectrum ``∝ n⁻²``, over the wavelengths the grid holds (its size down
-to twice its spacing), scaled so that a profile's variance is ``∫ G_d(n) dn`` over that band.
+to twice its spacing), scaled so that the profiles along x have the class's ``G_d(n0)`` (measured on the
+drawn field, over the band's inner octaves).
 """
 
 from __future__ import annotations
@@ -48,7 +49,14 @@ def iso8608_heights(
     amplitude[band] = k[band] ** -1.5  # a |k|⁻³ power spectrum
     noise = np.fft.rfft2(rng.standard_normal((rows, cols)))
     field = np.fft.irfft2(noise * amplitude, s=(rows, cols))
-    field *= profile_std_m(roughness, n_low, n_high) / field.std()
+    # the level: the profiles along x (the rows) hold the class's G_d over the band's inner octaves (a cut
+    # of a 2-D band-limited field also holds variance below the band, so its variance is no measure)
+    x = field - field.mean(axis=1, keepdims=True)
+    psd = (np.abs(np.fft.rfft(x, axis=1)) ** 2).mean(axis=0) * 2 * resolution_m / cols  # one-sided [m³]
+    n = np.fft.rfftfreq(cols, d=resolution_m)
+    inner = (n >= 4 * n_low) & (n <= n_high / 2)
+    level = np.mean(psd[inner] * (n[inner] / N0) ** 2)
+    field *= math.sqrt(ISO_8608_GD[roughness] / level)
     return field - field.min()
 
 
