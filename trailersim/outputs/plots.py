@@ -30,6 +30,58 @@ DPI = 120
 XY_STRIDE_S = 0.2  # [s] between the plotted points of the axle traces
 
 
+def _rectangle(cx: float, cy: float, hl: float, hw: float, yaw: float) -> np.ndarray:
+    """The corners of a rectangle, closed (5 × 2)."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    local = np.array([[hl, hw], [-hl, hw], [-hl, -hw], [hl, -hw], [hl, hw]])
+    return np.column_stack([cx + c * local[:, 0] - s * local[:, 1], cy + s * local[:, 0] + c * local[:, 1]])
+
+
+def _draw_world(ax, sc: Scenario, traces: Mapping[str, Trace]) -> None:
+    """The walls and boxes (filled), the ramps, sills and height field (outlined), and the footprints' swept
+    band of the primary engine (the footprints every second, shaded)."""
+    from matplotlib.patches import Polygon
+
+    world = sc.world
+    for _, rect in world.obstacles:
+        ax.add_patch(Polygon(_rectangle(*rect), closed=True, color="0.35", alpha=0.9))
+    for r in world.ramps:
+        ax.add_patch(
+            Polygon(
+                _rectangle(*r.center, r.size[0] / 2, r.size[1] / 2, r.yaw_rad),
+                fill=False,
+                hatch="//",
+                color="0.5",
+            )
+        )
+    for b in world.bumps:
+        ax.add_patch(
+            Polygon(_rectangle(*b.center, b.length_m / 2, b.width_m / 2, b.yaw_rad), color="0.5", alpha=0.8)
+        )
+    if world.heightfield is not None:
+        (cx, cy), (sx, sy) = world.heightfield.center, world.heightfield.size
+        ax.add_patch(Polygon(_rectangle(cx, cy, sx / 2, sy / 2, 0.0), fill=False, linestyle=":", color="0.4"))
+    if world.empty or not traces:
+        return
+    from trailersim.engines import primary_engine
+    from trailersim.kinematics.chain import headings_from_hitch
+    from trailersim.world.geometry import rects_into
+    from trailersim.world.records import footprint_array
+
+    tr = traces[primary_engine(traces)]
+    n = sc.vehicle.trailers
+    fps = footprint_array(sc.footprints)
+    rects = np.empty((n + 1, 5))
+    stride = max(1, round(1.0 * sc.controller.rate_hz))
+    cols = [tr.columns.index(c) for c in ("x0", "y0", "theta0", *(f"phi_{i}" for i in range(1, n + 1)))]
+    for row in tr.data[::stride]:
+        x0, y0, th0, *phi = row[cols]
+        thetas = np.array(headings_from_hitch(th0, phi))
+        rects_into(sc.vehicle.rear, sc.vehicle.front, fps, x0, y0, thetas, rects)
+        for rect in rects:
+            ax.add_patch(Polygon(_rectangle(*rect), closed=True, color="tab:orange", alpha=0.06, linewidth=0))
+
+
 def _axle_tracks(sc: Scenario, trace: Trace, stride: int) -> np.ndarray:
     """Axle midpoints of bodies 0..n every ``stride`` rows, shape ``(m, n + 1, 2)``."""
     x0, y0, th0 = (trace.column(c)[::stride] for c in ("x0", "y0", "theta0"))
@@ -111,6 +163,7 @@ def write_plots(out_dir: str | Path, sc: Scenario, traces: Mapping[Engine, Trace
         ax.plot(
             tr.column("hinge_x"), tr.column("hinge_y"), color=colours[0], label=f"hinge {engine}", **style
         )
+    _draw_world(ax, sc, traces)
     hinges = [np.column_stack([tr.column("hinge_x"), tr.column("hinge_y")]) for tr in traces.values()]
     span = np.ptp(np.vstack([path_xy, *hinges]), axis=0)
     if max(span) < 5 * max(min(span), 1e-9):  # equal scales unless the picture is a thin strip
