@@ -150,31 +150,28 @@ def _least_fold_gap(sc, state) -> float:
     return min(rect_distance(rects[i], rects[j]) for i in range(4) for j in range(i + 2, 4))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="open (issue 21): reversing up a 1:12 ramp the physics train stalls once the trailer is on the "
-    "slope (the reference stops at 2.5 m, the trailer's wheels lift); not yet understood",
-)
 def test_on_a_long_ramp_the_bodies_pitch_at_its_angle_and_the_robot_rises_along_it():
-    rise, length = 0.5, 6.0  # 1:12
+    rise, length = 8.0 / 12, 8.0  # 1:12, from x = 1 to 9
     overrides = {
         "duration_s": 200.0,
         "vehicle.trailers": 1,
         "physics.caster": "swivel",
         "initial.lateral_offset_m": 0.0,
         "metrics.settle_after_s": 100.0,
-        "path.length_m": 12.0,
-        "world.ramps": [{"center": [4.0, 0.0], "size": [length, 2.0], "rise_m": rise}],
+        "path.length_m": 8.0,  # the hinge stops on the slope, the whole train on it
+        "world.ramps": [{"center": [5.0, 0.0], "size": [length, 2.0], "rise_m": rise}],
     }
     sc = load_scenario("scenarios/line_offset.toml", overrides)
     loop = make_loop(sc, "physics")
     trace = run_closed_loop(loop)
     plant = loop.plant
     x0 = trace.column("x0")[-1]
-    assert 1.0 + 0.5 < x0 < 7.0 - 0.5, "the robot should be on the slope at the end"
+    assert trace.status.value == "ok", trace.reason
+    assert 1.0 + 0.5 < x0 < 9.0 - 0.5, "the robot should be on the slope at the end"
     z0 = float(plant.data.qpos[plant.adr.root + 2]) - sc.physics.hitch_height_m
     assert z0 == pytest.approx((x0 - 1.0) * rise / length, abs=3e-3)  # [m] the wheels' contact depth
-    assert trace.column("pitch_max")[-1] == pytest.approx(math.atan2(rise, length), abs=2e-3)
+    # [rad] the largest pitch of any body: the robot's sprung casters give a little under the train's push
+    assert trace.column("pitch_max")[-1] == pytest.approx(math.atan2(rise, length), abs=0.01)
     initial = np.array(initial_configuration(sc))
     assert initial[0] < 1.0  # it started on the flat floor
 

@@ -112,9 +112,12 @@ class ModelParams:
     wheel_torque_max_nm: float = 25.0  # [N·m] torque bound of a driven wheel
     wheel_damping: float = 0.02  # [N·m·s/rad] bearing damping of passive wheels
     hitch_damping: float = 0.05  # [N·m·s/rad] kingpin damping
-    hitch_tilt: bool = False  # the hitches also pitch and roll (on uneven ground: see mjcf.vehicle)
+    uneven_ground: bool = False  # hitches that also pitch and roll, sprung casters (see mjcf.vehicle)
     hitch_pitch_range_rad: float = 0.6  # [rad] either way
     hitch_roll_range_rad: float = 0.3  # [rad] either way
+    caster_travel_m: float = 0.03  # [m] a sprung caster's travel either way
+    caster_stiffness: float = 3000.0  # [N/m] a sprung caster's spring (no preload: it only steadies)
+    caster_damping: float = 60.0  # [N·s/m]
 
     def footprint(self, body: int) -> Footprint:
         """Body ``body``'s chassis on the floor (0: the robot)."""

@@ -11,10 +11,14 @@ way in every trailer: ``chassis``, ``hitch`` (the hinge to the body ahead),
 ``caster_1`` (front) / ``caster_2`` (rear), ``rear_hitch`` (site), ``payload``.
 
 On a flat floor each hitch is a hinge about the vertical (the kingpin); where
-the world has ramps, bumps or a height field (``ModelParams.hitch_tilt``) it
-also pitches and rolls within limits, as a trailer's coupling does: with a
+the world has ramps, bumps or a height field (``ModelParams.uneven_ground``) it
+also pitches and rolls within limits, as a trailer's coupling does (with a
 kingpin alone the train would be one rigid plank in pitch, lifted off its
-wheels by the first slope under a caster.
+wheels by the first slope under a caster), and the robot's casters are sprung
+(a rigid caster 0.22 m ahead of the axle lifts the driven wheels by 1.8 cm at
+the foot of a 1:12 ramp: the robot loses its grip). The trailers' casters stay
+rigid: with a hitch free in pitch, sprung casters would let a trailer see-saw
+on its axle.
 
 Body frames sit at hitch height above the floor projection of their
 reference point: the robot's at its axle midpoint, a trailer's at its hitch,
@@ -116,18 +120,40 @@ def _wheel(
     return joint
 
 
-def _casters(body, p: ModelParams, bp: BodyParams, axle_x: float) -> None:
+def _spring(body, p: ModelParams, name: str) -> None:
+    """A caster's vertical spring (off a flat floor): the body slides on it within the caster's travel."""
+    travel = p.caster_travel_m
+    body.add(
+        "joint",
+        name=f"{name}_spring",
+        type="slide",
+        axis=[0, 0, 1],
+        range=[-travel, travel],
+        stiffness=p.caster_stiffness,
+        damping=p.caster_damping,
+    )
+
+
+def _casters(body, p: ModelParams, bp: BodyParams, axle_x: float, sprung: bool = False) -> None:
+    """The body's casters ahead of and behind its axle (``sprung``: each on a vertical spring)."""
     z = p.caster_radius_m - p.hitch_height_m
     for k, dx in ((1, bp.caster_offset_m), (2, -bp.caster_offset_m)):
         name = f"caster_{k}"
         pos = [axle_x + dx, 0.0, z]
         if p.caster == "ball":
-            body.add(
+            holder = body
+            if sprung:  # a rigid caster ahead of the axle would lift the driven wheels off a slope
+                holder = body.add("body", name=f"{name}_mount", pos=[pos[0], 0.0, 0.0])
+                _spring(holder, p, name)
+                pos = [0.0, 0.0, z]
+            holder.add(
                 "geom", name=name, type="sphere", size=[p.caster_radius_m], pos=pos, dclass="ball_caster"
             )
             continue
         # Swivel caster: a vertical pivot above the wheel, the wheel trailing it.
         pivot = body.add("body", name=name, pos=[pos[0], 0.0, 0.0])
+        if sprung:
+            _spring(pivot, p, name)
         pivot.add("joint", name=f"{name}_swivel", type="hinge", axis=[0, 0, 1], damping=0.002)
         pivot.add(
             "geom", name=f"{name}_fork", type="box", size=[0.01, 0.02, 0.04], pos=[0, 0, z / 2], mass=0.05
@@ -199,7 +225,9 @@ def _trailer(i: int, p: ModelParams, parent_site) -> dict:
     _add_defaults(model)
     chassis = model.worldbody.add("body", name="chassis")
     hitch = chassis.add("joint", name="hitch", type="hinge", axis=[0, 0, 1], damping=p.hitch_damping)
-    if p.hitch_tilt:  # off a flat floor the trailer pitches and rolls about its hitch (a ball-like coupling)
+    if (
+        p.uneven_ground
+    ):  # off a flat floor the trailer pitches and rolls about its hitch (a ball-like coupling)
         for name, axis, limit in (
             ("hitch_pitch", [0, 1, 0], p.hitch_pitch_range_rad),
             ("hitch_roll", [1, 0, 0], p.hitch_roll_range_rad),
@@ -313,7 +341,7 @@ def add_vehicle(root: mjcf.RootElement, p: ModelParams) -> VehicleModel:
         )
         for side, y in (("left", bp.track_m / 2), ("right", -bp.track_m / 2))
     )
-    _casters(robot, p, bp, 0.0)
+    _casters(robot, p, bp, 0.0, sprung=p.uneven_ground)
     axle = robot.add("site", name="axle", pos=[0, 0, 0], size=[0.02])
     centres = [
         robot.add("site", name=f"wheel_{side}_centre", pos=[0.0, y, zw], size=[0.01])

@@ -207,7 +207,7 @@ def _build(source: str, v: Values, folder: FsPath) -> Scenario:
             vehicle=vehicle,
             footprints=footprints,
             world=world,
-            hitch_tilt=world.has_elevation,
+            uneven_ground=world.has_elevation,
             payload_kg=v["physics.payload_kg"],
             caster=v["physics.caster"],
             timestep_s=v["physics.timestep_s"],
