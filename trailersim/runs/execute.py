@@ -2,7 +2,8 @@
 
 Every run becomes one row per engine: the scenario, every swept value, the
 seed, the engine, status and reason, every summary metric flattened to a
-column (``tracking.settled_rms_m``, ``hitch.final_rad.2``, ...), the
+column (``tracking.settled_rms_m``, ``hitch.final_rad.2``, ...; the summary's
+``swept`` band is ``swept_band.*``, as ``swept.KEY`` names a swept key), the
 comparison, and versions. A run that raises or times out is a row per engine
 with status ``error`` and its message (:func:`error_rows`): the batch goes on.
 """
@@ -17,6 +18,8 @@ from typing import Any
 
 from trailersim.engines import Status
 from trailersim.runs.sweep import RunSpec
+
+TABLE_BAND = "swept_band"  # the summary's `swept` block (the footprints' band) in a batch's tables
 
 
 def _flatten(prefix: str, value: Any, out: dict[str, Any]) -> None:
@@ -87,7 +90,10 @@ def execute_run(spec: RunSpec, timeout_s: float | None = None, per_run_dir: str 
         rows = []
         for engine, run in result.runs.items():
             row = {**_identity(spec), "scenario": sc.name, "seed": sc.seed, "engine": engine.value}
-            _flatten("", run.summary, row)
+            figures = dict(run.summary)
+            if "swept" in figures:  # `swept.KEY` names the swept keys in the tables: the band goes aside
+                figures[TABLE_BAND] = figures.pop("swept")
+            _flatten("", figures, row)
             _flatten("comparison", result.summary.get("comparison", {}), row)
             _flatten("versions", result.summary["versions"], row)
             rows.append(row)

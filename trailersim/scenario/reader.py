@@ -202,15 +202,29 @@ def read_toml_file(path: str | FsPath) -> dict[str, Any]:
 
 
 def apply_overrides(raw: Mapping[str, Any], overrides: Mapping[str, Any], source: str) -> dict[str, Any]:
-    """A copy of ``raw`` with dotted keys (``"vehicle.trailers"``) set to new values."""
+    """A copy of ``raw`` with dotted keys (``"vehicle.trailers"``; ``"world.bumps.0.height_m"`` for a key of
+    the first table of a list) set to new values."""
     out = copy.deepcopy(dict(raw))
     for dotted, value in overrides.items():
-        node = out
+        node: Any = out
         *parents, last = dotted.split(".")
         for part in parents:
+            if isinstance(node, list):  # "world.bumps.0.height_m": an element of a list of tables
+                node = _element(node, part, dotted, source)
+                continue
             child = node.setdefault(part, {})
-            if not isinstance(child, dict):
+            if not isinstance(child, dict | list):
                 raise ScenarioError(f"{source}: {dotted}: cannot set a key inside a non-table")
             node = child
+        if isinstance(node, list):
+            raise ScenarioError(f"{source}: {dotted}: expected a key of a table, not an element of a list")
         node[last] = value
     return out
+
+
+def _element(items: list, part: str, dotted: str, source: str) -> dict:
+    if not part.isdigit() or int(part) >= len(items) or not isinstance(items[int(part)], dict):
+        raise ScenarioError(
+            f"{source}: {dotted}: expected the index of one of the list's {len(items)} tables, got {part!r}"
+        )
+    return items[int(part)]
