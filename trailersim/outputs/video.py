@@ -128,6 +128,15 @@ def _add_line(scene: mujoco.MjvScene, points: np.ndarray, rgba: np.ndarray, z: f
         scene.ngeom += 1
 
 
+def _highest_ground(sc: Scenario) -> float:
+    """The highest point of the world's ground [m] (0 on a flat floor)."""
+    w = sc.world
+    heights = [r.rise_m for r in w.ramps] + [b.height_m for b in w.bumps]
+    if w.heightfield is not None:
+        heights.append(float(w.heightfield.heights.max()))
+    return max(heights, default=0.0)
+
+
 def frame_rows(trace: Trace, rate_hz: float, options: VideoOptions) -> list[int]:
     """Trace rows shown by each frame: one every ``speedup / fps`` simulated seconds."""
     t_end = trace.data[-1, 0]
@@ -160,6 +169,7 @@ class FrameRenderer:
             self.camera = "track"
         self.trace_every = max(1, round(TRACE_STEP_S * sc.controller.rate_hz))
         self._opt, self._pert = mujoco.MjvOption(), mujoco.MjvPerturb()
+        self.lift_m = _highest_ground(sc)  # the lines are drawn above the world's ramps, sills and bumps
 
     def frame(self, main: Trace, row: int, ghost: Trace | None = None) -> np.ndarray:
         """Frame ``(height, width, 3)`` uint8 at ``main``'s row ``row``; ``ghost`` drawn translucent."""
@@ -184,8 +194,8 @@ class FrameRenderer:
             )
             for g in range(first, scene.ngeom):
                 scene.geoms[g].rgba[3] *= GHOST_ALPHA
-        _add_line(scene, self.path_xy, PATH_RGBA, 0.003)
-        _add_line(scene, np.vstack([hinge[:: self.trace_every], hinge[-1]]), TRACE_RGBA, 0.005)
+        _add_line(scene, self.path_xy, PATH_RGBA, 0.003 + self.lift_m)
+        _add_line(scene, np.vstack([hinge[:: self.trace_every], hinge[-1]]), TRACE_RGBA, 0.005 + self.lift_m)
         return self.renderer.render()
 
     def close(self) -> None:
