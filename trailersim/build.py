@@ -97,7 +97,7 @@ def make_component(choice: str, name: str, folder: str, context: Context, params
     factory = registry.import_factory(name, folder, choice) if entry is None else None
     try:
         return entry.factory(context, params) if entry is not None else factory(context)
-    except Exception as err:
+    except (Exception, SystemExit) as err:  # user code must not end the program, whatever it raises
         raise ControllerError(
             f"{registry.WHAT[choice]} {name!r}: its factory failed: {type(err).__name__}: {err}"
         ) from err

@@ -541,7 +541,7 @@ def import_factory(spec: str, base: str | Path = ".", choice: str = "controller.
             module = _load_file(path)
         else:
             module = importlib.import_module(module_name)
-    except Exception as err:  # any failure to import is the user's to see
+    except (Exception, SystemExit) as err:  # any failure to import is the user's to see, an exit too
         raise PluginImportError(f"an importable module for {spec!r} ({type(err).__name__}: {err})") from None
     factory = getattr(module, attribute, None)
     if not callable(factory):

@@ -94,7 +94,7 @@ class ControlStack:
         try:
             out = self.controller.step(obs)
             return float(out[0]), float(out[1]), getattr(out, "ref_speed", None)
-        except Exception as err:
+        except (Exception, SystemExit) as err:  # user code must not end the program, whatever it raises
             raise ControllerError(_describe(f"controller {self.kind!r}", obs.t, err)) from err
 
     def estimate_hitch(self, obs: EstimatorObservation, trailers: int) -> list[float]:
@@ -120,11 +120,11 @@ def _estimate(estimator: Estimator, obs: EstimatorObservation, count: int, what:
         if len(out) != count or not all(map(math.isfinite, out)):
             raise ValueError(f"expected {count} finite numbers, got {out!r}")
         return out
-    except Exception as err:
+    except (Exception, SystemExit) as err:  # user code must not end the program, whatever it raises
         raise ControllerError(_describe(what, obs.t, err)) from err
 
 
-def _describe(what: str, t: float, err: Exception) -> str:
+def _describe(what: str, t: float, err: BaseException) -> str:
     frame = err.__traceback__
     where = ""
     while frame is not None:

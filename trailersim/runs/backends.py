@@ -39,6 +39,20 @@ def _die_with_parent(parent: int) -> None:  # pragma: no cover - runs in the wor
         os._exit(1)
 
 
+def _names_user_code(spec: RunSpec) -> bool:
+    """Whether a run's controller or estimators are user code (which may end its process, ``os._exit``)."""
+    from trailersim import registry
+    from trailersim.scenario import ScenarioError, load_scenario
+
+    try:
+        sc = load_scenario(spec.scenario, spec.overrides)
+    except ScenarioError:
+        return False  # execute_run reports it
+    kinds = {"controller.kind": sc.controller.kind, "estimator.hitch": sc.estimator.hitch}
+    kinds["estimator.pose"] = sc.estimator.pose
+    return any(not registry.is_builtin(kind, choice) for choice, kind in kinds.items())
+
+
 def compile_kernels_once() -> None:
     """With the kernel cache cold, compile the kernels here before workers start, so that they load them.
 
@@ -91,6 +105,9 @@ def run_local(
 ) -> None:
     """Run ``todo`` in this process (one worker) or on a pool of ``workers`` spawned processes.
 
+    With one worker, a run that names user code still runs in a worker process of its own: user code
+    may end its process (``os._exit``), and that must cost only its run.
+
     A worker that dies (killed, out of memory, a crash in native code) breaks the pool. The runs
     that may have been in flight (the first ``workers + 1`` unfinished, as the pool dispatches in
     order) are then run again one at a time, each in a pool of its own: one that kills its worker
@@ -99,7 +116,10 @@ def run_local(
     """
     if workers == 1:
         for spec in todo:
-            on_done(spec, execute_run(spec, timeout_s, per_run_dir))
+            if not _names_user_code(spec):
+                on_done(spec, execute_run(spec, timeout_s, per_run_dir))
+            elif _pool_round([spec], 1, timeout_s, per_run_dir, on_done):  # it may end its process
+                on_done(spec, error_rows(spec, "its worker process died (user code ended it, or a crash)"))
         return
     compile_kernels_once()
     pending: list[RunSpec] = list(todo)

@@ -14,7 +14,8 @@ A *sweep file* (TOML) names a base scenario and a grid over scenario keys::
 Seed ``k`` of a sweep is drawn from ``numpy.random.SeedSequence(base_seed)``
 (its k-th spawned child), the same for every grid point, so every run is
 reproducible on its own with ``trailersim run BASE --seed N`` and the grid
-points share their noise (common random numbers).
+points share their noise (common random numbers). A grid that sweeps ``seed``
+itself runs each swept seed as it is (one per grid point: ``seeds`` must be 1).
 """
 
 from __future__ import annotations
@@ -131,6 +132,10 @@ def load_sweep(path: str | Path) -> list[RunSpec]:
     if runs > MAX_RUNS:  # refused before a single point is built
         sizes = " × ".join(str(len(v)) for v in grid.values())
         raise grid_table.error("", f"at most {MAX_RUNS} runs, got {runs} ({sizes} points × {seeds} seeds)")
+    if "seed" in grid and seeds > 1:
+        raise top.error(
+            "seeds", 'one seed per grid point when the grid sweeps "seed" (the swept seed is the seed)', seeds
+        )
     base_raw = read_toml_file(base)
     seed_values = derived_seeds(load_scenario(base, fixed, raw=base_raw).seed, seeds)
     keys = list(grid)
@@ -144,7 +149,7 @@ def load_sweep(path: str | Path) -> list[RunSpec]:
             where = ", ".join(f"{k} = {json_text(v)}" for k, v in swept.items()) or "set"
             detail = str(err).split(": ", 1)[-1]
             raise ScenarioError(f"{path}: grid point {where}: {detail}") from None
-        for k, seed in enumerate(seed_values):
+        for k, seed in enumerate([swept["seed"]] if "seed" in swept else seed_values):
             spec = RunSpec(
                 run_id=_run_id(base.stem, swept, k),
                 scenario=str(base),

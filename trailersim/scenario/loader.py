@@ -366,6 +366,19 @@ def _build_path(source: str, v: Values) -> paths.Path:
     points = path.sample(np.linspace(0.0, path.length, 257))[:, :2]
     reach = float(np.max(np.abs(points)))
     limit = GROUND_EXTENT_M - 10.0 if v["physics.patches"] else MAX_REACH_M
+    # the train trails the path by at most its length: all of it must stay on the floor
+    train = sum(v["vehicle.hitch_rear_m"]) + sum(v["vehicle.hitch_front_m"]) + v["controller.virtual_link_m"]
+    floor = GROUND_EXTENT_M if v["physics.patches"] else MAX_REACH_M
+    if reach <= limit and reach + train > floor:
+        why = (
+            "the tiled floor of friction patches"
+            if v["physics.patches"]
+            else "float precision in the physics"
+        )
+        raise ScenarioError(
+            f"{source}: vehicle.hitch_front_m: expected a train that stays within {floor:g} m of the origin "
+            f"({why}): it is {train:.4g} m long behind a path that reaches {reach:.4g} m"
+        )
     if reach > limit:
         why = (
             "the tiled floor of friction patches"

@@ -83,16 +83,25 @@ def _patches_fit(patches: list, values: Values) -> str | None:
 
 
 def _log_fits(values: Values) -> tuple[str, Any] | None:
-    """The run's log (a row of floats per control step; the physics engine's is widest) must fit in memory."""
-    rows = values["duration_s"] * values["controller.rate_hz"]
+    """What a run holds must fit in memory: the log (a row of floats per control step; the physics engine's
+    is widest) and every white-noise draw made ahead (a potentiometer reading per trailer and step, two or
+    three per localisation fix)."""
+    duration, rate = values["duration_s"], values["controller.rate_hz"]
+    rows = duration * rate
     n = values["vehicle.trailers"]
     columns = trace_layout(n, physics_columns(n))[1].width
-    if rows * columns > MAX_LOG_VALUES:
-        most = MAX_LOG_VALUES / columns / values["controller.rate_hz"]
+    pots = (rows + 1) * n if values["sensors.pot_noise_deg"] else 0.0
+    per_fix = (2 if values["sensors.loc_noise_m"] else 0) + (
+        1 if values["sensors.loc_heading_noise_deg"] else 0
+    )
+    fixes = (duration * values["sensors.loc_rate_hz"] + 2) * per_fix
+    held = rows * columns + pots + fixes
+    if held > MAX_LOG_VALUES:
+        most = duration * MAX_LOG_VALUES / held
         return (
-            f"at most {most:.0f} s at controller.rate_hz = {values['controller.rate_hz']:g} "
-            f"(the log would hold {rows * columns:.2g} values, the limit is {MAX_LOG_VALUES:.0e})",
-            values["duration_s"],
+            f"at most {most:.0f} s with these rates (the log would hold {rows * columns:.2g} values and "
+            f"the noise drawn ahead {pots + fixes:.2g}: {held:.2g} in all, the limit {MAX_LOG_VALUES:.0e})",
+            duration,
         )
     return None
 
@@ -969,7 +978,8 @@ RULES: tuple[Rule, ...] = (
     ),
     Rule(
         key="duration_s",
-        doc="the run's log (one row per control step) must fit in memory: duration × rate × columns ≤ 5e7",
+        doc="what a run holds must fit in memory: its log (duration × rate × columns) and the noise drawn "
+        "ahead (readings and fixes) ≤ 5e7 values",
         test=_log_fits,
     ),
     Rule(

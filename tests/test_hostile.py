@@ -1,0 +1,89 @@
+"""Hostile input, round three: user code that exits, sweeps that lie, limits that do not hold."""
+
+from __future__ import annotations
+
+import pytest
+
+from trailersim.cli import main
+from trailersim.runs.batch import run_batch
+from trailersim.runs.sweep import collect_runs, load_sweep
+from trailersim.scenario import ScenarioError, scenario_from_dict
+
+EXITS = {
+    "import": "import sys\nsys.exit(3)\n",
+    "factory": "import sys\ndef make(context):\n    sys.exit('bye')\n",
+    "step": "import sys\nclass C:\n    def step(self, obs):\n        sys.exit(0)\n\ndef make(context):\n    return C()\n",
+}
+
+
+@pytest.mark.parametrize("where", list(EXITS))
+def test_user_code_that_calls_sys_exit_is_exit_2_for_run_and_check(tmp_path, capsys, where):
+    (tmp_path / "ctl.py").write_text(EXITS[where])
+    scenario = tmp_path / "s.toml"
+    scenario.write_text('duration_s = 1.0\n[controller]\nkind = "ctl.py:make"\n')
+    assert main(["check", str(scenario)]) == (2 if where == "import" else 0)
+    code = main(["run", str(scenario), "--engine", "kinematic", "--out", str(tmp_path / "out"), "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2 and "ctl.py:make" in err and "SystemExit" in err and "Traceback" not in err
+    assert not (tmp_path / "out" / "summary.json").exists()  # nothing half-written
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_user_code_that_ends_its_process_costs_only_its_run_in_a_batch(tmp_path, workers):
+    folder = tmp_path / "scen"
+    folder.mkdir()
+    (folder / "ctl.py").write_text(EXITS["step"])
+    (folder / "killer.py").write_text(
+        "import os\nclass C:\n    def step(self, obs):\n        os._exit(0)\n\ndef make(context):\n    return C()\n"
+    )
+    for name, kind in (
+        ("a_good", ""),
+        ("b_exit", "ctl.py:make"),
+        ("c_kill", "killer.py:make"),
+        ("d_good", ""),
+    ):
+        table = f'[controller]\nkind = "{kind}"\n' if kind else ""
+        (folder / f"{name}.toml").write_text(f"duration_s = 1.0\n{table}")
+    rows = run_batch(collect_runs([folder], engines=("kinematic",)), tmp_path / "out", workers=workers).rows
+    by_id = {r["run_id"]: r for r in rows}
+    assert by_id["a_good"]["status"] == by_id["d_good"]["status"] == "ok"
+    assert by_id["b_exit"]["status"] == "error" and "SystemExit" in by_id["b_exit"]["reason"]
+    assert by_id["c_kill"]["status"] == "error" and "process died" in by_id["c_kill"]["reason"]
+    assert (tmp_path / "out" / "results.parquet").is_file()
+
+
+def test_a_swept_seed_is_the_seed(tmp_path):
+    sweep = tmp_path / "sweep.toml"
+    base = tmp_path / "base.toml"
+    base.write_text("duration_s = 1.0\n")
+    sweep.write_text('base = "base.toml"\nengines = ["kinematic"]\n[grid]\nseed = [1, 2, 3]\n')
+    specs = load_sweep(sweep)
+    assert [s.overrides["seed"] for s in specs] == [1, 2, 3] == [s.swept["seed"] for s in specs]
+    sweep.write_text('base = "base.toml"\nseeds = 2\n[grid]\nseed = [1, 2]\n')
+    with pytest.raises(ScenarioError, match=r"seeds: expected one seed per grid point"):
+        load_sweep(sweep)
+
+
+def test_a_train_that_starts_beyond_the_tiled_floor_is_refused():
+    data = {
+        "vehicle": {"trailers": 3, "hitch_front_m": 20.0, "hitch_rear_m": 20.0},
+        "path": {"kind": "line", "start": [0.0, 0.0], "heading_rad": 0.0, "length_m": 5.0},
+        "physics": {"patches": [{"center": [2.0, 0.0], "size": [1.0, 1.0], "friction": 0.3}]},
+    }
+    with pytest.raises(
+        ScenarioError, match=r"vehicle\.hitch_front_m: expected a train that stays within 100 m"
+    ):
+        scenario_from_dict(data)
+
+
+def test_noise_drawn_ahead_counts_against_the_memory_rule():
+    data = {
+        "duration_s": 1e6,
+        "controller": {"rate_hz": 1.0},
+        "sensors": {"loc_rate_hz": 1e4, "loc_noise_m": 0.01},
+    }
+    with pytest.raises(
+        ScenarioError, match=r"duration_s: expected at most \d+ s with these rates .* noise drawn"
+    ):
+        scenario_from_dict(data)
+    scenario_from_dict({**data, "sensors": {"loc_rate_hz": 1e4}})  # without noise nothing is drawn ahead
