@@ -87,3 +87,55 @@ def test_noise_drawn_ahead_counts_against_the_memory_rule():
     ):
         scenario_from_dict(data)
     scenario_from_dict({**data, "sensors": {"loc_rate_hz": 1e4}})  # without noise nothing is drawn ahead
+
+
+@pytest.mark.parametrize(
+    ("returned", "message"),
+    [
+        ("Proposal(0.05, 0.0, 'fast')", "expected a real number for ref_speed, got 'fast'"),
+        ("Proposal(0.05, 0.0, 1j)", "expected a real number for ref_speed"),
+        ("(0.05, 0.0, 0.1)", "expected (v0, w0) or a Proposal, got 3 values"),
+        ("('0.05', 0.0)", "expected a real number for v0, got '0.05'"),
+    ],
+)
+def test_a_controller_answer_that_is_not_the_protocol_is_exit_2_naming_it(
+    tmp_path, capsys, returned, message
+):
+    (tmp_path / "ctl.py").write_text(
+        "from trailersim.control.protocol import Proposal\n"
+        f"class C:\n    def step(self, obs):\n        return {returned}\n\ndef make(context):\n    return C()\n"
+    )
+    scenario = tmp_path / "s.toml"
+    scenario.write_text('duration_s = 1.0\n[controller]\nkind = "ctl.py:make"\n')
+    assert (
+        main(["run", str(scenario), "--engine", "kinematic", "--out", str(tmp_path / "out"), "--quiet"]) == 2
+    )
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+
+
+def test_the_environment_refuses_actions_that_are_not_two_finite_numbers_and_takes_any_gymnasium_seed():
+    import gymnasium
+    import numpy as np
+
+    import trailersim.envs
+
+    env = gymnasium.make(trailersim.envs.ENV_ID, scenario={"duration_s": 2.0}).unwrapped
+    env.reset(seed=2**64 - 1)
+    for action in ([np.nan, 0.0], None, [0.5], 0.5, [0.1, 0.2, 0.3], ["a", "b"]):
+        with pytest.raises(ValueError, match="action: expected 2 finite numbers"):
+            env.step(action)
+    _, reward, *_ = env.step([0.5, 0.0])
+    assert np.isfinite(reward)
+    frames = gymnasium.make(
+        trailersim.envs.ENV_ID, scenario={"duration_s": 2.0}, render_mode="rgb_array_list"
+    )
+    frames.reset(seed=0)
+    frames.step(np.zeros(2))
+    assert len(frames.render()) >= 1
+    frames.close()
+
+
+def test_the_largest_documented_pot_noise_is_accepted():
+    sc = scenario_from_dict({"sensors": {"pot_noise_deg": 90.0}})
+    assert sc.estimator.params["estimator.hitch_noise_deg"] == 90.0

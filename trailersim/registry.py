@@ -85,7 +85,7 @@ def _pot_noise_deg(values: Values) -> float:
         else 0.0
     )
     var = values["sensors.pot_noise_deg"] ** 2 + quantum**2 / 12 + values["sensors.pot_backlash_deg"] ** 2
-    return max(math.sqrt(var), 0.05)
+    return min(max(math.sqrt(var), 0.05), 90.0)  # within the key's own bound
 
 
 def _bias_prior_deg(values: Values) -> float:

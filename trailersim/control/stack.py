@@ -12,9 +12,10 @@ the components and their state.
 from __future__ import annotations
 
 import math
+import numbers
 from typing import Any, NamedTuple
 
-from trailersim.control.protocol import Controller, Estimator, EstimatorObservation, Observation
+from trailersim.control.protocol import Controller, Estimator, EstimatorObservation, Observation, Proposal
 from trailersim.control.safety import SafetyLayer
 from trailersim.kinematics.reference import Reference
 
@@ -93,7 +94,18 @@ class ControlStack:
         """
         try:
             out = self.controller.step(obs)
-            return float(out[0]), float(out[1]), getattr(out, "ref_speed", None)
+            if isinstance(out, Proposal):
+                v, w, ref_speed = out.v0, out.w0, out.ref_speed
+            else:
+                values = tuple(out)
+                if len(values) != 2:
+                    raise TypeError(f"expected (v0, w0) or a Proposal, got {len(values)} values")
+                (v, w), ref_speed = values, None
+            return (
+                _real(v, "v0"),
+                _real(w, "w0"),
+                None if ref_speed is None else _real(ref_speed, "ref_speed"),
+            )
         except (Exception, SystemExit) as err:  # user code must not end the program, whatever it raises
             raise ControllerError(_describe(f"controller {self.kind!r}", obs.t, err)) from err
 
@@ -114,9 +126,16 @@ class ControlStack:
         return _estimate(self.pose, obs, 3, f"pose estimator {self.pose_kind!r}")
 
 
+def _real(value: object, name: str) -> float:
+    """``value`` as a float, if it is a real number (not a string, not a complex number)."""
+    if not isinstance(value, numbers.Real):
+        raise TypeError(f"expected a real number for {name}, got {value!r}")
+    return float(value)
+
+
 def _estimate(estimator: Estimator, obs: EstimatorObservation, count: int, what: str) -> list[float]:
     try:
-        out = [float(x) for x in estimator.step(obs)]
+        out = [_real(x, "an estimate") for x in estimator.step(obs)]
         if len(out) != count or not all(map(math.isfinite, out)):
             raise ValueError(f"expected {count} finite numbers, got {out!r}")
         return out

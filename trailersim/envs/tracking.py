@@ -45,8 +45,10 @@ physically.
 
 **Termination** on ``jackknife``, ``lost_track`` and ``diverged``
 (``info["status"]``, ``info["reason"]``); **truncation** at ``duration_s``.
-``reset(seed=...)`` seeds the sensor noise (the scenario's seed is replaced) and
-the random start. The physics engine's MuJoCo model is built and settled once, at
+``reset(seed=...)`` seeds the sensor noise (the scenario's seed is replaced by the
+seed modulo 2**63) and the random start. An action that is not two finite numbers
+is refused (``ValueError``): a NaN never reaches the plant or the reward. The
+physics engine's MuJoCo model is built and settled once, at
 the first reset; later resets only restore its state at rest, moved to the new
 start (Gymnasium v5's convention), and the reference's plan is made once. The
 reference point moves at the planned speed: the agent cannot slow it as VLTM's
@@ -76,7 +78,7 @@ RANDOM_START = {"initial.lateral_offset_m": 0.2, "initial.heading_offset_rad": 0
 class TrailerTrackingEnv(gym.Env):
     """Reverse a robot with n trailers along a scenario's path (see the module docstring)."""
 
-    metadata = {"render_modes": ("rgb_array",), "render_fps": 30}  # noqa: RUF012 - Gymnasium's convention
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 30}  # noqa: RUF012 - Gymnasium's convention
 
     def __init__(
         self,
@@ -185,8 +187,8 @@ class TrailerTrackingEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: Mapping[str, Any] | None = None):
         super().reset(seed=seed)
         overrides: dict[str, Any] = {}
-        if seed is not None:
-            overrides["seed"] = int(seed)
+        if seed is not None:  # Gymnasium's seeds reach 2**64 - 1, a scenario's 2**63 - 1
+            overrides["seed"] = int(seed) % 2**63
         if (options or {}).get("random_start", self.random_start):
             for key, half in RANDOM_START.items():
                 overrides[key] = float(self.np_random.uniform(-half, half))
@@ -201,7 +203,13 @@ class TrailerTrackingEnv(gym.Env):
         if self.loop is None or self.loop.done:
             raise RuntimeError("call reset() before step() (the episode is over)")
         lim = self.scenario.limits
-        a = np.clip(np.asarray(action, dtype=np.float64), self.action_space.low, self.action_space.high)
+        try:
+            a = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError):
+            a = np.full(0, np.nan)
+        if a.shape != (2,) or not np.all(np.isfinite(a)):
+            raise ValueError(f"action: expected 2 finite numbers (v0, w0), got {action!r}")
+        a = np.clip(a, self.action_space.low, self.action_space.high)
         if self.action_units == "si":
             v, w = float(a[0]), float(a[1])  # SI: exactly the command given
         else:
