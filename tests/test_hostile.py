@@ -139,3 +139,71 @@ def test_the_environment_refuses_actions_that_are_not_two_finite_numbers_and_tak
 def test_the_largest_documented_pot_noise_is_accepted():
     sc = scenario_from_dict({"sensors": {"pot_noise_deg": 90.0}})
     assert sc.estimator.params["estimator.hitch_noise_deg"] == 90.0
+
+
+def test_video_options_that_cannot_be_honoured_are_refused_before_the_run(tmp_path, capsys):
+    scenario = tmp_path / "s.toml"
+    scenario.write_text("duration_s = 2.0\n")
+    for speedup, message in (
+        ("nan", "speedup must be within"),
+        ("inf", "speedup must be within"),
+        ("1e-300", "within"),
+    ):
+        out = tmp_path / f"out_{speedup}"
+        assert (
+            main(
+                [
+                    "run",
+                    str(scenario),
+                    "--engine",
+                    "kinematic",
+                    "--out",
+                    str(out),
+                    "--video",
+                    "--speedup",
+                    speedup,
+                    "--quiet",
+                ]
+            )
+            == 2
+        )
+        assert message in capsys.readouterr().err and not out.exists()
+    scenario.write_text("duration_s = 10000.0\n")
+    out = tmp_path / "out_long"
+    assert main(["run", str(scenario), "--out", str(out), "--video", "--speedup", "2", "--quiet"]) == 2
+    assert "--speedup: expected at least" in capsys.readouterr().err and not out.exists()
+
+
+def test_more_workers_than_cores_are_capped_and_said(tmp_path, capsys):
+    import os
+
+    scenario = tmp_path / "s.toml"
+    scenario.write_text("duration_s = 0.5\n")
+    assert (
+        main(
+            [
+                "batch",
+                str(scenario),
+                "--engine",
+                "kinematic",
+                "--workers",
+                "1000",
+                "--out",
+                str(tmp_path / "o"),
+            ]
+        )
+        == 0
+    )
+    assert f"--workers 1000: capped at {os.cpu_count()}" in capsys.readouterr().err
+
+
+def test_a_sweep_over_a_list_valued_key_plots_and_set_is_validated_with_the_grid(tmp_path, capsys):
+    base = tmp_path / "base.toml"
+    base.write_text('duration_s = 1.0\n[path]\nkind = "circle"\n')
+    sweep = tmp_path / "sweep.toml"
+    sweep.write_text(
+        'base = "base.toml"\nengines = ["kinematic"]\n[set]\n"initial.hitch_rad" = 1.3\n'
+        '[grid]\n"path.center" = [[0.0, 0.0], [1.0, 0.0]]\n"limits.hitch_max_rad" = [1.5, 2.0]\n'
+    )
+    assert main(["batch", str(sweep), "--workers", "1", "--out", str(tmp_path / "o")]) == 0
+    assert list((tmp_path / "o").glob("plot_*.png"))

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import sys
 import traceback
 from collections.abc import Sequence
@@ -231,6 +232,15 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     out = Path(args.out) if args.out else Path("out") / sc.name
     video = _video_options(args) if args.video else None
+    if video is not None:
+        from trailersim.outputs.video import MAX_FRAMES
+
+        if video.frames(sc.duration_s) > MAX_FRAMES:
+            least = sc.duration_s * video.fps / (MAX_FRAMES - 1)
+            raise BadInput(
+                f"--speedup: expected at least {least:.3g} for a video of at most {MAX_FRAMES} frames of "
+                f"{sc.duration_s:g} s at {video.fps} fps, got {video.speedup:g}"
+            )
     prepare_run_folder(out)  # checked (and an earlier run's files cleared) before the simulation
     _announce_compiling(args)
     result = run_scenario(sc, engines, out_dir=out, progress=not args.quiet, video=video, plots=args.plots)
@@ -306,6 +316,12 @@ def _cmd_batch(args: argparse.Namespace) -> int:
 def _check_pool_arguments(args: argparse.Namespace) -> None:
     if args.workers is not None and args.workers < 1:
         raise BadInput(f"--workers: expected an integer >= 1, got {args.workers}")
+    cores = os.cpu_count() or 1
+    if args.workers is not None and args.workers > cores and getattr(args, "backend", "process") == "process":
+        print(
+            f"trailersim: --workers {args.workers}: capped at {cores}, the machine's cores", file=sys.stderr
+        )
+        args.workers = cores
     if args.timeout is not None and not args.timeout > 0:
         raise BadInput(f"--timeout: expected a number of seconds > 0, got {args.timeout}")
 

@@ -189,6 +189,14 @@ def write_plots(out_dir: str | Path, sc: Scenario, traces: Mapping[Engine, Trace
     return written
 
 
+def _axis_label(value: Any) -> Any:
+    """A swept value as a point on an axis: a number as it is, anything else (a list, a table, a string,
+    a mix) as its JSON text."""
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        return value
+    return json.dumps(value, sort_keys=True, default=str)
+
+
 def plot_metric(out: Path, rows: Sequence[Mapping[str, Any]], metric: str, key: str) -> Path:
     """Mean (and min–max over the other swept values and seeds) of ``metric`` against swept ``key``."""
     col = f"swept.{key}"
@@ -198,14 +206,15 @@ def plot_metric(out: Path, rows: Sequence[Mapping[str, Any]], metric: str, key: 
         for r in rows:
             v = r.get(metric)
             if r["engine"] == engine and col in r and isinstance(v, int | float) and math.isfinite(v):
-                pts.setdefault(r[col], []).append(float(v))
+                pts.setdefault(_axis_label(r[col]), []).append(float(v))
         if not pts:
             continue
-        xs = sorted(pts)
+        numeric = all(isinstance(x, int | float) for x in pts)
+        xs = sorted(pts) if numeric else list(pts)  # lists, tables or mixed types: in the order of the grid
         mean = [np.mean(pts[x]) for x in xs]
         lo = [np.min(pts[x]) for x in xs]
         hi = [np.max(pts[x]) for x in xs]
-        positions = xs if all(isinstance(x, int | float) for x in xs) else list(range(len(xs)))
+        positions = xs if numeric else list(range(len(xs)))
         ax.plot(positions, mean, marker="o", label=engine)
         ax.fill_between(positions, lo, hi, alpha=0.2)
         if positions is not xs:

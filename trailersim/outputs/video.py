@@ -68,8 +68,21 @@ class VideoOptions:
             raise ValueError("H.264 needs an even video width and height")
         if self.camera not in ("track", "top"):
             raise ValueError('camera must be "track" or "top"')
-        if self.fps <= 0 or self.speedup <= 0:
-            raise ValueError("fps and speedup must be > 0")
+        if not 1 <= self.fps <= MAX_FPS:
+            raise ValueError(f"fps must be within 1 and {MAX_FPS}")
+        if not (MIN_SPEEDUP <= self.speedup <= MAX_SPEEDUP):  # NaN fails too
+            raise ValueError(
+                f"speedup must be within {MIN_SPEEDUP:g} and {MAX_SPEEDUP:g} simulated s per video s"
+            )
+
+    def frames(self, duration_s: float) -> int:
+        """Frames of a video of ``duration_s`` simulated seconds."""
+        return math.ceil(duration_s * self.fps / self.speedup) + 1
+
+
+MAX_FPS = 240
+MIN_SPEEDUP, MAX_SPEEDUP = 0.01, 1e5  # simulated seconds per video second
+MAX_FRAMES = 100_000  # frames of one video (about 10 minutes at 30 fps of 640 x 480 H.264)
 
 
 class TracePoser:

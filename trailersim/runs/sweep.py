@@ -137,7 +137,14 @@ def load_sweep(path: str | Path) -> list[RunSpec]:
             "seeds", 'one seed per grid point when the grid sweeps "seed" (the swept seed is the seed)', seeds
         )
     base_raw = read_toml_file(base)
-    seed_values = derived_seeds(load_scenario(base, fixed, raw=base_raw).seed, seeds)
+    # the base seed: the same at every grid point (it is not swept), read with the first point so that
+    # [set] is never validated alone (a [set] value may need a swept one beside it)
+    first = {k: v[0] for k, v in grid.items() if k != "seed"}
+    try:
+        base_seed = load_scenario(base, {**fixed, **first}, raw=base_raw).seed
+    except ScenarioError:  # the first point is bad: the loop below names it
+        base_seed = 0
+    seed_values = derived_seeds(base_seed, seeds)
     keys = list(grid)
     specs = []
     for combo in itertools.product(*(grid[k] for k in keys)):
