@@ -137,6 +137,9 @@ def test_with_the_jit_disabled_the_same_source_runs_as_python_and_agrees(tmp_pat
         assert np.allclose(python[key], compiled, rtol=0.0, atol=1e-12), key
 
 
+_INDEX = __import__("pickle").dumps("0.0") + __import__("pickle").dumps(("stamp", {}))  # a whole index file
+
+
 def test_the_kernel_cache_is_dropped_when_any_kernel_source_changes_and_only_then(tmp_path):
     package = tmp_path / "pkg"
     (package / "sub" / "__pycache__").mkdir(parents=True)
@@ -145,10 +148,10 @@ def test_the_kernel_cache_is_dropped_when_any_kernel_source_changes_and_only_the
     (package / "cli.py").write_text("print('no kernels here')\n")
     (package / "sub" / "b.py").write_text("from numba import njit\ny = 2\n")
     cached = package / "sub" / "__pycache__" / "b.f-1.py311.nbi"
-    cached.write_text("stale")
+    cached.write_bytes(_INDEX)
     refresh(package)
     assert not cached.exists() and (package / "__pycache__" / STAMP).is_file()
-    cached.write_text("fresh")
+    cached.write_bytes(_INDEX)
     refresh(package)  # nothing changed since
     assert cached.exists()
     (package / "cli.py").write_text("print('still no kernels, but longer')\n")
@@ -159,7 +162,7 @@ def test_the_kernel_cache_is_dropped_when_any_kernel_source_changes_and_only_the
     )  # another file than the cached function's
     refresh(package)
     assert not cached.exists()
-    cached.write_text("fresh")
+    cached.write_bytes(_INDEX)
     (package / "faces.py").write_text("from typing import NamedTuple\n\n")  # what the kernels read
     refresh(package)
     assert not cached.exists()
@@ -201,3 +204,24 @@ def test_scalar_kernels_give_cpythons_bits(seed):
         assert hypot(x, y) == math.hypot(x, y)
         assert square(x) == x**2  # CPython's pow, not always the rounded x * x
         assert remainder(x, 2 * math.pi) == math.remainder(x, 2 * math.pi)
+
+
+def test_a_truncated_kernel_cache_is_dropped_and_compiled_again(tmp_path):
+    import pickle
+
+    package = tmp_path / "pkg"
+    cache = package / "__pycache__"
+    cache.mkdir(parents=True)
+    (package / "k.py").write_text("from numba import njit\n")
+    index = cache / "k.f-1.py311.nbi"
+    index.write_bytes(pickle.dumps("0.0") + pickle.dumps(("stamp", {"key": "k.f-1.py311.1.nbc"})))
+    data = cache / "k.f-1.py311.1.nbc"
+    data.write_bytes(pickle.dumps({"code": b"x" * 100}))
+    refresh(package)  # the first time: no stamp yet, the cache is dropped and stamped
+    index.write_bytes(pickle.dumps("0.0") + pickle.dumps(("stamp", {"key": "k.f-1.py311.1.nbc"})))
+    data.write_bytes(pickle.dumps({"code": b"x" * 100}))
+    refresh(package)  # whole files and the same sources: kept
+    assert index.exists() and data.exists()
+    data.write_bytes(data.read_bytes()[:-20])  # cut short, as by a killed process
+    refresh(package)
+    assert not index.exists() and not data.exists()

@@ -16,8 +16,10 @@ from __future__ import annotations
 
 import hashlib
 import os
+import pickle
 from pathlib import Path
 
+STOP = pickle.STOP  # the last byte of every pickle
 STAMP = "numba-sources.txt"  # in the package's __pycache__: the sources the cached kernels were built from
 
 
@@ -26,7 +28,12 @@ KERNEL_MARKS = (b"njit", b"NamedTuple")  # a file with either may change what a 
 
 def kernel_sources(package: Path) -> list[Path]:
     """The package's source files that define kernels or the NamedTuples the kernels read."""
-    return [p for p in sorted(package.rglob("*.py")) if any(mark in p.read_bytes() for mark in KERNEL_MARKS)]
+    here = Path(__file__).resolve()  # it names the marks, and defines no kernel
+    return [
+        p
+        for p in sorted(package.rglob("*.py"))
+        if p.resolve() != here and any(mark in p.read_bytes() for mark in KERNEL_MARKS)
+    ]
 
 
 def sources_digest(package: Path) -> str:
@@ -38,12 +45,28 @@ def sources_digest(package: Path) -> str:
     return h.hexdigest()
 
 
+def intact(package: Path) -> bool:
+    """Whether every cached kernel file under ``package`` is whole: each index and data file (pickles)
+    ends with pickle's STOP opcode, which a file cut short by a killed process or a full disk does not.
+    (Unpickling them would import numba: this costs a few reads, not a third of a second.)"""
+    try:
+        for cached in package.rglob("__pycache__/*.nb[ic]"):
+            with cached.open("rb") as f:
+                f.seek(-1, os.SEEK_END)
+                if f.read(1) != STOP:
+                    return False
+    except OSError:
+        return False
+    return True
+
+
 def refresh(package: Path) -> None:
-    """Delete the cached kernels under ``package`` if its sources changed since they were cached."""
+    """Delete the cached kernels under ``package`` if its sources changed since they were cached, or if a
+    cached file is broken (then they are compiled again)."""
     try:
         digest = sources_digest(package)
         stamp = package / "__pycache__" / STAMP
-        if stamp.is_file() and stamp.read_text() == digest:
+        if stamp.is_file() and stamp.read_text() == digest and intact(package):
             return
         for cached in package.rglob("__pycache__/*.nb[ic]"):
             cached.unlink(missing_ok=True)
