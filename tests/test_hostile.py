@@ -207,3 +207,30 @@ def test_a_sweep_over_a_list_valued_key_plots_and_set_is_validated_with_the_grid
     )
     assert main(["batch", str(sweep), "--workers", "1", "--out", str(tmp_path / "o")]) == 0
     assert list((tmp_path / "o").glob("plot_*.png"))
+
+
+@pytest.mark.parametrize("closed", [False, True])
+def test_the_caps_near_curvature_breaks_are_the_whole_grid_test(closed):
+    """The planner caps the speed near each curvature jump in a window (linear in the breaks); the obvious
+    reference tests every grid point against every break: the same caps, bit for bit."""
+    import numpy as np
+
+    from trailersim.kinematics.reference import cap_near_breaks
+
+    rng = np.random.default_rng(4)
+    length = 37.3
+    s = np.linspace(0.0, length, 3731)
+    breaks = [
+        (float(b), float(c))
+        for b, c in zip(rng.uniform(0, length, 300), rng.uniform(0.01, 0.1, 300), strict=True)
+    ]
+    breaks += [(0.0, 0.02), (length, 0.03)]
+    cap = rng.uniform(0.05, 0.2, len(s))
+    expected = cap.copy()
+    for s_break, limit in breaks:
+        d = np.abs(s - s_break)
+        if closed:
+            d = np.minimum(d, length - d)
+        expected = np.where(d <= 3.1, np.minimum(expected, limit), expected)
+    cap_near_breaks(cap, s, breaks, 3.1, length if closed else None)
+    np.testing.assert_array_equal(cap, expected)

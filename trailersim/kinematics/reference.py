@@ -133,6 +133,30 @@ def brake_kernel(cap, ds, accel):
         cap[j] = min(cap[j], math.sqrt(square(cap[j + 1]) + 2.0 * accel * ds[j]))
 
 
+def cap_near_breaks(
+    cap: np.ndarray, s: np.ndarray, breaks: list[tuple[float, float]], reach_m: float, wrap_m: float | None
+) -> None:
+    """Cap ``cap`` (on the uniform grid ``s``) at each break's limit within ``reach_m`` of it (in place).
+
+    ``breaks`` are ``(s_break, limit)``; ``wrap_m`` the length of a closed path (None: open). Only the grid
+    points near each break are looked at (a window a point wider than the reach, and its wrap), so the
+    cost is linear in the breaks; within it the test is the one over the whole grid, so the same points.
+    """
+    m, step = len(s), s[1] - s[0]
+    for s_break, limit in breaks:
+        near = [(s_break - reach_m - step, s_break + reach_m + step)]
+        if wrap_m is not None:
+            near += [(s_break - reach_m - step + wrap_m, wrap_m), (0.0, s_break + reach_m + step - wrap_m)]
+        for a, b in near:
+            lo, hi = max(int(a // step), 0), min(int(b // step) + 2, m)
+            if lo >= hi:
+                continue
+            d = np.abs(s[lo:hi] - s_break)
+            if wrap_m is not None:
+                d = np.minimum(d, wrap_m - d)
+            cap[lo:hi] = np.where(d <= reach_m, np.minimum(cap[lo:hi], limit), cap[lo:hi])
+
+
 def plan_speed_profile(
     path: Path,
     vehicle: Vehicle,
@@ -183,12 +207,11 @@ def plan_speed_profile(
     # length, so |dω0/dt| ≈ ṡ² Δκ / ℓ; cap ṡ there, over a train's length on either side.
     shortest = min((link_m, *vehicle.hitch_front_m))
     train = vehicle.length_m + link_m
-    for s_break, jump in path.curvature_breaks():
-        limit = math.sqrt(PLAN_MARGIN * limits.dw_max_radps2 * shortest / jump)
-        d = np.abs(s - s_break)
-        if path.closed:
-            d = np.minimum(d, path.length - d)
-        cap = np.where(d <= train, np.minimum(cap, limit), cap)
+    limits_at = [
+        (s_break, math.sqrt(PLAN_MARGIN * limits.dw_max_radps2 * shortest / jump))
+        for s_break, jump in path.curvature_breaks()
+    ]
+    cap_near_breaks(cap, s, limits_at, train, path.length if path.closed else None)
 
     accel = PLAN_MARGIN * limits.dv_max_mps2 / float(speed_ratio.max())
     ds = np.diff(s)

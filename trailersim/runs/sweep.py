@@ -20,6 +20,7 @@ itself runs each swept seed as it is (one per grid point: ``seeds`` must be 1).
 
 from __future__ import annotations
 
+import collections
 import hashlib
 import itertools
 import json
@@ -196,8 +197,8 @@ def collect_runs(inputs: Sequence[str | Path], engines: Sequence[Engine] | None 
                         fingerprint=sc.fingerprint,
                     )
                 )
-    ids = [s.run_id for s in specs]
-    dupes = sorted({i for i in ids if ids.count(i) > 1})
+    counts = collections.Counter(s.run_id for s in specs)  # linear: a 100k-run sweep checks in a blink
+    dupes = sorted(i for i, c in counts.items() if c > 1)
     if dupes:
         raise ScenarioError(f"{dupes[0]}: the same run appears twice in this batch")
     return specs
