@@ -234,3 +234,21 @@ def test_the_caps_near_curvature_breaks_are_the_whole_grid_test(closed):
         expected = np.where(d <= 3.1, np.minimum(expected, limit), expected)
     cap_near_breaks(cap, s, breaks, 3.1, length if closed else None)
     np.testing.assert_array_equal(cap, expected)
+
+
+def test_output_files_have_the_usual_mode_and_a_scenario_file_in_out_is_not_deleted(tmp_path, capsys):
+    import os
+    import stat
+
+    scenario = tmp_path / "s.toml"
+    scenario.write_text("duration_s = 0.5\n")
+    out = tmp_path / "out"
+    assert main(["run", str(scenario), "--engine", "kinematic", "--out", str(out), "--quiet"]) == 0
+    mask = os.umask(0)
+    os.umask(mask)
+    for name in ("summary.json", "kinematic.csv"):
+        assert stat.S_IMODE((out / name).stat().st_mode) == 0o666 & ~mask
+    mine = out / "video.mp4"
+    mine.write_text("duration_s = 0.5\n")  # a scenario file with a run file's name, in the output folder
+    assert main(["run", str(mine), "--engine", "kinematic", "--out", str(out), "--quiet"]) == 2
+    assert "is the scenario file" in capsys.readouterr().err and mine.read_text() == "duration_s = 0.5\n"

@@ -241,7 +241,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
                 f"--speedup: expected at least {least:.3g} for a video of at most {MAX_FRAMES} frames of "
                 f"{sc.duration_s:g} s at {video.fps} fps, got {video.speedup:g}"
             )
-    prepare_run_folder(out)  # checked (and an earlier run's files cleared) before the simulation
+    prepare_run_folder(out, keep=args.scenario)  # checked (an earlier run's files cleared) before the run
     _announce_compiling(args)
     result = run_scenario(sc, engines, out_dir=out, progress=not args.quiet, video=video, plots=args.plots)
     if not args.quiet:

@@ -40,6 +40,16 @@ class OutputError(OSError):
     """An output folder or file cannot be written (the message names it and why)."""
 
 
+def _file_mode() -> int:
+    """The mode of a file created the usual way (0666 less the process's umask), not mkstemp's 0600."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+FILE_MODE = _file_mode()
+
+
 def write_whole(path: Path, write: Callable[[str], None]) -> None:
     """Have ``write(tmp)`` write a unique temporary file beside ``path``, then rename it into place.
 
@@ -56,6 +66,7 @@ def write_whole(path: Path, write: Callable[[str], None]) -> None:
         raise OutputError(f"{path}: cannot write: {err.strerror or err}") from None
     try:
         write(tmp)
+        os.chmod(tmp, FILE_MODE)
         os.replace(tmp, path)
     except OSError as err:
         Path(tmp).unlink(missing_ok=True)
@@ -85,9 +96,18 @@ def writable_folder(out: str | Path) -> Path:
     return out
 
 
-def prepare_run_folder(out: str | Path) -> Path:
-    """:func:`writable_folder`, then clear the files an earlier run left in it."""
+def prepare_run_folder(out: str | Path, keep: str | Path | None = None) -> Path:
+    """:func:`writable_folder`, then clear the files an earlier run left in it.
+
+    Raises:
+        OutputError: one of those files is ``keep`` (the scenario file itself).
+    """
     out = writable_folder(out)
+    for name in RUN_FILES:
+        if keep is not None and (out / name).resolve() == Path(keep).resolve():
+            raise OutputError(
+                f"{out / name}: is the scenario file: a run would overwrite it (choose another --out)"
+            )
     for name in RUN_FILES:  # an earlier run's files would sit beside this run's as if they were its own
         (out / name).unlink(missing_ok=True)
     for name in PLOT_FILES:

@@ -16,6 +16,8 @@ one.
 from __future__ import annotations
 
 import math
+import os
+import tempfile
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,6 +32,7 @@ from trailersim.engines import Engine, primary_engine
 from trailersim.engines.loop import Trace
 from trailersim.mjcf.pose import Poser
 from trailersim.mjcf.scene import OFFSCREEN_SIZE_PX, build_model
+from trailersim.outputs.files import FILE_MODE
 from trailersim.scenario import Scenario
 
 PATH_RGBA = np.array([0.1, 0.65, 0.2, 1.0], dtype=np.float32)  # reference path
@@ -250,17 +253,23 @@ def write_video(
         progress: called after every frame with the count so far.
     """
     path = Path(path)
-    tmp = path.with_name(path.stem + ".part" + path.suffix)
+    fd, name = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".part" + path.suffix, dir=path.parent)
+    os.close(fd)
+    tmp = Path(name)
     count = 0
-    with mediapy.VideoWriter(
-        tmp, shape=(options.height, options.width), fps=options.fps, codec="h264"
-    ) as writer:
-        for frame in render_frames(sc, traces, options):
-            writer.add_image(frame)
-            count += 1
-            if progress is not None:
-                progress(count)
-    tmp.replace(path)
+    try:
+        with mediapy.VideoWriter(
+            tmp, shape=(options.height, options.width), fps=options.fps, codec="h264"
+        ) as writer:
+            for frame in render_frames(sc, traces, options):
+                writer.add_image(frame)
+                count += 1
+                if progress is not None:
+                    progress(count)
+        os.chmod(tmp, FILE_MODE)
+        tmp.replace(path)
+    finally:  # a failed or interrupted render leaves no part file behind
+        tmp.unlink(missing_ok=True)
     return count
 
 
