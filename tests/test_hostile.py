@@ -252,3 +252,24 @@ def test_output_files_have_the_usual_mode_and_a_scenario_file_in_out_is_not_dele
     mine.write_text("duration_s = 0.5\n")  # a scenario file with a run file's name, in the output folder
     assert main(["run", str(mine), "--engine", "kinematic", "--out", str(out), "--quiet"]) == 2
     assert "is the scenario file" in capsys.readouterr().err and mine.read_text() == "duration_s = 0.5\n"
+
+
+def test_odd_names_and_model_outputs_are_exit_2_with_one_line(tmp_path, capsys):
+    import os
+
+    for toml_name in ('"a\\u0000b"', '"' + "x" * 300 + '"'):  # a NUL (TOML's escape), 300 characters
+        scenario = tmp_path / "s.toml"
+        scenario.write_text(f"name = {toml_name}\nduration_s = 0.5\n")
+        assert main(["check", str(scenario)]) == 2
+        assert "name: expected a name of 1 to 100 printable characters" in capsys.readouterr().err
+    fifo = tmp_path / "pipe.xml"
+    os.mkfifo(fifo)
+    for out, message in (
+        (tmp_path, "is a folder"),
+        (tmp_path / "missing" / "x.xml", "no such folder"),
+        (fifo, "is not a regular file"),
+    ):
+        assert main(["model", "--trailers", "1", "--out", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert message in err and "Traceback" not in err
+    assert fifo.exists() and not fifo.is_file()  # left as it was

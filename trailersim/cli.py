@@ -406,11 +406,18 @@ def _cmd_model(args: argparse.Namespace) -> int:
     if not args.out:
         sys.stdout.write(xml)
         return EXIT_OK
+    from trailersim.outputs.files import OutputError, write_text_atomic
+
     out = Path(args.out)
-    out.write_text(xml, encoding="utf-8")
+    if out.is_dir():
+        raise OutputError(
+            f"{out}: is a folder: --out names the model's file (for example {out / 'psr2.xml'})"
+        )
+    if not out.parent.is_dir():
+        raise OutputError(f"{out}: no such folder {out.parent}")
+    write_text_atomic(out, xml)
     if args.scene:
-        scene = out.with_name(f"scene_{out.name}")
-        scene.write_text(scene_xml(out.name, params), encoding="utf-8")
+        write_text_atomic(out.with_name(f"scene_{out.name}"), scene_xml(out.name, params))
     return EXIT_OK
 
 

@@ -59,6 +59,8 @@ def write_whole(path: Path, write: Callable[[str], None]) -> None:
         OutputError: the write failed (a full disk, no permission); no temporary file is left.
     """
     path = Path(path)
+    if path.exists() and not path.is_file():  # never replace a folder, a device or a pipe by a file
+        raise OutputError(f"{path}: is not a regular file")
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
         os.close(fd)
@@ -73,8 +75,12 @@ def write_whole(path: Path, write: Callable[[str], None]) -> None:
         raise OutputError(f"{path}: cannot write: {err.strerror or err}") from None
 
 
-def _write_atomic(path: Path, text: str) -> None:
+def write_text_atomic(path: Path, text: str) -> None:
+    """``text`` at ``path`` (UTF-8), renamed into place (see :func:`write_whole`)."""
     write_whole(path, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
+
+
+_write_atomic = write_text_atomic
 
 
 def writable_folder(out: str | Path) -> Path:

@@ -106,9 +106,14 @@ def _log_fits(values: Values) -> tuple[str, Any] | None:
     return None
 
 
+MAX_NAME = 100  # characters of a scenario's name (it names a folder: file systems allow 255 bytes)
+
+
 def _plain_name(name: str, values: Values) -> str | None:
     if "/" in name or "\\" in name or name.strip() in (".", "..") or name != name.strip():
         return "a name without path separators or surrounding spaces (it names the output folder)"
+    if not name or len(name) > MAX_NAME or not name.isprintable():
+        return f"a name of 1 to {MAX_NAME} printable characters (it names the output folder)"
     return None
 
 
