@@ -273,3 +273,35 @@ def test_odd_names_and_model_outputs_are_exit_2_with_one_line(tmp_path, capsys):
         err = capsys.readouterr().err
         assert message in err and "Traceback" not in err
     assert fifo.exists() and not fifo.is_file()  # left as it was
+
+
+def test_an_edited_helper_beside_a_user_controller_is_a_new_run(tmp_path):
+    from trailersim.scenario import load_scenario
+
+    (tmp_path / "helper.py").write_text("GAIN = 1.0\n")
+    (tmp_path / "ctl.py").write_text(
+        "from helper import GAIN\nclass C:\n    def step(self, obs):\n        return (0.0, 0.0)\n\ndef make(c):\n    return C()\n"
+    )
+    scenario = tmp_path / "s.toml"
+    scenario.write_text('[controller]\nkind = "ctl.py:make"\n')
+    import sys
+
+    sys.path.insert(0, str(tmp_path))  # the user's controller imports its helper from its folder
+    try:
+        before = load_scenario(scenario).fingerprint
+        (tmp_path / "helper.py").write_text("GAIN = 2.0\n")
+        assert load_scenario(scenario).fingerprint != before
+    finally:
+        sys.path.remove(str(tmp_path))
+        sys.modules.pop("helper", None)
+
+
+def test_error_and_unsupported_rows_carry_the_scenarios_name_and_seed(tmp_path):
+    from trailersim.engines import Status
+    from trailersim.runs.execute import error_rows
+    from trailersim.runs.sweep import RunSpec
+
+    scenario = tmp_path / "file_stem.toml"
+    scenario.write_text('name = "Fancy"\nseed = 7\n')
+    rows = error_rows(RunSpec(run_id="r", scenario=str(scenario), overrides={}), "no", Status.UNSUPPORTED)
+    assert {(r["scenario"], r["seed"]) for r in rows} == {("Fancy", 7)}

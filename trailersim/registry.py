@@ -554,16 +554,29 @@ def is_builtin(kind: str, choice: str = "controller.kind") -> bool:
 
 
 def source_digest(kind: str, base: str | Path = ".", choice: str = "controller.kind") -> str:
-    """SHA-256 of user code's source file ("" for a built-in): edited user code is a new run."""
+    """SHA-256 of user code's sources ("" for a built-in): edited user code is a new run.
+
+    For ``file.py:factory``, every ``*.py`` in that file's folder (the helpers it may import from there);
+    for ``package.module:factory``, the module's own file (what it imports from elsewhere is not seen).
+    """
     if kind in CHOICES[choice]:
         return ""
     module_name = kind.rpartition(":")[0]
     if module_name.endswith(".py"):
         path = (Path(base) / module_name).resolve()
+        # and every Python file beside it: the helpers it may import from its folder
+        files = sorted(path.parent.glob("*.py")) if path.is_file() else []
     else:
-        spec = importlib.util.find_spec(module_name)
+        try:
+            spec = importlib.util.find_spec(module_name)
+        except (ImportError, ValueError):
+            spec = None
         path = Path(spec.origin) if spec and spec.origin else None
-    return hashlib.sha256(path.read_bytes()).hexdigest() if path and path.is_file() else ""
+        files = [path] if path and path.is_file() else []
+    h = hashlib.sha256()
+    for f in files:
+        h.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
+    return h.hexdigest() if files else ""
 
 
 # -- the parts the compiled loop reads, and the dispatch kernels ---------------------------------------

@@ -45,13 +45,22 @@ def error_rows(spec: RunSpec, message: str, status: Status = Status.ERROR) -> li
     """The rows of a run that did not finish (or, ``unsupported``, was not run): one per engine, with
     ``status`` and ``message``.
 
-    They carry the run's identity, scenario and seed like a finished run's rows.
+    They carry the run's identity, scenario and seed like a finished run's rows: the scenario's name and
+    seed as it would have run (the file's stem and the overrides' seed when it cannot be read).
     """
+    name, seed = Path(spec.scenario).stem, spec.overrides.get("seed")
+    try:
+        from trailersim.scenario import load_scenario
+
+        sc = load_scenario(spec.scenario, spec.overrides)
+        name, seed = sc.name, sc.seed
+    except Exception:  # whatever made the run fail may make it unreadable: keep the stem
+        pass
     return [
         {
             **_identity(spec),
-            "scenario": Path(spec.scenario).stem,
-            "seed": spec.overrides.get("seed"),
+            "scenario": name,
+            "seed": seed,
             "engine": e.value,
             "status": status.value,
             "reason": message,
