@@ -305,3 +305,34 @@ def test_error_and_unsupported_rows_carry_the_scenarios_name_and_seed(tmp_path):
     scenario.write_text('name = "Fancy"\nseed = 7\n')
     rows = error_rows(RunSpec(run_id="r", scenario=str(scenario), overrides={}), "no", Status.UNSUPPORTED)
     assert {(r["scenario"], r["seed"]) for r in rows} == {("Fancy", 7)}
+
+
+@pytest.mark.parametrize(("timeout", "code"), [("inf", 2), ("1e300", 2), ("nan", 2), ("1e-6", 0)])
+def test_timeouts_that_cannot_be_set_are_refused_and_a_tiny_one_is_a_timed_out_row(
+    tmp_path, capsys, timeout, code
+):
+    scenario = tmp_path / "s.toml"
+    scenario.write_text("duration_s = 0.5\n")
+    out = tmp_path / "o"
+    argv = [
+        "batch",
+        str(scenario),
+        "--engine",
+        "kinematic",
+        "--workers",
+        "1",
+        "--timeout",
+        timeout,
+        "--out",
+        str(out),
+    ]
+    assert main(argv) == code
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    if code == 2:
+        assert "--timeout: expected a number of seconds" in err
+    else:
+        import pyarrow.parquet as pq
+
+        rows = pq.read_table(out / "results.parquet").to_pylist()
+        assert rows[0]["status"] == "error" and "timed out" in rows[0]["reason"]

@@ -45,6 +45,7 @@ class BadInput(Exception):
 
 
 ENGINE_CHOICES = (*(e.value for e in Engine), "both")
+MAX_TIMEOUT_S = 1e6  # [s] a per-run limit (11 days): the OS's interval timer takes no more
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -322,8 +323,10 @@ def _check_pool_arguments(args: argparse.Namespace) -> None:
             f"trailersim: --workers {args.workers}: capped at {cores}, the machine's cores", file=sys.stderr
         )
         args.workers = cores
-    if args.timeout is not None and not args.timeout > 0:
-        raise BadInput(f"--timeout: expected a number of seconds > 0, got {args.timeout}")
+    if args.timeout is not None and not 0 < args.timeout <= MAX_TIMEOUT_S:  # NaN and infinity fail too
+        raise BadInput(
+            f"--timeout: expected a number of seconds > 0 and <= {MAX_TIMEOUT_S:g}, got {args.timeout}"
+        )
 
 
 def _map_keys(option: str | None, specs) -> tuple[str, str] | None:

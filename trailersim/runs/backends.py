@@ -115,6 +115,8 @@ def run_local(
     Workers die with the main process.
     """
     if workers == 1:
+        if timeout_s is not None:
+            compile_kernels_once()  # compiling a cold cache is no part of the first run's time
         for spec in todo:
             if not _names_user_code(spec):
                 on_done(spec, execute_run(spec, timeout_s, per_run_dir))

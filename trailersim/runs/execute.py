@@ -86,13 +86,13 @@ def execute_run(spec: RunSpec, timeout_s: float | None = None, per_run_dir: str 
     from trailersim.scenario import load_scenario
 
     use_alarm = timeout_s is not None and timeout_s > 0
-    if use_alarm:
-        try:
-            signal.signal(signal.SIGALRM, _alarm)
-            signal.setitimer(signal.ITIMER_REAL, timeout_s)
-        except ValueError:  # not the main thread of the worker: no per-run time limit
-            use_alarm = False
     try:
+        if use_alarm:  # armed inside the try: a tiny limit that fires at once is a timed-out row too
+            try:
+                signal.signal(signal.SIGALRM, _alarm)
+                signal.setitimer(signal.ITIMER_REAL, timeout_s)
+            except ValueError:  # not the main thread of the worker: no per-run time limit
+                use_alarm = False
         sc = load_scenario(spec.scenario, spec.overrides)
         out_dir = Path(per_run_dir) / spec.run_id if per_run_dir else None
         result = run_scenario(sc, spec.engines, out_dir=out_dir)
