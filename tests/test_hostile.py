@@ -336,3 +336,25 @@ def test_timeouts_that_cannot_be_set_are_refused_and_a_tiny_one_is_a_timed_out_r
 
         rows = pq.read_table(out / "results.parquet").to_pylist()
         assert rows[0]["status"] == "error" and "timed out" in rows[0]["reason"]
+
+
+def test_per_run_on_a_resumed_batch_gives_every_run_its_own_fresh_folder(tmp_path):
+    from trailersim.runs.sweep import RunSpec
+
+    scenario = tmp_path / "s.toml"
+    scenario.write_text("duration_s = 0.5\n")
+    specs = [
+        RunSpec(run_id=f"r{k}", scenario=str(scenario), overrides={"seed": k}, engines=("kinematic",))
+        for k in range(2)
+    ]
+    out = tmp_path / "out"
+    run_batch(specs, out, workers=1)  # no per-run files
+    stray = out / "runs" / "r1" / "stray.txt"
+    stray.parent.mkdir()
+    stray.write_text("left by an earlier run")
+    result = run_batch(specs, out, workers=1, per_run=True)
+    assert result.skipped == 0  # reused runs without their files are made again
+    for k in range(2):
+        assert (out / "runs" / f"r{k}" / "summary.json").is_file()
+    assert not stray.exists()
+    assert run_batch(specs, out, workers=1, per_run=True).skipped == 2

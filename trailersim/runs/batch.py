@@ -11,6 +11,7 @@ for the tables.
 from __future__ import annotations
 
 import os
+import shutil
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -59,7 +60,15 @@ def run_batch(
     out = Path(out_dir)
     store = RunStore(out / "runs")
     done, stale = store.finished(specs)
+    if per_run:  # a reused run must have its per-run files; a run made again starts from an empty folder
+        for run_id in [i for i in done if not (store.folder / i / "summary.json").is_file()]:
+            del done[run_id]
     todo = [s for s in specs if s.run_id not in done]
+    if per_run:
+        for spec in todo:
+            folder = store.folder / spec.run_id
+            if folder.is_dir():
+                shutil.rmtree(folder)
     skipped = len(specs) - len(todo)
     bar = tqdm(
         total=len(specs), initial=skipped, desc="batch", unit="run", disable=None if progress else True
