@@ -358,3 +358,42 @@ def test_per_run_on_a_resumed_batch_gives_every_run_its_own_fresh_folder(tmp_pat
         assert (out / "runs" / f"r{k}" / "summary.json").is_file()
     assert not stray.exists()
     assert run_batch(specs, out, workers=1, per_run=True).skipped == 2
+
+
+def test_ctrl_c_ends_a_batch_at_once_with_status_130(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    scenario = tmp_path / "s.toml"
+    scenario.write_text("duration_s = 3000.0\n")  # minutes of physics per run
+    sweep = tmp_path / "sweep.toml"
+    sweep.write_text(f'base = "{scenario}"\nengines = ["physics"]\nseeds = 4\n')
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "trailersim",
+            "batch",
+            str(sweep),
+            "--workers",
+            "2",
+            "--out",
+            str(tmp_path / "o"),
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    time.sleep(6.0)  # the workers have started their runs
+    os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole group
+    start = time.monotonic()
+    try:
+        code = proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert code == 130
+    assert time.monotonic() - start < 5.0  # [s] at once, not after the runs in flight

@@ -84,9 +84,10 @@ def _pool_round(specs, workers, timeout_s, per_run_dir, on_done) -> list[RunSpec
 
     ctx = multiprocessing.get_context("spawn")
     broken: list[RunSpec] = []
-    with ProcessPoolExecutor(
+    pool = ProcessPoolExecutor(
         max_workers=workers, mp_context=ctx, initializer=_die_with_parent, initargs=(os.getpid(),)
-    ) as pool:
+    )
+    try:
         futures = {pool.submit(execute_run, spec, timeout_s, per_run_dir): spec for spec in specs}
         for fut in as_completed(futures):
             spec = futures[fut]
@@ -96,6 +97,12 @@ def _pool_round(specs, workers, timeout_s, per_run_dir, on_done) -> list[RunSpec
                 broken.append(spec)
                 continue
             on_done(spec, rows)
+    except BaseException:  # Ctrl-C (or an error here): the workers are killed, not waited for
+        for process in list(getattr(pool, "_processes", {}).values()):
+            process.kill()
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
     order = {s.run_id: i for i, s in enumerate(specs)}
     return sorted(broken, key=lambda s: order[s.run_id])
 
