@@ -397,3 +397,26 @@ def test_ctrl_c_ends_a_batch_at_once_with_status_130(tmp_path):
             os.killpg(proc.pid, signal.SIGKILL)
     assert code == 130
     assert time.monotonic() - start < 5.0  # [s] at once, not after the runs in flight
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_run_whose_code_swallows_the_time_limit_has_its_worker_killed(tmp_path, workers):
+    import time
+
+    folder = tmp_path / "scen"
+    folder.mkdir()
+    (folder / "stubborn.py").write_text(
+        "import time\nclass C:\n    def step(self, obs):\n        while True:\n            try:\n"
+        "                time.sleep(10)\n            except BaseException:\n                pass\n\n"
+        "def make(context):\n    return C()\n"
+    )
+    (folder / "a_good.toml").write_text("duration_s = 0.5\n")
+    (folder / "b_stubborn.toml").write_text('duration_s = 0.5\n[controller]\nkind = "stubborn.py:make"\n')
+    start = time.monotonic()
+    rows = run_batch(
+        collect_runs([folder], engines=("kinematic",)), tmp_path / "out", workers=workers, timeout_s=1.0
+    ).rows
+    by_id = {r["run_id"]: r for r in rows}
+    assert by_id["a_good"]["status"] == "ok"
+    assert by_id["b_stubborn"]["status"] == "error" and "timed out after 1 s" in by_id["b_stubborn"]["reason"]
+    assert time.monotonic() - start < 60.0  # [s] it ended: the limit, the grace, the pool's restarts

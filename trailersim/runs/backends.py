@@ -75,11 +75,20 @@ def compile_kernels_once() -> None:
         run_engine(sc, engine)
 
 
+WATCH_S = 1.0  # [s] how often a pool with a time limit looks for runs that overran it
+GRACE_S = 5.0  # [s] beyond twice the limit, before a worker is killed
+hung: set[str] = set()  # the runs whose worker was killed for ignoring the time limit (this process's)
+
+
 def _pool_round(specs, workers, timeout_s, per_run_dir, on_done) -> list[RunSpec]:
-    """Run ``specs`` on a fresh pool; the specs left unfinished when a worker died, in submission order."""
+    """Run ``specs`` on a fresh pool; the specs left unfinished when a worker died, in submission order.
+
+    With a time limit, a run that overruns it (its code swallowed the alarm) has its worker killed.
+    """
     import multiprocessing
     import os
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+    import time
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
     from concurrent.futures.process import BrokenProcessPool
 
     ctx = multiprocessing.get_context("spawn")
@@ -89,14 +98,29 @@ def _pool_round(specs, workers, timeout_s, per_run_dir, on_done) -> list[RunSpec
     )
     try:
         futures = {pool.submit(execute_run, spec, timeout_s, per_run_dir): spec for spec in specs}
-        for fut in as_completed(futures):
-            spec = futures[fut]
-            try:
-                rows = fut.result()
-            except BrokenProcessPool:
-                broken.append(spec)
-                continue
-            on_done(spec, rows)
+        pending, started = set(futures), {}
+        while pending:
+            done, pending = wait(pending, timeout=WATCH_S, return_when=FIRST_COMPLETED)
+            for fut in done:
+                spec = futures[fut]
+                try:
+                    rows = fut.result()
+                except BrokenProcessPool:
+                    broken.append(spec)
+                    continue
+                on_done(spec, rows)
+            if timeout_s is not None and pending:
+                # a run's own alarm can be swallowed by its code: past twice the limit (a queued run waits
+                # for at most one before it), its worker is killed and the pool rebuilt
+                now = time.monotonic()
+                for fut in pending:
+                    if fut.running():
+                        started.setdefault(fut, now)
+                overdue = [f for f in pending if f in started and now - started[f] > 2 * timeout_s + GRACE_S]
+                if overdue:
+                    hung.update(futures[f].run_id for f in overdue)
+                    for process in list(getattr(pool, "_processes", {}).values()):
+                        process.kill()
     except BaseException:  # Ctrl-C (or an error here): the workers are killed, not waited for
         for process in list(getattr(pool, "_processes", {}).values()):
             process.kill()
@@ -105,6 +129,13 @@ def _pool_round(specs, workers, timeout_s, per_run_dir, on_done) -> list[RunSpec
     pool.shutdown(wait=True)
     order = {s.run_id: i for i, s in enumerate(specs)}
     return sorted(broken, key=lambda s: order[s.run_id])
+
+
+def _death(spec: RunSpec, timeout_s: float | None) -> str:
+    """Why a run's worker died."""
+    if spec.run_id in hung:
+        return f"timed out after {timeout_s:g} s (its code ignored the time limit: its worker was killed)"
+    return "its worker process died (killed, user code that ended it, or a crash in native code)"
 
 
 def run_local(
@@ -128,7 +159,7 @@ def run_local(
             if not _names_user_code(spec):
                 on_done(spec, execute_run(spec, timeout_s, per_run_dir))
             elif _pool_round([spec], 1, timeout_s, per_run_dir, on_done):  # it may end its process
-                on_done(spec, error_rows(spec, "its worker process died (user code ended it, or a crash)"))
+                on_done(spec, error_rows(spec, _death(spec, timeout_s)))
         return
     compile_kernels_once()
     pending: list[RunSpec] = list(todo)
@@ -137,7 +168,7 @@ def run_local(
         suspects, pending = broken[: workers + 1], broken[workers + 1 :]
         for spec in suspects:
             if _pool_round([spec], 1, timeout_s, per_run_dir, on_done):
-                on_done(spec, error_rows(spec, "its worker process died (killed, or a crash in native code)"))
+                on_done(spec, error_rows(spec, _death(spec, timeout_s)))
 
 
 def run_ray(
