@@ -420,3 +420,38 @@ def test_a_run_whose_code_swallows_the_time_limit_has_its_worker_killed(tmp_path
     assert by_id["a_good"]["status"] == "ok"
     assert by_id["b_stubborn"]["status"] == "error" and "timed out after 1 s" in by_id["b_stubborn"]["reason"]
     assert time.monotonic() - start < 60.0  # [s] it ended: the limit, the grace, the pool's restarts
+
+
+def test_output_paths_of_the_wrong_kind_are_refused_before_the_first_run(tmp_path, capsys):
+    scenario = tmp_path / "s.toml"
+    scenario.write_text("duration_s = 0.5\n")
+    cases = [
+        (["run", str(scenario), "--engine", "kinematic", "--plots"], "plots", "file", "should be a folder"),
+        (["run", str(scenario), "--engine", "kinematic"], "summary.json", "folder", "should be a file"),
+        (
+            ["batch", str(scenario), "--engine", "kinematic", "--workers", "1"],
+            "runs",
+            "file",
+            "should be a folder",
+        ),
+        (
+            ["batch", str(scenario), "--engine", "kinematic", "--workers", "1"],
+            "results.parquet",
+            "folder",
+            "should be a file",
+        ),
+        (
+            ["compare", str(scenario), "--controllers", "vltm", "--engine", "kinematic", "--workers", "1"],
+            "league.png",
+            "folder",
+            "should be a file",
+        ),
+    ]
+    for k, (argv, name, kind, message) in enumerate(cases):
+        out = tmp_path / f"out{k}"
+        out.mkdir()
+        (out / name).mkdir() if kind == "folder" else (out / name).write_text("in the way")
+        assert main([*argv, "--out", str(out)]) == 2, argv
+        err = capsys.readouterr().err
+        assert message in err and name in err and "Traceback" not in err
+        assert sorted(p.name for p in out.iterdir()) == [name]  # nothing ran, nothing was written

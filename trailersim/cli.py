@@ -242,7 +242,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
                 f"--speedup: expected at least {least:.3g} for a video of at most {MAX_FRAMES} frames of "
                 f"{sc.duration_s:g} s at {video.fps} fps, got {video.speedup:g}"
             )
-    prepare_run_folder(out, keep=args.scenario)  # checked (an earlier run's files cleared) before the run
+    prepare_run_folder(out, keep=args.scenario, plots=args.plots)  # checked, and cleared, before the run
     _announce_compiling(args)
     result = run_scenario(sc, engines, out_dir=out, progress=not args.quiet, video=video, plots=args.plots)
     if not args.quiet:
@@ -272,7 +272,7 @@ def _cmd_batch(args: argparse.Namespace) -> int:
 
     _check_pool_arguments(args)
     engines = None if args.engine is None else engines_of(args.engine)
-    from trailersim.outputs.files import writable_folder
+    from trailersim.outputs.files import check_outputs, writable_folder
 
     specs = collect_runs(args.inputs, engines)
     map_keys = _map_keys(args.map, specs)
@@ -289,6 +289,8 @@ def _cmd_batch(args: argparse.Namespace) -> int:
     elif any(s.swept for s in specs):
         plot = ("tracking.settled_rms_m", next(iter(next(s for s in specs if s.swept).swept)))
     out = writable_folder(args.out)  # checked before any run
+    plot_file = (f"plot_{plot[0].replace('.', '_')}_vs_{plot[1].replace('.', '_')}.png",) if plot else ()
+    check_outputs(out, ("results.parquet", "results.csv", *plot_file), ("runs",))
     _announce_compiling(args)
     result = run_batch(
         specs,
@@ -347,7 +349,7 @@ def _map_keys(option: str | None, specs) -> tuple[str, str] | None:
 
 def _cmd_compare(args: argparse.Namespace) -> int:
     from trailersim.engines import engines_of
-    from trailersim.outputs.files import writable_folder
+    from trailersim.outputs.files import check_outputs, writable_folder
     from trailersim.outputs.plots import plot_league
     from trailersim.outputs.tables import write_tables
     from trailersim.runs.batch import run_batch
@@ -357,6 +359,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     engines = None if args.engine is None else engines_of(args.engine)
     league = league_runs(args.inputs, [k.strip() for k in args.controllers.split(",")], engines)
     out = writable_folder(args.out)  # checked before any run
+    league_files = ("league.parquet", "league.csv", "league.png", "results.parquet", "results.csv")
+    check_outputs(out, league_files, ("runs",))
     _announce_compiling(args)
     result = run_batch(
         league.specs,

@@ -102,13 +102,33 @@ def writable_folder(out: str | Path) -> Path:
     return out
 
 
-def prepare_run_folder(out: str | Path, keep: str | Path | None = None) -> Path:
+def check_outputs(out: Path, files: tuple[str, ...] = (), folders: tuple[str, ...] = ()) -> None:
+    """That the files and folders a command will write in ``out`` can be: none is in the way as the wrong
+    kind (a folder where a file goes, a file where a folder goes). Checked before the first run.
+
+    Raises:
+        OutputError: naming the path and what it should be.
+    """
+    for name in files:
+        path = out / name
+        if path.exists() and not path.is_file():
+            raise OutputError(f"{path}: is in the way: it should be a file (this command writes it)")
+    for name in folders:
+        path = out / name
+        if path.exists() and not path.is_dir():
+            raise OutputError(f"{path}: is in the way: it should be a folder (this command writes into it)")
+
+
+def prepare_run_folder(out: str | Path, keep: str | Path | None = None, plots: bool = False) -> Path:
     """:func:`writable_folder`, then clear the files an earlier run left in it.
 
     Raises:
         OutputError: one of those files is ``keep`` (the scenario file itself).
     """
     out = writable_folder(out)
+    check_outputs(out, RUN_FILES, ("plots",) if plots else ())
+    if plots:
+        check_outputs(out / "plots", PLOT_FILES)
     for name in RUN_FILES:
         if keep is not None and (out / name).resolve() == Path(keep).resolve():
             raise OutputError(
