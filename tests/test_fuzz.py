@@ -107,3 +107,46 @@ def test_random_bytes_are_bad_input_not_a_crash(tmp_path, capsys, data):
     path = tmp_path / "junk.toml"
     path.write_bytes(data)
     _one_line_or_ok(main(["check", str(path)]), capsys.readouterr().err)
+
+
+# -- user code and sweeps thrown at run and batch -------------------------------------------------------
+
+ANSWERS = [  # what a hostile user controller's step does
+    "return (float('nan'), 0.0)",
+    "return (0.05, 0.0, 1.0)",
+    "return 'fast'",
+    "return None",
+    "raise RuntimeError('no')",
+    "import sys; sys.exit(1)",
+    "return __import__('trailersim.control.protocol', fromlist=['P']).Proposal(0.05, 0.0, 'x')",
+    "return (1e300, -1e300)",
+    "return [0.05, 0.01]",
+]
+SWEPT = st.sampled_from(
+    [
+        ('"vehicle.trailers"', "[0, 1, 21]"),
+        ('"path.speed_mps"', "[0.05, -1.0]"),
+        ('"path.center"', "[[0.0, 0.0], [1.0, 0.0]]"),
+        ('"seed"', "[1, 18446744073709551615]"),
+        ('"world.bumps.0.height_m"', "[0.01]"),
+        ('"controller.kind"', '["vltm", "ctl.py:make", "nope"]'),
+        ('"sensors.pot_noise_deg"', '[0.0, "a"]'),
+    ]
+)
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.sampled_from(ANSWERS), st.lists(SWEPT, min_size=1, max_size=2, unique_by=lambda kv: kv[0]))
+def test_user_controllers_and_sweeps_thrown_at_run_and_batch_end_cleanly(tmp_path, capsys, answer, grid):
+    (tmp_path / "ctl.py").write_text(
+        f"class C:\n    def step(self, obs):\n        {answer}\n\ndef make(context):\n    return C()\n"
+    )
+    scenario = tmp_path / "s.toml"
+    scenario.write_text('duration_s = 0.3\n[controller]\nkind = "ctl.py:make"\n')
+    rc = main(["run", str(scenario), "--engine", "kinematic", "--out", str(tmp_path / "o"), "--quiet"])
+    _one_line_or_ok(rc, capsys.readouterr().err)
+    sweep = tmp_path / "sweep.toml"
+    lines = "\n".join(f"{k} = {v}" for k, v in grid)
+    sweep.write_text(f'base = "s.toml"\nengines = ["kinematic"]\n[grid]\n{lines}\n')
+    rc = main(["batch", str(sweep), "--workers", "1", "--quiet", "--out", str(tmp_path / "b")])
+    _one_line_or_ok(rc, capsys.readouterr().err)
