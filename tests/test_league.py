@@ -8,6 +8,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from trailersim.cli import main
+from trailersim.runs.batch import run_batch
 from trailersim.runs.league import league_runs, league_table
 from trailersim.runs.single import run_engine
 from trailersim.scenario import ScenarioError, load_scenario
@@ -179,3 +180,26 @@ def test_the_league_does_not_depend_on_the_number_of_workers(tmp_path, inputs):
         rows = pq.read_table(out / "league.parquet").to_pylist()
         tables.append([{k: v for k, v in r.items() if k != "wall_time_s"} for r in rows])
     assert tables[0] == tables[1]
+
+
+def test_a_league_runs_a_scenario_with_sensor_error_over_seeds_and_an_ideal_one_once(tmp_path):
+    from trailersim.runs.sweep import derived_seeds
+
+    noisy, ideal = tmp_path / "noisy.toml", tmp_path / "ideal.toml"
+    noisy.write_text("duration_s = 1.0\nseed = 5\n[sensors]\npot_noise_deg = 1.0\n")
+    ideal.write_text("duration_s = 1.0\n")
+    league = league_runs([noisy, ideal], ["vltm", "lq_path"], engines=("kinematic",), seeds=3)
+    by_file = {}
+    for spec in league.specs:
+        by_file.setdefault((spec.scenario.rsplit("/", 1)[-1], spec.overrides["controller.kind"]), []).append(
+            spec
+        )
+    assert sorted(s.overrides["seed"] for s in by_file[("noisy.toml", "vltm")]) == sorted(derived_seeds(5, 3))
+    assert (
+        len(by_file[("ideal.toml", "vltm")]) == 1
+        and "seed" not in by_file[("ideal.toml", "vltm")][0].overrides
+    )
+    rows = run_batch(league.specs, tmp_path / "out", workers=1).rows
+    table = league_table(rows, league.controllers)
+    cell = next(r for r in table if r["scenario"] == "noisy" and r["controller"] == "vltm")
+    assert cell["runs"] == 3

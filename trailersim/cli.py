@@ -137,6 +137,14 @@ def _parser() -> argparse.ArgumentParser:
         metavar="A,B,...",
         help="controller kinds, comma-separated (`trailersim controllers` lists the built-ins)",
     )
+    compare.add_argument(
+        "--seeds",
+        type=int,
+        default=12,
+        metavar="N",
+        help="seeds of each scenario file that declares sensor error (its cells are medians over them; "
+        "each costs a run per controller and engine); ideal scenarios and sweeps keep their own (default 12)",
+    )
     compare.add_argument("--quiet", action="store_true", help="no progress bar and no table")
 
     sub.add_parser(
@@ -357,7 +365,9 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
     _check_pool_arguments(args)
     engines = None if args.engine is None else engines_of(args.engine)
-    league = league_runs(args.inputs, [k.strip() for k in args.controllers.split(",")], engines)
+    if not 1 <= args.seeds <= 1000:
+        raise BadInput(f"--seeds: expected an integer from 1 to 1000, got {args.seeds}")
+    league = league_runs(args.inputs, [k.strip() for k in args.controllers.split(",")], engines, args.seeds)
     out = writable_folder(args.out)  # checked before any run
     league_files = ("league.parquet", "league.csv", "league.png", "results.parquet", "results.csv")
     check_outputs(out, league_files, ("runs",))

@@ -20,7 +20,7 @@ from typing import Any
 
 from trailersim.engines import Engine, Status
 from trailersim.runs.execute import error_rows
-from trailersim.runs.sweep import RunSpec, collect_runs, safe_name
+from trailersim.runs.sweep import RunSpec, collect_runs, derived_seeds, safe_name
 from trailersim.scenario import ScenarioError, load_scenario
 
 KIND = "controller.kind"
@@ -49,10 +49,48 @@ class League:
     controllers: tuple[str, ...]
 
 
+NOISY_SEEDS = 12  # seeds of a scenario with sensor error in a league, unless said otherwise
+
+
+def declares_sensor_error(sc) -> bool:
+    """Whether a scenario's sensors err (then a run is one draw: a league runs it over seeds)."""
+    p = sc.sensors
+    return bool(
+        p.pot_noise_rad
+        or any(p.pot_bias_rad)
+        or p.pot_backlash_rad
+        or p.pot_compliance_s
+        or p.loc_noise_m
+        or p.loc_heading_noise_rad
+        or p.encoder_scale_std
+        or p.encoder_ticks_per_rev
+    )
+
+
+def _over_seeds(spec: RunSpec, seeds: int) -> list[RunSpec]:
+    """A plain scenario file's run, over ``seeds`` seeds when it declares sensor error (drawn from its
+    seed as a sweep draws them); a sweep's runs keep their own."""
+    if seeds <= 1 or spec.swept or "seed" in spec.overrides:
+        return [spec]
+    sc = load_scenario(spec.scenario, spec.overrides)
+    if not declares_sensor_error(sc):
+        return [spec]
+    return [
+        replace(spec, run_id=f"{spec.run_id}__seed{k}", overrides={**spec.overrides, "seed": seed})
+        for k, seed in enumerate(derived_seeds(sc.seed, seeds))
+    ]
+
+
 def league_runs(
-    inputs: Sequence[str | Path], controllers: Sequence[str], engines: Sequence[Engine] | None = None
+    inputs: Sequence[str | Path],
+    controllers: Sequence[str],
+    engines: Sequence[Engine] | None = None,
+    seeds: int = NOISY_SEEDS,
 ) -> League:
-    """Every run of ``inputs`` with every controller of ``controllers`` (the runs' own seeds).
+    """Every run of ``inputs`` with every controller of ``controllers``.
+
+    A scenario file that declares sensor error runs over ``seeds`` seeds (its cells are medians over
+    them); an ideal one, and a sweep's runs, keep their own seeds.
 
     Raises:
         ScenarioError: bad inputs, a controller listed twice, or a controller that no scenario accepts
@@ -63,7 +101,7 @@ def league_runs(
         raise ScenarioError("--controllers: expected a comma-separated list of controller kinds")
     if len(set(kinds)) != len(kinds):
         raise ScenarioError(f"--controllers: {kinds}: a controller appears twice")
-    base = collect_runs(inputs, engines)
+    base = [run for spec in collect_runs(inputs, engines) for run in _over_seeds(spec, seeds)]
     specs, unsupported, first_error = [], [], {}
     for spec in base:
         if KIND in spec.swept:
