@@ -43,7 +43,7 @@ from trailersim.kinematics.chain import (
     steady_circle,
     steady_kernel,
 )
-from trailersim.kinematics.paths import Path, evaluate_kernel
+from trailersim.kinematics.paths import Path, foot_kernel
 
 FD_STEP = 1e-6  # central-difference step of the linearisation
 
@@ -241,16 +241,7 @@ def max_curvature(vehicle: Vehicle, link_m: float, hitch_max_rad: float) -> floa
 @njit(cache=True)
 def project_kernel(path, s_guess, px, py):
     """:func:`project` of the point ``(px, py)`` on a :class:`~trailersim.kinematics.paths.PathArrays`."""
-    s = s_guess
-    for _ in range(3):
-        x, y, psi, kappa = evaluate_kernel(path, s)
-        dx, dy = px - x, py - y
-        along = dx * math.cos(psi) + dy * math.sin(psi)
-        lateral = -dx * math.sin(psi) + dy * math.cos(psi)
-        s += along / max(1.0 - kappa * lateral, 0.1)
-    x, y, psi, kappa = evaluate_kernel(path, s)
-    dx, dy = px - x, py - y
-    return s, -dx * math.sin(psi) + dy * math.cos(psi), psi, kappa
+    return foot_kernel(path, s_guess, px, py, 3)
 
 
 @njit(cache=True)

@@ -90,6 +90,22 @@ def evaluate_kernel(path, s):
 
 
 @njit(cache=True)
+def foot_kernel(path, s_guess, px, py, iterations):
+    """The foot point of ``(px, py)`` on the path near ``s_guess``, by ``iterations`` Newton steps on the
+    tangential offset: ``(s, z, ψ, κ)``, ``z`` the signed distance (positive: left of the path)."""
+    s = s_guess
+    for _ in range(iterations):
+        x, y, psi, kappa = evaluate_kernel(path, s)
+        dx, dy = px - x, py - y
+        along = dx * math.cos(psi) + dy * math.sin(psi)
+        lateral = -dx * math.sin(psi) + dy * math.cos(psi)
+        s += along / max(1.0 - kappa * lateral, 0.1)
+    x, y, psi, kappa = evaluate_kernel(path, s)
+    dx, dy = px - x, py - y
+    return s, -dx * math.sin(psi) + dy * math.cos(psi), psi, kappa
+
+
+@njit(cache=True)
 def sample_kernel(path, s):
     """:func:`evaluate_kernel` at every ``s``, shape ``(m,)`` → ``(m, 4)``."""
     out = np.empty((s.shape[0], 4))

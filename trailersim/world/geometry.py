@@ -18,11 +18,12 @@ import numpy as np
 from numba import njit
 
 from trailersim.kinematics.chain import axle_kernel
-from trailersim.kinematics.paths import Path, evaluate_kernel
+from trailersim.kinematics.paths import Path, foot_kernel
 from trailersim.world.records import Footprint, World, footprint_array, obstacle_array
 
 CLEAR, COLLISION, FOLD = 0, 1, 2  # what check_kernel finds
 EDGE_SAMPLES = 8  # points per footprint edge for the swept band: 0.5 mm of sag on a 0.6 m edge at 1.5 m
+FOOT_STEPS = 8  # Newton steps to a point's foot on the path (from the axle's, or a train's length away)
 SWEPT_STRIDE = 10  # rows between the swept band's samples (0.1 s at 100 Hz: 5 mm at 0.05 m/s)
 
 
@@ -162,23 +163,6 @@ def check_reason(face: WorldFace, world: World) -> str:
 
 
 @njit(cache=True)
-def _project(path, s_guess, px, py):
-    """The foot point of ``(px, py)`` on the path near ``s_guess``: ``(s, lateral offset, left positive)``."""
-    s = s_guess
-    for _ in range(8):
-        x, y, psi, kappa = evaluate_kernel(path, s)
-        dx, dy = px - x, py - y
-        along = dx * math.cos(psi) + dy * math.sin(psi)
-        lateral = -dx * math.sin(psi) + dy * math.cos(psi)
-        step = along / max(1.0 - kappa * lateral, 0.1)
-        s += step
-        if abs(step) < 1e-12:
-            break
-    x, y, psi, _ = evaluate_kernel(path, s)
-    return s, -(px - x) * math.sin(psi) + (py - y) * math.cos(psi)
-
-
-@njit(cache=True)
 def figures_kernel(rear, front, footprints, obstacles, path, states, ref_s, settled, backward, stride):
     """Per run: the clearance to the walls and boxes and, over the settled rows, the swept band and each
     axle's off-tracking from the path.
@@ -215,7 +199,7 @@ def figures_kernel(rear, front, footprints, obstacles, path, states, ref_s, sett
         for i in range(n1):
             guess = ref_s[r] - (behind[i] if backward else behind[0] - behind[i])
             ax, ay = axle_kernel(rear, front, q[0], q[1], thetas, i)
-            s_axle, lateral = _project(path, guess, ax, ay)
+            s_axle, lateral = foot_kernel(path, guess, ax, ay, FOOT_STEPS)[:2]
             offtracking[i] = max(offtracking[i], abs(lateral))
             corners_into(rects[i], corners)
             for e in range(4):
@@ -224,7 +208,7 @@ def figures_kernel(rear, front, footprints, obstacles, path, states, ref_s, sett
                     u = k / EDGE_SAMPLES
                     px = corners[e, 0] + u * (corners[f, 0] - corners[e, 0])
                     py = corners[e, 1] + u * (corners[f, 1] - corners[e, 1])
-                    offset = _project(path, s_axle, px, py)[1]
+                    offset = foot_kernel(path, s_axle, px, py, FOOT_STEPS)[1]
                     lo, hi = min(lo, offset), max(hi, offset)
     return best, best_row, best_body, best_obstacle, lo, hi, offtracking
 
