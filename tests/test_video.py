@@ -103,3 +103,20 @@ def test_cli_writes_video_and_plots(tmp_path):
     assert len(decode(out / "video.mp4", 64, 48)) == 6
     assert len(list((out / "plots").glob("*.png"))) == 4
     assert main([*args, "--video", "--size", "63x48"]) == 2  # odd sizes cannot be H.264
+
+
+def test_the_overlay_writes_its_text_in_a_band_at_the_top_of_the_frame_and_nowhere_else():
+    import numpy as np
+
+    from trailersim.outputs.video import overlay_text
+
+    frame = np.full((480, 640, 3), 200, dtype=np.uint8)
+    with_text = overlay_text(frame, "t =  12.00 s   physics   hinge error     3.1 mm   ok")
+    changed = np.any(with_text != frame, axis=2)
+    rows = np.nonzero(changed.any(axis=1))[0]
+    assert rows.min() == 0 and rows.max() < 40  # [px] a band along the top
+    band = with_text[: rows.max() + 1]
+    light = np.all(band > 200, axis=2)  # the glyphs, lighter than the band and the frame
+    assert light.sum() > 200
+    other = overlay_text(frame, "t =  99.00 s   physics   hinge error     3.1 mm   collision: robot touched wall 1")
+    assert np.any(other[: rows.max() + 1] != band)  # the text is the text: another text, other pixels

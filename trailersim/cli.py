@@ -91,6 +91,11 @@ def _parser() -> argparse.ArgumentParser:
     media.add_argument(
         "--speedup", type=float, default=20.0, help="simulated seconds per video second (default: 20)"
     )
+    media.add_argument(
+        "--no-overlay",
+        action="store_true",
+        help="no band of text (time, engine, hinge error, status) on the video's frames",
+    )
 
     batch = sub.add_parser(
         "batch",
@@ -265,7 +270,12 @@ def _video_options(args: argparse.Namespace):
     try:
         width, height = (int(x) for x in args.size.lower().split("x"))
         return VideoOptions(
-            width=width, height=height, fps=args.fps, speedup=args.speedup, camera=args.camera
+            width=width,
+            height=height,
+            fps=args.fps,
+            speedup=args.speedup,
+            camera=args.camera,
+            overlay=not args.no_overlay,
         )
     except ValueError as err:
         raise BadInput(f"--size/--fps/--speedup: {err}") from None

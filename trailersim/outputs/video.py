@@ -55,6 +55,8 @@ class VideoOptions:
         fps: frames per second of the video.
         speedup: simulated seconds per video second.
         camera: "track" (follows the train) or "top" (the whole path from above).
+        overlay: draw a band of text on each frame: simulated time, engine, hinge error and, on the
+            last frame, how the run ended.
     """
 
     width: int = 640
@@ -62,6 +64,7 @@ class VideoOptions:
     fps: int = 30
     speedup: float = 20.0
     camera: str = "track"
+    overlay: bool = True  # a band of text on each frame: time, engine, hinge error, status
 
     def __post_init__(self) -> None:
         max_w, max_h = OFFSCREEN_SIZE_PX
@@ -233,11 +236,37 @@ def render_frames(
     ghost = traces.get(Engine.KINEMATIC) if main_engine is not Engine.KINEMATIC else None
     hinge = main.data[:, [main.columns.index("hinge_x"), main.columns.index("hinge_y")]]
     frames = FrameRenderer(sc, options, extent=hinge)
+    t, err = main.column("t"), main.column("err_m")
     try:
         for row in frame_rows(main, sc.controller.rate_hz, options) if rows is None else rows:
-            yield frames.frame(main, row, ghost)
+            frame = frames.frame(main, row, ghost)
+            if options.overlay:
+                last = row == len(main.data) - 1
+                label = main.status.value if last else "ok"  # the status the run ends with, at its end
+                if last and main.reason:
+                    label += f": {main.reason}"  # a collision names the body and the obstacle
+                text = f"t = {t[row]:7.2f} s   {main_engine.value}   hinge error {1e3 * err[row]:7.1f} mm   "
+                frame = overlay_text(frame, text + label)
+            yield frame
     finally:
         frames.close()
+
+
+def overlay_text(frame: np.ndarray, text: str) -> np.ndarray:
+    """``frame`` with ``text`` on a dark band along its top (simulated time, engine, hinge error, status)."""
+    from PIL import Image, ImageDraw, ImageFont
+
+    image = Image.fromarray(frame)
+    draw = ImageDraw.Draw(image)
+    size = max(10, frame.shape[0] // 32)
+    try:
+        font = ImageFont.load_default(size=size)
+    except TypeError:  # Pillow < 10.1: the fixed bitmap font
+        font = ImageFont.load_default()
+    band = size + 8
+    draw.rectangle([0, 0, frame.shape[1], band], fill=(20, 20, 20))
+    draw.text((6, 4), text, fill=(240, 240, 240), font=font)
+    return np.asarray(image)
 
 
 def write_video(
