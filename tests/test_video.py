@@ -118,5 +118,7 @@ def test_the_overlay_writes_its_text_in_a_band_at_the_top_of_the_frame_and_nowhe
     band = with_text[: rows.max() + 1]
     light = np.all(band > 200, axis=2)  # the glyphs, lighter than the band and the frame
     assert light.sum() > 200
-    other = overlay_text(frame, "t =  99.00 s   physics   hinge error     3.1 mm   collision: robot touched wall 1")
+    other = overlay_text(
+        frame, "t =  99.00 s   physics   hinge error     3.1 mm   collision: robot touched wall 1"
+    )
     assert np.any(other[: rows.max() + 1] != band)  # the text is the text: another text, other pixels
