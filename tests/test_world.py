@@ -82,24 +82,20 @@ def test_a_wall_across_the_path_ends_both_engines_in_a_collision_when_the_footpr
     sc = load_scenario("scenarios/line_offset.toml", _wall_across(1.5))
     result = run_scenario(sc, ["kinematic", "physics"])
     # the footprints' geometry, row by row (the obvious check: the last trailer's rear edge against the
-    # wall's face): the first row at which it has crossed
+    # wall's face, at 0.1 m/s)
     kin = result.runs["kinematic"].trace
     rear_edge = kin.column("hinge_x") - (sc.vehicle.hitch_rear_m[-1] - sc.footprints[-1].rear_m)
     face = 1.5 - 0.05
-    crossed = np.nonzero(rear_edge >= face)[0]
     for engine, run in result.runs.items():
         s = run.summary
         assert s["status"] == "collision", (engine, s["reason"])
         assert "trailer 2 touched wall 1" in s["reason"]
-    t_kin = (
-        result.runs["kinematic"].trace.column("t")[-1] + sc.controller.period_s
-    )  # the state after the last row
     period = sc.controller.period_s
-    if len(crossed):
-        assert t_kin <= kin.column("t")[crossed[0]] + period
-    assert (
-        rear_edge[-1] < face <= rear_edge[-1] + 0.1 * period + 1e-9
-    )  # it stopped within a period of touching
+    assert not np.any(
+        rear_edge >= face
+    )  # no logged row has crossed: the run stopped on the period it touched
+    assert rear_edge[-1] < face <= rear_edge[-1] + 0.1 * period + 1e-9  # ... the period after the last row
+    t_kin = kin.column("t")[-1] + period  # the state after the last row is the one that touched
     t_phys = result.runs["physics"].trace.column("t")[-1] + period
     assert abs(t_phys - t_kin) <= 0.1  # [s] the contact's softness: a millimetre at 0.1 m/s, and the latency
 

@@ -17,8 +17,8 @@ one compiled loop serves every choice) and, for the estimators, the state.
 Adding a compiled hitch estimator (a pose estimator or a controller is the
 same): write its module (a NamedTuple of its settings, its kernels, and a
 class with ``face``, ``state``, ``predict`` and ``update``), then here its
-entry (a code, its keys) and its branch in :func:`estimate_hitch` and its
-field in :class:`HitchPart`.
+entry (a new code constant, its keys), its branch in :func:`estimate_hitch`
+and its field in :class:`HitchPart`.
 """
 
 from __future__ import annotations
@@ -68,6 +68,9 @@ from trailersim.scenario.keys import Derived, Key, Values
 
 DEG = math.pi / 180.0  # [rad/deg]
 PYTHON = 0  # the kernel code of user code: called from Python between the compiled halves of a step
+VLTM, LQ_PATH, PURSUIT_LQ = 1, 2, 3  # the built-in controllers' kernel codes
+RAW_HITCH, OBSERVER, KALMAN = 1, 2, 3  # the built-in hitch estimators'
+RAW_POSE, DEAD_RECKONING, EKF = 1, 2, 3  # the built-in pose estimators'
 
 
 # -- the keys the built-ins own (their kinds and selector are set by the entries that list them) -------
@@ -327,7 +330,7 @@ CONTROLLERS: dict[str, Entry] = {
             "slowed online",
             factory=lambda context, p: vltm.make(context),
             cls=VLTMController,
-            code=1,
+            code=VLTM,
             keys=(GAIN, FEEDFORWARD),
         ),
         Entry(
@@ -336,7 +339,7 @@ CONTROLLERS: dict[str, Entry] = {
             "(Ljungqvist et al., JFR 2019)",
             factory=lambda context, p: lq_path.make(context),
             cls=LQPathController,
-            code=2,
+            code=LQ_PATH,
             keys=(LATERAL_WEIGHT, HEADING_WEIGHT, HITCH_WEIGHT, INPUT_WEIGHT, SPEED_GAIN),
             backward_only=True,
         ),
@@ -346,7 +349,7 @@ CONTROLLERS: dict[str, Entry] = {
             "Axehill, IV 2016)",
             factory=lambda context, p: pursuit_lq.make(context),
             cls=PursuitLQController,
-            code=3,
+            code=PURSUIT_LQ,
             keys=(LOOKAHEAD_M, HITCH_WEIGHT, INPUT_WEIGHT, SPEED_GAIN),
             backward_only=True,
         ),
@@ -361,7 +364,7 @@ HITCH_ESTIMATORS: dict[str, Entry] = {
             description="the potentiometer readings as they are",
             factory=lambda context, v: RawHitch(context.vehicle),
             cls=RawHitch,
-            code=1,
+            code=RAW_HITCH,
         ),
         Entry(
             name="observer",
@@ -370,7 +373,7 @@ HITCH_ESTIMATORS: dict[str, Entry] = {
                 context.vehicle, context.period_s, v["estimator.hitch_filter_s"]
             ),
             cls=HitchObserver,
-            code=2,
+            code=OBSERVER,
             keys=(HITCH_FILTER_S,),
         ),
         Entry(
@@ -388,7 +391,7 @@ HITCH_ESTIMATORS: dict[str, Entry] = {
                 period_s=context.period_s,
             ),
             cls=HitchKalman,
-            code=3,
+            code=KALMAN,
             keys=(
                 HITCH_NOISE_DEG,
                 HITCH_COMPLIANCE_S,
@@ -409,14 +412,14 @@ POSE_ESTIMATORS: dict[str, Entry] = {
             description="the last localisation fix, held",
             factory=lambda context, v: RawPose(),
             cls=RawPose,
-            code=1,
+            code=RAW_POSE,
         ),
         Entry(
             name="dead_reckoning",
             description="each fix resets, wheel odometry carries the pose in between",
             factory=lambda context, v: DeadReckoning(),
             cls=DeadReckoning,
-            code=2,
+            code=DEAD_RECKONING,
         ),
         Entry(
             name="ekf",
@@ -430,7 +433,7 @@ POSE_ESTIMATORS: dict[str, Entry] = {
                 scale_walk_std=v["estimator.odometry_scale_walk"],
             ),
             cls=PoseEKF,
-            code=3,
+            code=EKF,
             keys=(
                 FIX_NOISE_M,
                 FIX_HEADING_NOISE_DEG,
@@ -495,9 +498,6 @@ def code_of(choice: str, component: object) -> int:
 
 class PluginImportError(ValueError):
     """A choice that names no built-in and cannot be imported."""
-
-
-ControllerImportError = PluginImportError  # the name of version 0.2
 
 
 def _load_file(path: Path):
@@ -616,10 +616,10 @@ def controller_part(controller: object) -> ControllerPart:
     code = code_of("controller.kind", controller)
     return ControllerPart(
         code,
-        controller.face if code == 1 else VLTMFace(0.0, 0.0, False, False, 0.0, 0.0),
-        controller.face if code == 2 else LQPathFace(0.0, 0.0, 0.0, 0.0, 0.0, _IDLE_TABLE, np.zeros(2)),
+        controller.face if code == VLTM else VLTMFace(0.0, 0.0, False, False, 0.0, 0.0),
+        controller.face if code == LQ_PATH else LQPathFace(0.0, 0.0, 0.0, 0.0, 0.0, _IDLE_TABLE, np.zeros(2)),
         controller.face
-        if code == 3
+        if code == PURSUIT_LQ
         else PursuitFace(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0, _IDLE_TABLE, np.zeros(2)),
     )
 
@@ -629,8 +629,8 @@ def hitch_part(estimator: object, state: HitchState) -> HitchPart:
     code = code_of("estimator.hitch", estimator)
     return HitchPart(
         code,
-        estimator.face if code == 2 else ObserverFace(0.0),
-        estimator.face if code == 3 else KalmanFace(1.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+        estimator.face if code == OBSERVER else ObserverFace(0.0),
+        estimator.face if code == KALMAN else KalmanFace(1.0, 0.0, 0.0, 0.0, 0.0, 0.0),
         state,
     )
 
@@ -639,17 +639,17 @@ def pose_part(estimator: object, state: PoseState) -> PosePart:
     """The part of a pose estimator (``state`` as for :func:`hitch_part`)."""
     code = code_of("estimator.pose", estimator)
     idle = EKFFace(np.zeros(3), np.zeros(2), 0.0, 0.0)
-    return PosePart(code, estimator.face if code == 3 else idle, state)
+    return PosePart(code, estimator.face if code == EKF else idle, state)
 
 
 @njit(cache=True, inline="always")
 def control_kernel(part, rear, front, path, pose, phi, ref_x, ref_y, ref_psi, ref_s, lo, hi):
     """The built-in controller's step: ``(v0, ω0, ref_speed)`` (see each kernel)."""
-    if part.code == 1:
+    if part.code == VLTM:
         return vltm_kernel(part.vltm, rear, front, pose, phi, ref_x, ref_y, ref_psi, lo, hi)
-    if part.code == 2:
+    if part.code == LQ_PATH:
         return lq_path_kernel(part.lq_path, rear, front, path, pose, phi, ref_s, lo, hi)
-    if part.code == 3:
+    if part.code == PURSUIT_LQ:
         return pursuit_kernel(part.pursuit_lq, rear, front, path, pose, phi, ref_s, lo, hi)
     raise ValueError("no built-in controller has this kernel code")
 
@@ -659,12 +659,12 @@ def estimate_hitch(part, rear, front, v0, w0, dt, readings):
     """The built-in hitch estimator's prediction under the robot's ``(v0, ω0)`` over ``dt`` [s], then its
     update with the readings (user code: nothing here)."""
     state = part.state
-    if part.code == 1:
+    if part.code == RAW_HITCH:
         raw_update(state, readings)
-    elif part.code == 2:
+    elif part.code == OBSERVER:
         observer_predict(part.observer, state, rear, front, v0, w0, dt)
         observer_update(part.observer, state, readings)
-    elif part.code == 3:
+    elif part.code == KALMAN:
         kalman_predict(part.kalman, state, rear, front, v0, w0, dt)
         kalman_update(part.kalman, state, readings)
     elif part.code != PYTHON:
@@ -676,12 +676,12 @@ def estimate_pose(part, has_odometry, v, w, dt, has_fix, fix):
     """The built-in pose estimator's prediction with the odometry, then its update with a fix (user code:
     nothing here)."""
     state = part.state
-    if part.code == 1:
+    if part.code == RAW_POSE:
         reset_update(state, has_fix, fix)
-    elif part.code == 2:
+    elif part.code == DEAD_RECKONING:
         dead_reckoning_predict(state, has_odometry, v, w, dt)
         reset_update(state, has_fix, fix)
-    elif part.code == 3:
+    elif part.code == EKF:
         ekf_predict(part.ekf, state, has_odometry, v, w, dt)
         ekf_update(part.ekf, state, has_fix, fix)
     elif part.code != PYTHON:

@@ -80,9 +80,6 @@ def write_text_atomic(path: Path, text: str) -> None:
     write_whole(path, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
 
 
-_write_atomic = write_text_atomic
-
-
 def writable_folder(out: str | Path) -> Path:
     """Create ``out`` if needed and check that files can be written in it.
 
@@ -143,7 +140,7 @@ def prepare_run_folder(out: str | Path, keep: str | Path | None = None, plots: b
 
 def write_json_atomic(path: Path, value: Any) -> None:
     """``value`` as JSON (NaN as null) at ``path``, renamed into place."""
-    _write_atomic(Path(path), json.dumps(_jsonable(value), indent=2, allow_nan=False) + "\n")
+    write_text_atomic(Path(path), json.dumps(_jsonable(value), indent=2, allow_nan=False) + "\n")
 
 
 def write_trace_csv(path: str | Path, trace: Trace) -> None:

@@ -77,13 +77,13 @@ def compile_kernels_once() -> None:
 
 WATCH_S = 1.0  # [s] how often a pool with a time limit looks for runs that overran it
 GRACE_S = 5.0  # [s] beyond twice the limit, before a worker is killed
-hung: set[str] = set()  # the runs whose worker was killed for ignoring the time limit (this process's)
 
 
-def _pool_round(specs, workers, timeout_s, per_run_dir, on_done) -> list[RunSpec]:
+def _pool_round(specs, workers, timeout_s, per_run_dir, on_done, hung: set[str]) -> list[RunSpec]:
     """Run ``specs`` on a fresh pool; the specs left unfinished when a worker died, in submission order.
 
-    With a time limit, a run that overruns it (its code swallowed the alarm) has its worker killed.
+    With a time limit, a run that overruns it (its code swallowed the alarm) has its worker killed, and
+    its id goes into ``hung``.
     """
     import multiprocessing
     import os
@@ -131,8 +131,8 @@ def _pool_round(specs, workers, timeout_s, per_run_dir, on_done) -> list[RunSpec
     return sorted(broken, key=lambda s: order[s.run_id])
 
 
-def _death(spec: RunSpec, timeout_s: float | None) -> str:
-    """Why a run's worker died."""
+def _death(spec: RunSpec, timeout_s: float | None, hung: set[str]) -> str:
+    """Why a run's worker died (``hung``: the runs killed for overrunning the time limit)."""
     if spec.run_id in hung:
         return f"timed out after {timeout_s:g} s (its code ignored the time limit: its worker was killed)"
     return "its worker process died (killed, user code that ended it, or a crash in native code)"
@@ -152,23 +152,24 @@ def run_local(
     again becomes an error row with its scenario, seed and reason; the rest go back to a new pool.
     Workers die with the main process.
     """
+    hung: set[str] = set()  # the runs whose worker was killed for ignoring the time limit
     if workers == 1:
         if timeout_s is not None:
             compile_kernels_once()  # compiling a cold cache is no part of the first run's time
         for spec in todo:
             if not _names_user_code(spec):
                 on_done(spec, execute_run(spec, timeout_s, per_run_dir))
-            elif _pool_round([spec], 1, timeout_s, per_run_dir, on_done):  # it may end its process
-                on_done(spec, error_rows(spec, _death(spec, timeout_s)))
+            elif _pool_round([spec], 1, timeout_s, per_run_dir, on_done, hung):  # it may end its process
+                on_done(spec, error_rows(spec, _death(spec, timeout_s, hung)))
         return
     compile_kernels_once()
     pending: list[RunSpec] = list(todo)
     while pending:
-        broken = _pool_round(pending, workers, timeout_s, per_run_dir, on_done)
+        broken = _pool_round(pending, workers, timeout_s, per_run_dir, on_done, hung)
         suspects, pending = broken[: workers + 1], broken[workers + 1 :]
         for spec in suspects:
-            if _pool_round([spec], 1, timeout_s, per_run_dir, on_done):
-                on_done(spec, error_rows(spec, _death(spec, timeout_s)))
+            if _pool_round([spec], 1, timeout_s, per_run_dir, on_done, hung):
+                on_done(spec, error_rows(spec, _death(spec, timeout_s, hung)))
 
 
 def run_ray(

@@ -367,7 +367,8 @@ def _build_path(source: str, v: Values) -> paths.Path:
     reach = float(np.max(np.abs(points)))
     limit = GROUND_EXTENT_M - 10.0 if v["physics.patches"] else MAX_REACH_M
     # the train trails the path by at most its length: all of it must stay on the floor
-    train = sum(v["vehicle.hitch_rear_m"]) + sum(v["vehicle.hitch_front_m"]) + v["controller.virtual_link_m"]
+    vehicle = Vehicle(hitch_rear_m=v["vehicle.hitch_rear_m"], hitch_front_m=v["vehicle.hitch_front_m"])
+    train = vehicle.length_m + v["controller.virtual_link_m"]
     floor = GROUND_EXTENT_M if v["physics.patches"] else MAX_REACH_M
     if reach <= limit and reach + train > floor:
         why = (
