@@ -1,4 +1,4 @@
-"""Command line: ``trailersim run | batch | compare | check | model | controllers``.
+"""Command line: ``trailersim run | batch | compare | report | check | model | controllers``.
 
 Exit status: 0 on success (a run that ends in a jackknife is a result), 2 on
 bad input (one line on stderr naming the file and the problem), 1 on an
@@ -33,9 +33,11 @@ examples:
   trailersim run scenarios/circle_r2.toml --out out/circle_r2 --video --plots
   trailersim run scenarios/rectangle.toml --video --camera top --speedup 20
   trailersim run scenarios/line_offset.toml --engine kinematic --duration 60
+  trailersim run scenarios/corridor.toml --rerun --out out/corridor && rerun out/corridor/run.rrd
   trailersim batch scenarios/ --workers 2 --out out/all
   trailersim batch sweeps/noise_vs_trailers.toml --out out/noise
   trailersim compare scenarios/ --controllers vltm,lq_path,pursuit_lq --out out/league
+  trailersim report out/league
   trailersim model --trailers 3 --out psr2_3.xml
 """
 
@@ -45,6 +47,7 @@ class BadInput(Exception):
 
 
 ENGINE_CHOICES = (*(e.value for e in Engine), "both")
+DEFAULT_FAILURE_VIDEOS = 10  # failure videos of a batch (each is a run again and a render)
 MAX_TIMEOUT_S = 1e6  # [s] a per-run limit (11 days): the OS's interval timer takes no more
 
 
@@ -95,6 +98,15 @@ def _parser() -> argparse.ArgumentParser:
         "--no-overlay",
         action="store_true",
         help="no band of text (time, engine, hinge error, status) on the video's frames",
+    )
+    media.add_argument(
+        "--rerun",
+        action="store_true",
+        help="write DIR/run.rrd, a rerun recording of both engines (open it with `rerun DIR/run.rrd`; "
+        'needs pip install "trailersim[view]")',
+    )
+    media.add_argument(
+        "--report", action="store_true", help="write DIR/report.html at the end (see `report`)"
     )
 
     batch = sub.add_parser(
@@ -158,6 +170,17 @@ def _parser() -> argparse.ArgumentParser:
         description="List the built-in controllers ([controller] kind), then the estimators ([estimator]).",
     )
 
+    report = sub.add_parser(
+        "report",
+        help="write DIR/report.html for a run, batch or league folder",
+        description=(
+            "Write DIR/report.html: one page that a browser opens from the disk (no server) with the "
+            "summary table (sortable), the plots and maps, the league picture, the videos, the scenario "
+            "texts and the versions. Images are embedded; videos stay beside it, linked."
+        ),
+    )
+    report.add_argument("folder", metavar="DIR", help="a folder written by run, batch or compare")
+
     check = sub.add_parser("check", help="validate a scenario file without running it")
     check.add_argument("scenario", metavar="SCENARIO.toml")
 
@@ -192,6 +215,23 @@ def _add_batch_arguments(parser: argparse.ArgumentParser, default_out: str) -> N
     parser.add_argument("--address", help="Ray cluster address (default: start a local Ray instance)")
     parser.add_argument("--engine", choices=ENGINE_CHOICES, help="override the engines")
     parser.add_argument("--timeout", type=float, metavar="S", help="per-run wall-clock limit [s]")
+    parser.add_argument(
+        "--report", action="store_true", help="write DIR/report.html at the end (see `trailersim report`)"
+    )
+    parser.add_argument(
+        "--video",
+        action="store_true",
+        help="write DIR/videos/RUN.mp4 for the runs that failed (jackknife, collision, diverged, lost "
+        "track), run again to render them: the same run, as runs are deterministic",
+    )
+    parser.add_argument(
+        "--videos",
+        type=int,
+        default=DEFAULT_FAILURE_VIDEOS,
+        metavar="N",
+        help="with --video: at most N videos, the first failures in run order "
+        f"(default {DEFAULT_FAILURE_VIDEOS})",
+    )
 
 
 def _overrides(args: argparse.Namespace) -> dict[str, Any]:
@@ -255,9 +295,28 @@ def _cmd_run(args: argparse.Namespace) -> int:
                 f"--speedup: expected at least {least:.3g} for a video of at most {MAX_FRAMES} frames of "
                 f"{sc.duration_s:g} s at {video.fps} fps, got {video.speedup:g}"
             )
+    if args.rerun:
+        from trailersim.outputs.recording import RerunMissing, require_rerun
+
+        try:
+            require_rerun()
+        except RerunMissing as err:
+            raise BadInput(f"--rerun: {err}") from None
     prepare_run_folder(out, keep=args.scenario, plots=args.plots)  # checked, and cleared, before the run
     _announce_compiling(args)
-    result = run_scenario(sc, engines, out_dir=out, progress=not args.quiet, video=video, plots=args.plots)
+    result = run_scenario(
+        sc,
+        engines,
+        out_dir=out,
+        progress=not args.quiet,
+        video=video,
+        plots=args.plots,
+        recording=args.rerun,
+    )
+    if args.report:
+        from trailersim.outputs.report import write_report
+
+        write_report(out)
     if not args.quiet:
         print(format_table(result))
         print(f"wrote {out}/")
@@ -308,7 +367,9 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         plot = ("tracking.settled_rms_m", next(iter(next(s for s in specs if s.swept).swept)))
     out = writable_folder(args.out)  # checked before any run
     plot_file = (f"plot_{plot[0].replace('.', '_')}_vs_{plot[1].replace('.', '_')}.png",) if plot else ()
-    check_outputs(out, ("results.parquet", "results.csv", *plot_file), ("runs",))
+    check_outputs(
+        out, ("results.parquet", "results.csv", *plot_file, *_extra_files(args)), _extra_folders(args)
+    )
     _announce_compiling(args)
     result = run_batch(
         specs,
@@ -326,6 +387,7 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         from trailersim.outputs.plots import plot_survival_maps
 
         plot_survival_maps(out, result.rows, *map_keys)
+    _batch_extras(args, out, specs, result.rows)
     if not args.quiet:
         print(format_batch_table(result.rows))
         done = f" ({result.skipped} reused, {result.recomputed} recomputed: their inputs changed)"
@@ -334,7 +396,41 @@ def _cmd_batch(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _extra_files(args: argparse.Namespace) -> tuple[str, ...]:
+    return ("report.html",) if args.report else ()
+
+
+def _extra_folders(args: argparse.Namespace) -> tuple[str, ...]:
+    return ("runs", "videos") if args.video else ("runs",)
+
+
+def _batch_extras(args: argparse.Namespace, out: Path, specs, rows: list[dict]) -> None:
+    """The failures' videos (``--video``), then the report (``--report``)."""
+    if args.video:
+        from trailersim.runs.failures import write_failure_videos
+
+        written = write_failure_videos(
+            specs, rows, out / "videos", limit=args.videos, progress=not args.quiet
+        )
+        if not args.quiet and written:
+            print(f"wrote {len(written)} failure video(s) to {out}/videos/")
+    if args.report:
+        from trailersim.outputs.report import write_report
+
+        write_report(out)
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from trailersim.outputs.report import write_report
+
+    path = write_report(Path(args.folder))
+    print(f"wrote {path}")
+    return EXIT_OK
+
+
 def _check_pool_arguments(args: argparse.Namespace) -> None:
+    if args.video and not 1 <= args.videos <= 1000:
+        raise BadInput(f"--videos: expected an integer from 1 to 1000, got {args.videos}")
     if args.workers is not None and args.workers < 1:
         raise BadInput(f"--workers: expected an integer >= 1, got {args.workers}")
     cores = os.cpu_count() or 1
@@ -380,7 +476,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     league = league_runs(args.inputs, [k.strip() for k in args.controllers.split(",")], engines, args.seeds)
     out = writable_folder(args.out)  # checked before any run
     league_files = ("league.parquet", "league.csv", "league.png", "results.parquet", "results.csv")
-    check_outputs(out, league_files, ("runs",))
+    check_outputs(out, (*league_files, *_extra_files(args)), _extra_folders(args))
     _announce_compiling(args)
     result = run_batch(
         league.specs,
@@ -394,6 +490,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     table = league_table([*result.rows, *league.unsupported], league.controllers)
     write_tables(out, table, stem="league")
     plot_league(out, table, league.controllers)
+    _batch_extras(args, out, league.specs, result.rows)
     if not args.quiet:
         print(format_league(table, league.controllers))
         print(f"{len(league.specs)} runs; wrote {out}/league.parquet, league.csv, league.png and results.*")
@@ -467,6 +564,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "model": _cmd_model,
         "controllers": _cmd_controllers,
         "compare": _cmd_compare,
+        "report": _cmd_report,
     }[args.command]
     try:
         return handler(args)

@@ -32,7 +32,14 @@ def _jsonable(value: Any) -> Any:
     return value
 
 
-RUN_FILES = ("summary.json", "kinematic.csv", "physics.csv", "video.mp4")  # what a run may leave
+RUN_FILES = (
+    "summary.json",
+    "kinematic.csv",
+    "physics.csv",
+    "video.mp4",
+    "run.rrd",
+    "report.html",
+)  # what a run may leave
 PLOT_FILES = ("inputs.png", "hitch.png", "xy.png", "error.png")
 
 

@@ -22,10 +22,10 @@ from trailersim.runs.sweep import RunSpec
 TABLE_BAND = "swept_band"  # the summary's `swept` block (the footprints' band) in a batch's tables
 
 
-def _flatten(prefix: str, value: Any, out: dict[str, Any]) -> None:
+def flatten(prefix: str, value: Any, out: dict[str, Any]) -> None:
     if isinstance(value, Mapping):
         for k, v in value.items():
-            _flatten(f"{prefix}.{k}" if prefix else str(k), v, out)
+            flatten(f"{prefix}.{k}" if prefix else str(k), v, out)
     elif isinstance(value, list | tuple) and all(isinstance(v, int | float) or v is None for v in value):
         for i, v in enumerate(value, start=1):
             out[f"{prefix}.{i}"] = v
@@ -102,9 +102,9 @@ def execute_run(spec: RunSpec, timeout_s: float | None = None, per_run_dir: str 
             figures = dict(run.summary)
             if "swept" in figures:  # `swept.KEY` names the swept keys in the tables: the band goes aside
                 figures[TABLE_BAND] = figures.pop("swept")
-            _flatten("", figures, row)
-            _flatten("comparison", result.summary.get("comparison", {}), row)
-            _flatten("versions", result.summary["versions"], row)
+            flatten("", figures, row)
+            flatten("comparison", result.summary.get("comparison", {}), row)
+            flatten("versions", result.summary["versions"], row)
             rows.append(row)
         return rows
     except RunTimeout:

@@ -114,6 +114,7 @@ def run_scenario(
     progress: bool = False,
     video: Any = None,
     plots: bool = False,
+    recording: bool = False,
 ) -> ScenarioResult:
     """Run ``engines`` on one scenario; compare them when both ran; write the outputs.
 
@@ -124,6 +125,8 @@ def run_scenario(
         video: :class:`trailersim.outputs.video.VideoOptions` to write ``video.mp4``
             into ``out_dir`` (None: no video).
         plots: write the paper-style figures into ``out_dir/plots``.
+        recording: write the rerun recording ``out_dir/run.rrd``
+            (:mod:`trailersim.outputs.recording`).
     """
     from tqdm import tqdm
 
@@ -152,6 +155,10 @@ def run_scenario(
             from trailersim.outputs.plots import write_plots
 
             write_plots(Path(out_dir) / "plots", sc, traces)
+        if recording:
+            from trailersim.outputs.recording import write_recording
+
+            write_recording(Path(out_dir) / "run.rrd", sc, traces)
         if video is not None:
             from trailersim.outputs.video import frame_rows, write_video
 
