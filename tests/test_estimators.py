@@ -227,3 +227,46 @@ def test_dead_reckoning_is_exact_with_exact_odometry_and_raw_holds_the_fix():
         held = raw.update(fix)
         odometry = odo
     assert held == pytest.approx(list(truth), abs=0.02) and held != pytest.approx(list(truth), abs=1e-9)
+
+
+@pytest.mark.parametrize("size", [1, 3, 5, 15])
+def test_the_filters_small_products_and_gain_equal_numpys(size):
+    """The loops of :mod:`~trailersim.control.estimators.small` against NumPy's BLAS and LAPACK."""
+    from trailersim.control.estimators.small import congruence, gain, mat_mul, mat_mul_t, mat_vec
+
+    rng = np.random.default_rng(size)
+    a, b, v = rng.normal(size=(size, 4)), rng.normal(size=(4, size)), rng.normal(size=4)
+    root = rng.normal(size=(size, size))
+    p = root @ root.T + size * np.eye(size)  # symmetric positive definite
+    np.testing.assert_allclose(mat_mul(a, b), a @ b, rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(mat_mul_t(a, b.T), a @ b, rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(mat_vec(a, v), a @ v, rtol=1e-13, atol=1e-13)
+    f = rng.normal(size=(size + 2, size))
+    carried = congruence(f, p)
+    np.testing.assert_allclose(carried, f @ p @ f.T, rtol=1e-12, atol=1e-12)
+    assert np.array_equal(carried, carried.T)  # symmetric to the bit
+    pht = rng.normal(size=(3 * size, size))
+    np.testing.assert_allclose(gain(p, pht), np.linalg.solve(p, pht.T).T, rtol=1e-10, atol=1e-12)
+    assert np.isnan(gain(-p, pht)).all()  # not positive definite: a diverged filter, not a wrong gain
+
+
+def test_a_noisy_run_gives_the_same_bits_whatever_blas_kernels_the_machine_picks():
+    """OpenBLAS picks its kernels by CPU (``OPENBLAS_CORETYPE`` forces a family): the filters use none of
+    them, so a run under sensor error is the same under each (with BLAS products it was not)."""
+    import subprocess
+    import sys
+
+    code = (
+        "from trailersim.scenario import load_scenario\n"
+        "from trailersim.runs.single import run_engine\n"
+        "sc = load_scenario('scenarios/circle_coupler.toml', {'duration_s': 60.0})\n"
+        "print(repr(run_engine(sc, 'kinematic').summary['tracking']['settled_rms_m']))\n"
+    )
+    figures = set()
+    for core in ("Prescott", "Haswell", "SkylakeX"):
+        env = {**__import__("os").environ, "OPENBLAS_CORETYPE": core}
+        out = subprocess.run(
+            [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+        )
+        figures.add(out.stdout.strip().splitlines()[-1])
+    assert len(figures) == 1, figures

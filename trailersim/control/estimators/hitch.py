@@ -24,6 +24,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from trailersim.control.estimators.small import congruence, gain, mat_mul_t, mat_vec
 from trailersim.kinematics.chain import Vehicle, velocities_into
 
 FD_STEP_RAD = 1e-7  # finite-difference step of the Kalman filter's Jacobian
@@ -165,7 +166,7 @@ def kalman_predict(face, state, rear, front, v0, w0, dt):
     f[n : 2 * n, :n] = a * a_phi
     f[n : 2 * n, n : 2 * n] = (1.0 - a) * np.eye(n)
     # Q: the angles' noise (reaching the shafts through the lag) and the offsets' walk, single products
-    new = f @ P @ f.T
+    new = congruence(f, P)
     qd, qb = face.process_var * dt, face.bias_walk_var * dt
     for i in range(n):
         new[i, i] += qd * 1.0
@@ -204,15 +205,15 @@ def kalman_update(face, state, z):
         for j in range(n):
             s[i, j] = ph[n + i, j] + ph[2 * n + i, j] + (r2 if i == j else 0.0)
         innovation[i] = z[i] - (x[n + i] + x[2 * n + i])
-    k = np.asfortranarray(np.linalg.solve(s, ph.T.copy()).T)  # K = P hᵀ S⁻¹
-    x[:m] += k @ innovation
+    k = gain(s, ph)  # K = P hᵀ S⁻¹
+    x[:m] += mat_vec(k, innovation)
     ikh = np.eye(m)
     for i in range(m):
         for j in range(n):
             ikh[i, n + j] -= k[i, j]
             ikh[i, 2 * n + j] -= k[i, j]
-    new = ikh @ P @ ikh.T
-    kk = k @ k.T
+    new = congruence(ikh, P)
+    kk = mat_mul_t(k, k)
     for i in range(m):
         for j in range(m):
             P[i, j] = new[i, j] + r2 * kk[i, j]  # Joseph form: stays symmetric positive

@@ -18,6 +18,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from trailersim.control.estimators.small import congruence, gain, mat_vec
 from trailersim.kinematics.angles import wrap_pi
 from trailersim.kinematics.drive import unicycle_kernel
 
@@ -103,7 +104,7 @@ def ekf_predict(face, state, has_odometry, v, w, dt):
     g[0, 0], g[1, 0] = dt * co * kv, dt * si * kv
     g[0, 1], g[1, 1], g[2, 1] = -0.5 * v * dt * dt * si * kw, 0.5 * v * dt * dt * co * kw, dt * kw
     m = np.diag(face.odometry_var)
-    P[:, :] = f @ P @ f.T + g @ m @ g.T
+    P[:, :] = congruence(f, P) + congruence(g, m)
     P[3, 3] += face.scale_walk_var * dt
     P[4, 4] += face.scale_walk_var * dt
     x[0], x[1], x[2] = unicycle_kernel(x[0], x[1], th, v, w, dt)
@@ -126,11 +127,11 @@ def ekf_update(face, state, has_fix, fix):
     y = fix - x[:3]
     y[2] = wrap_pi(y[2])
     s = P[:3, :3] + r
-    k = np.asfortranarray(np.linalg.solve(s, P[:3, :].copy()).T)  # P Hᵀ S⁻¹ (S symmetric), shape (5, 3)
-    x[:] = x + k @ y
+    k = gain(s, P[:, :3].copy())  # K = P Hᵀ S⁻¹, shape (5, 3)
+    x[:] = x + mat_vec(k, y)
     ikh = np.eye(5)
     ikh[:, :3] -= k
-    P[:, :] = ikh @ P @ ikh.T + k @ r @ k.T
+    P[:, :] = congruence(ikh, P) + congruence(k, r)
 
 
 class PoseEstimatorBase:
