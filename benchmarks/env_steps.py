@@ -1,10 +1,14 @@
-"""Steps per second of the Gymnasium environment, per engine, measured side by side in one run.
+"""Steps per second of the Gymnasium environments, measured side by side in one run.
 
-A random policy drives ``trailersim/TrailerTracking-v0`` on the 3-trailer circle
-(resets included when an episode ends); each engine is timed over the same
-number of steps.
+- v0 (``TrailerTracking-v0`` on the 3-trailer circle), one control period per step, per engine;
+- v1 (``TrailerTracking-v1``, its default scenario, ``action_repeat`` 10 and 1), one environment
+  against the native vector environment of ``--num-envs`` worlds, per engine;
+- the cost of a ``reset`` of v1 per engine.
 
-    python benchmarks/env_steps.py [--steps 3000]
+A random policy acts (uniform in the action box; episodes that end are reset). Steps are agent
+steps; "world-steps/s" of a vector environment counts each world's step.
+
+    python benchmarks/env_steps.py [--steps 2000] [--num-envs 64]
 """
 
 from __future__ import annotations
@@ -18,10 +22,11 @@ import numpy as np
 import trailersim.envs
 
 
-def steps_per_second(engine: str, steps: int) -> float:
-    env = gymnasium.make(trailersim.envs.ENV_ID, scenario="scenarios/circle_r2.toml", engine=engine)
+def single_rate(env_id: str, steps: int, **kwargs) -> float:
+    env = gymnasium.make(env_id, **kwargs)
     rng = np.random.default_rng(0)
     env.reset(seed=0)
+    env.step(env.action_space.sample())  # warm
     start = time.perf_counter()
     for _ in range(steps):
         _, _, terminated, truncated, _ = env.step(rng.uniform(-1.0, 1.0, 2).astype(np.float32))
@@ -30,14 +35,56 @@ def steps_per_second(engine: str, steps: int) -> float:
     return steps / (time.perf_counter() - start)
 
 
+def vector_rate(steps: int, num_envs: int, **kwargs) -> float:
+    envs = gymnasium.make_vec(
+        trailersim.envs.ENV_ID_V1, num_envs=num_envs, vectorization_mode="vector_entry_point", **kwargs
+    )
+    rng = np.random.default_rng(0)
+    envs.reset(seed=0)
+    envs.step(envs.action_space.sample())
+    start = time.perf_counter()
+    for _ in range(steps):
+        envs.step(rng.uniform(-1.0, 1.0, (num_envs, 2)))
+    return steps * num_envs / (time.perf_counter() - start)
+
+
+def reset_time(engine: str, resets: int = 20) -> float:
+    env = gymnasium.make(trailersim.envs.ENV_ID_V1, engine=engine)
+    env.reset(seed=0)
+    start = time.perf_counter()
+    for i in range(resets):
+        env.reset(seed=i + 1)
+    return (time.perf_counter() - start) / resets
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--steps", type=int, default=3000)
+    ap.add_argument("--steps", type=int, default=2000, help="agent steps per measurement")
+    ap.add_argument("--num-envs", type=int, default=64)
     args = ap.parse_args()
-    rates = {engine: steps_per_second(engine, args.steps) for engine in ("kinematic", "physics")}
-    for engine, rate in rates.items():
-        print(f"{engine:>9}: {rate:8.0f} steps/s  ({rate / 100:.1f}× real time at 100 Hz)")
-    print(f"kinematic / physics: {rates['kinematic'] / rates['physics']:.2f}")
+    n = args.num_envs
+    print(f"{'environment':<44} {'engine':>9} {'steps/s':>10} {'world-steps/s':>14}")
+    for engine in ("kinematic", "physics"):
+        rate = single_rate(
+            trailersim.envs.ENV_ID, args.steps, scenario="scenarios/circle_r2.toml", engine=engine
+        )
+        print(f"{'v0, one env (1 period per step)':<44} {engine:>9} {rate:>10.0f} {rate:>14.0f}")
+    for repeat in (10, 1):
+        for engine in ("kinematic", "physics"):
+            phys = engine == "physics"
+            steps = args.steps // (4 if phys else 1)
+            one = single_rate(trailersim.envs.ENV_ID_V1, steps, engine=engine, action_repeat=repeat)
+            vec_steps = max(5, steps // n // (2 if phys else 1))
+            many = vector_rate(vec_steps, n, engine=engine, action_repeat=repeat)
+            print(f"{f'v1, one env, action_repeat {repeat}':<44} {engine:>9} {one:>10.0f} {one:>14.0f}")
+            print(
+                f"{f'v1, vector env of {n}, action_repeat {repeat}':<44} {engine:>9} {many / n:>10.0f} "
+                f"{many:>14.0f}   {many / one:.1f}× one env"
+            )
+    kin, phys = reset_time("kinematic"), reset_time("physics")
+    print(
+        f"v1 reset: kinematic {1e3 * kin:.2f} ms, physics {1e3 * phys:.2f} ms ({phys / kin:.2f}× kinematic)"
+    )
 
 
 if __name__ == "__main__":

@@ -496,6 +496,20 @@ class ClosedLoop:
             self._packed_for = self.stack.controller
         return packed
 
+    def kernel_args(self) -> Packed:
+        """The compiled step's arguments, as the loop's own kernels get them (for drivers of the loop
+        outside this module: the Gymnasium environment's agent step)."""
+        return self._args()
+
+    @property
+    def last_observation(self) -> Observation | None:
+        """What :meth:`observe` last returned."""
+        return self._obs
+
+    def conclude(self, what: int, why: str | None = None) -> None:
+        """End the run with what a compiled step found (a code of this module) and the plant's reason."""
+        self._conclude(what, why)
+
     def tracked_point(self, x0: float, y0: float, theta0: float, phi) -> tuple[float, float]:
         """The tracked point ``h`` [m] of the configuration ``(x0, y0, θ0)``, ``φ`` (backward: the hinge)."""
         thetas = headings_from_hitch(theta0, phi)

@@ -1,0 +1,90 @@
+"""A trained PPO policy (``benchmarks/train_ppo.py``) as a trailersim controller, for runs and leagues.
+
+The policy was trained on ``TrailerTracking-v1``; here it sees the same observation
+(:func:`trailersim.envs.v1.observation_of`, from the controller's view of each step) and its action is
+held for ``action_repeat`` control periods, as in the environment. Needs the ``rl`` extra.
+
+    [controller]
+    kind = "ppo_controller.py:make"
+    policy = "../out/ppo_1/ppo.zip"   # relative to the working folder
+    duration_s = 60.0                 # the episode the policy was trained on (its time_left input)
+
+``trailersim compare examples/ppo_line.toml --controllers vltm,examples/ppo_controller.py:make`` puts it in
+a league (the league's cells use the scenario's ``[controller]`` keys).
+"""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+
+from trailersim.control.protocol import Context, Observation
+from trailersim.envs.v1 import DEFAULT_REPEAT, observation_of
+
+LOOKAHEAD_M = (0.25, 0.5, 1.0, 2.0)  # the environment's default
+LOST_TRACK_M = 1.0  # the scenarios' default metrics.lost_track_m
+
+
+class PolicyController:
+    """Acts as the policy would in the environment: the same observation, the same action repeat."""
+
+    def __init__(self, context: Context, policy: str, duration_s: float, action_repeat: int) -> None:
+        from stable_baselines3 import PPO
+
+        self.model = PPO.load(policy, device="cpu")
+        lim = context.limits
+        self.limits = lim
+        self.geometry = SimpleNamespace(
+            rear=context.vehicle.rear,
+            front=context.vehicle.front,
+            link_m=context.point_link_m,
+            backward=context.backward,
+        )
+        self.path = context.path
+        self.scales = (
+            lim.hitch_max_rad,
+            LOST_TRACK_M,
+            max(LOOKAHEAD_M) + LOST_TRACK_M,
+            lim.v_max_mps,
+            lim.w_max_radps,
+        )
+        self.duration_s, self.repeat = duration_s, action_repeat
+        self.steps = 0
+        self.action = np.zeros(2)
+        self.last = (0.0, 0.0)
+
+    def step(self, obs: Observation) -> tuple[float, float]:
+        if self.steps % self.repeat == 0:
+            seen = observation_of(
+                self.geometry,
+                self.path,
+                obs.pose,
+                obs.hitch,
+                obs.ref,
+                obs.ref_s,
+                obs.ref_speed_bounds[1],
+                self.last,
+                max(0.0, 1.0 - obs.t / self.duration_s),
+                LOOKAHEAD_M,
+                self.scales,
+            )
+            self.action, _ = self.model.predict(seen.astype(np.float32), deterministic=True)
+        self.steps += 1
+        a = np.clip(self.action, -1.0, 1.0)
+        v, w = float(a[0]) * self.limits.v_max_mps, float(a[1]) * self.limits.w_max_radps
+        self.last = (
+            v,
+            w,
+        )  # what the safety layer passes (the policy's commands are within the rates it learnt)
+        return v, w
+
+
+def make(context: Context) -> PolicyController:
+    params = context.params
+    return PolicyController(
+        context,
+        policy=str(params.get("policy", "out/ppo_1/ppo.zip")),
+        duration_s=float(params.get("duration_s", 60.0)),
+        action_repeat=int(params.get("action_repeat", DEFAULT_REPEAT)),
+    )

@@ -1,0 +1,168 @@
+"""The compiled agent step of ``TrailerTracking-v1``: control periods under the agent's command, the
+observation, and the same for N kinematic worlds in one call.
+
+One world is a :class:`~trailersim.engines.loop.Packed` (the loop's faces), the kinematic plant's
+arrays and its world face. An agent step holds the agent's command for ``repeat`` control periods
+(the safety layer limits each), observing after every period exactly as ``trailersim run`` does;
+when the last period reaches the scenario's end, the final row is logged in the same call, so no
+step of the agent is a step in which time does not pass.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from trailersim.engines.kinematic import kinematic_advance, kinematic_read, touched
+from trailersim.engines.loop import (
+    CONTINUE,
+    LAST_V0,
+    LAST_W0,
+    PLANT_DIVERGED,
+    REF_PSI,
+    REF_S,
+    REF_X,
+    REF_Y,
+    SPEED_HI,
+    SPEED_LO,
+    K,
+    apply_kernel,
+    observe_kernel,
+    stepped,
+)
+from trailersim.kinematics.angles import hypot
+from trailersim.kinematics.chain import headings_into, point_kernel
+from trailersim.kinematics.paths import evaluate_kernel
+from trailersim.registry import control_kernel
+
+# what an agent step returns besides the loop's outcome: ``(periods run, periods the safety layer changed)``
+# and the observation's scales ``(hitch_max_rad, lost_track_m, ahead_scale_m, v_max, w_max)``
+HITCH_SCALE, ERROR_SCALE, AHEAD_SCALE, V_SCALE, W_SCALE = range(5)
+
+
+@njit(cache=True, inline="always")
+def command_of(args, a_v, a_w, residual, gain_v, gain_w):
+    """The proposal of an action: ``(a_v·gain_v, a_w·gain_w)`` at the planned reference speed, or (residual
+    mode) the built-in controller's proposal plus it, at the controller's reference speed."""
+    if not residual:
+        return a_v * gain_v, a_w * gain_w, math.nan
+    geo, obs = args.geometry, args.obs
+    v, w, ref_speed = control_kernel(
+        args.ctrl,
+        geo.rear,
+        geo.front,
+        args.ref.path,
+        args.pose.state.pose,
+        args.hitch.state.phi,
+        obs[REF_X],
+        obs[REF_Y],
+        obs[REF_PSI],
+        obs[REF_S],
+        obs[SPEED_LO],
+        obs[SPEED_HI],
+    )
+    return v + a_v * gain_v, w + a_w * gain_w, ref_speed
+
+
+@njit(cache=True)
+def kinematic_agent_step(args, wheel, q, angles, world, a_v, a_w, residual, gain_v, gain_w, repeat):
+    """Hold the agent's action over up to ``repeat`` periods of the kinematic plant, observing after each.
+
+    Step k must have been observed (its readings and estimates made) before the call; on return the step
+    now is observed too, unless the run ended. Returns ``(what, periods, saturated)``: ``what`` is
+    :data:`~trailersim.engines.loop.CONTINUE` or how the run ended (``DONE`` at the scenario's end),
+    ``periods`` the commands applied (a period that diverged counts), ``saturated`` how many of them the
+    safety layer changed.
+    """
+    lay, lstate, geo = args.layout, args.lstate, args.geometry
+    saturated = 0
+    for p in range(repeat):
+        v, w, ref_speed = command_of(args, a_v, a_w, residual, gain_v, gain_w)
+        k = int(lstate[K])
+        what, v0, w0 = apply_kernel(args, v, w, ref_speed)
+        if what != CONTINUE:
+            return what, p, saturated
+        saturated += int(args.trace[k, lay.saturated])  # an applied period's row
+        if not kinematic_advance(geo.rear, geo.front, wheel, q, angles, v0, w0, geo.period_s):
+            return PLANT_DIVERGED, p + 1, saturated
+        what = touched(world, geo.rear, geo.front, q)
+        if what != CONTINUE:
+            return what, p + 1, saturated
+        stepped(lstate)
+        kinematic_read(q, angles, args.buffers)
+        observe_kernel(args)
+        if lstate[K] == args.checks.steps:  # the end: its row is logged now, no time passes in it
+            v, w, ref_speed = command_of(args, a_v, a_w, residual, gain_v, gain_w)
+            what, v0, w0 = apply_kernel(args, v, w, ref_speed)
+            return what, p + 1, saturated
+    return CONTINUE, repeat, saturated
+
+
+@njit(cache=True)
+def observation_kernel(args, lookahead, scales, out):
+    """The agent's observation of the step now into ``out`` (see ``TrailerTrackingV1Env``), and the true
+    hinge error [m], which the reward pays for.
+
+    Everything is from the estimates (what a controller sees): the hitch angles, and the tracked point
+    and the leading body's heading of the estimated pose; the path is the reference's.
+    """
+    geo, obs, true = args.geometry, args.obs, args.buffers.true
+    n = geo.front.shape[0]
+    if out.shape[0] != n + 4 + 2 * lookahead.shape[0] + 4:
+        raise ValueError("the observation buffer does not fit the train")
+    pose, phi = args.pose.state.pose, args.hitch.state.phi
+    thetas = np.empty(n + 1)
+    headings_into(pose[2], phi, thetas)
+    hx, hy = point_kernel(geo.rear, geo.front, pose[0], pose[1], thetas, geo.link_m, geo.backward)
+    lead = thetas[n] + math.pi if geo.backward else thetas[0]
+    j = 0
+    for i in range(n):
+        out[j] = phi[i] / scales[HITCH_SCALE]
+        j += 1
+    psi = obs[REF_PSI]
+    cp, sp = math.cos(psi), math.sin(psi)
+    dx, dy = hx - obs[REF_X], hy - obs[REF_Y]  # the tracked point from the reference, in the path's frame
+    out[j], out[j + 1] = (cp * dx + sp * dy) / scales[ERROR_SCALE], (-sp * dx + cp * dy) / scales[ERROR_SCALE]
+    rel = lead - psi
+    out[j + 2], out[j + 3] = math.sin(rel), math.cos(rel)
+    j += 4
+    cl, sl = math.cos(lead), math.sin(lead)
+    for d in lookahead:  # the path ahead of the reference point, in the tracked point's frame
+        px, py, _, _ = evaluate_kernel(args.ref.path, obs[REF_S] + d)
+        ex, ey = px - hx, py - hy
+        out[j], out[j + 1] = (
+            (cl * ex + sl * ey) / scales[AHEAD_SCALE],
+            (-sl * ex + cl * ey) / scales[AHEAD_SCALE],
+        )
+        j += 2
+    out[j] = obs[SPEED_HI] / scales[V_SCALE]
+    out[j + 1] = args.lstate[LAST_V0] / scales[V_SCALE]
+    out[j + 2] = args.lstate[LAST_W0] / scales[W_SCALE]
+    out[j + 3] = 1.0 - args.lstate[K] / args.checks.steps
+    # the true error, for the reward
+    headings_into(true[2], true[3:], thetas)
+    tx, ty = point_kernel(geo.rear, geo.front, true[0], true[1], thetas, geo.link_m, geo.backward)
+    return hypot(obs[REF_X] - tx, obs[REF_Y] - ty)
+
+
+@njit(cache=True)
+def vector_kernel(worlds, actions, active, residual, gain_v, gain_w, repeat, lookahead, scales, out, result):
+    """:func:`kinematic_agent_step` and :func:`observation_kernel` for every active world, in one call.
+
+    ``worlds`` is a typed list of ``(Packed, wheel, q, angles, world face)``; ``actions`` shape ``(N, 2)``;
+    ``out`` the observations ``(N, d)``; ``result`` rows ``(what, periods, saturated, true error, v0, ω0,
+    step)``: the last command applied and the step now.
+    """
+    for i in range(len(worlds)):
+        if not active[i]:
+            continue
+        args, wheel, q, angles, world = worlds[i]
+        what, periods, saturated = kinematic_agent_step(
+            args, wheel, q, angles, world, actions[i, 0], actions[i, 1], residual, gain_v, gain_w, repeat
+        )
+        err = observation_kernel(args, lookahead, scales, out[i])
+        result[i, 0], result[i, 1], result[i, 2], result[i, 3] = what, periods, saturated, err
+        lstate = args.lstate
+        result[i, 4], result[i, 5], result[i, 6] = lstate[LAST_V0], lstate[LAST_W0], lstate[K]

@@ -1,0 +1,511 @@
+"""``trailersim/TrailerTracking-v1``: reversing a train as an RL task that an agent can learn.
+
+It keeps v0's loop (the sensors, estimators and safety layer of ``trailersim run``) and changes what an
+agent sees, what it is paid and how long it acts for. v0 stays as it was, for reproducibility.
+
+=======================  ==========================  =================================================
+argument                 default                     meaning
+=======================  ==========================  =================================================
+``scenario``             :data:`DEFAULT_SCENARIO`    a scenario file's path, or its contents as a dict
+``engine``               ``"kinematic"``             ``"kinematic"`` or ``"physics"``
+``action_repeat``        10                          control periods per agent step (0.1 s at 100 Hz)
+``residual``             False                       the action corrects the scenario's controller
+``residual_scale``       0.25                        the residual's full scale, a share of the limits
+``lookahead_m``          ``(0.25, 0.5, 1, 2)``       path points ahead of the reference [m]
+``error_scale_m``        0.5                         [m] an error this large earns nothing
+``smoothness_weight``    0.1                         share of the reward a full-rate command change costs
+``saturation_weight``    0.1                         share of the reward a saturated step costs
+``start``                :data:`DEFAULT_START`       ranges the start is drawn from at every reset
+``scenarios``            None                        a list of scenarios, one drawn at every reset
+``curriculum``           None                        ``f(episode, np_random) -> options``, at every reset
+``render_mode``          None                        None or ``"rgb_array"``
+=======================  ==========================  =================================================
+
+**Action** ``(a_v, a_ω) ∈ [−1, 1]²``: ``(v0, ω0) = (a_v v_max, a_ω ω_max)``, held for ``action_repeat``
+control periods, each limited by the safety layer. In residual mode the built-in controller of the
+scenario (``[controller] kind``) proposes ``(v0, ω0)`` every period and the action adds
+``(a_v, a_ω) · residual_scale · (v_max, ω_max)``; the reference then moves at the controller's speed
+(VLTM slows it when the train lags), and the zero action is the controller itself.
+
+**Observation** (float32, :attr:`~TrailerTrackingV1Env.observation_structure`); everything a controller
+sees (the estimates, not the truth), no angle that wraps, each part scaled to about ``[−1, 1]``:
+
+===================  =======  ========================================================  ==========
+part                 size     value                                                     bound
+===================  =======  ========================================================  ==========
+``hitch``            n        ``φ̂_i / hitch_max_rad``                                   ±1.5
+``error``            2        the tracked point from the reference point, along and     ±1.5
+                              across the path, ``/ lost_track_m``
+``heading``          2        sin and cos of the leading body's heading of travel       ±1
+                              less the path's tangent
+``ahead``            2·m      the path ``lookahead_m`` ahead of the reference point,    ±1.5
+                              in the frame of the tracked point and the leading body,
+                              ``/ (max lookahead + lost_track_m)``
+``speed``            1        the reference speed's cap now ``/ v_max``                 [0, 2]
+``command``          2        the last command ``/ (v_max, ω_max)``                     ±1
+``time_left``        1        the share of the episode still to run                     [0, 1]
+===================  =======  ========================================================  ==========
+
+Each part moves by at most :attr:`~TrailerTrackingV1Env.jump_bounds` per agent step, a bound from the
+limits and the chain's geometry: ``|v_i| ≤ V_i``, ``|ω_i| ≤ W_i`` by the chain's forward recursion
+(``V_0 = v_max``, ``W_0 = ω_max``, ``V_i = V_{i−1} + R_{i−1} W_{i−1}``, ``W_i = V_i / F_i``), times the
+step's duration. (The estimates can move more where a reading jumps, under sensor error.)
+
+**Reward**, per agent step, in ``[0, 1]``::
+
+    reward = tracking · (1 − smoothness − saturation)
+    tracking   = 1 − min(e / error_scale_m, 1)          e: the true hinge error at the step's end [m]
+    smoothness = smoothness_weight · ½((Δv0 / Δv_max)² + (Δω0 / Δω_max)²)
+    saturation = saturation_weight · (periods the safety layer changed / periods)
+
+(``Δ·_max``: the most the rate limits allow over the step, so ``smoothness ≤ smoothness_weight``;
+the two weights are shares of the reward, summing to at most 1). The step that ends the run
+physically (jackknife, lost track, collision, divergence) earns 0.
+
+Why this reward: v0 paid ``1 − 10 e − …`` and charged 100 for failing, so with the start 0.2 m off the
+path every step cost more than it paid and ending early was the best policy. Here every step pays
+something in ``[0, 1]`` and failing pays nothing and ends the episode: no policy gains by failing, and
+a policy that stays alive and on the path collects up to one per step. The tracking term is bounded,
+so one large error cannot dominate a return; the costs scale the pay rather than being subtracted, so
+they can never make a step negative (which would again make ending early pay).
+
+**Episodes** end (``terminated``) on a physical failure and are truncated at the scenario's
+``duration_s`` (the default scenario: 60 s, ``max_episode_steps = 600`` in the spec). The last agent
+step moves time like every other; ``info`` has ``t``, ``status``, ``reason``, ``err_m`` (the true error
+now, from ``reset`` on), ``reward_terms`` and ``periods``.
+
+``reset(seed=..., options=...)``: ``options`` may hold ``start`` (ranges, as the argument),
+``scenario`` (one to use, or an index into ``scenarios``), ``overrides`` (dotted scenario keys, for
+example sensor noise levels) and ``curriculum`` (a level passed to the curriculum function). The
+curriculum function returns options merged under the reset's own.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from trailersim.build import make_loop, plan
+from trailersim.engines import Engine, Status
+from trailersim.engines.kinematic import DIVERGED_WHY, KinematicPlant
+from trailersim.engines.loop import COLLISION, CONTINUE, FOLD, PLANT_DIVERGED, ClosedLoop
+from trailersim.envs.kernels import kinematic_agent_step, observation_kernel
+from trailersim.scenario import Scenario, read_toml_file, scenario_from_dict
+from trailersim.world.geometry import check_reason
+
+DEFAULT_SCENARIO: dict[str, Any] = {  # one trailer reversing along a 10 m line at the paper's speed
+    "name": "line_one_trailer",
+    "duration_s": 60.0,
+    "vehicle": {"trailers": 1},
+    "path": {"kind": "line", "start": [0.0, 0.0], "heading_rad": 0.0, "length_m": 10.0, "speed_mps": 0.1},
+}
+DEFAULT_START: dict[str, tuple[float, float]] = {  # drawn uniformly at every reset
+    "lateral_offset_m": (-0.2, 0.2),
+    "heading_offset_rad": (-0.1, 0.1),
+    "hitch_rad": (-0.1, 0.1),
+}
+START_KEYS = {"lateral_offset_m", "heading_offset_rad", "hitch_rad"}
+DEFAULT_REPEAT = 10
+MAX_EPISODE_STEPS = 600  # the default scenario's 60 s at 10 periods of 10 ms per agent step
+BOUNDS = {"hitch": 1.5, "error": 1.5, "heading": 1.0, "ahead": 1.5, "command": 1.0}
+
+
+def _scenario_source(scenario: str | Path | Mapping[str, Any] | None) -> tuple[dict, str, Path, str]:
+    if scenario is None:
+        return dict(DEFAULT_SCENARIO), "<default scenario>", Path("."), "line_one_trailer"
+    if isinstance(scenario, Mapping):
+        return dict(scenario), "<scenario>", Path("."), "scenario"
+    path = Path(scenario)
+    return read_toml_file(path), str(path), path.parent, path.stem
+
+
+def chain_speed_bounds(rear: np.ndarray, front: np.ndarray, v_max: float, w_max: float):
+    """Bounds on every body's speed and yaw rate [m/s, rad/s] under ``|v0| ≤ v_max``, ``|ω0| ≤ w_max``,
+    whatever the hitch angles (the forward recursion with ``|cos|, |sin| ≤ 1``)."""
+    n = len(front)
+    v, w = np.empty(n + 1), np.empty(n + 1)
+    v[0], w[0] = v_max, w_max
+    for i in range(1, n + 1):
+        v[i] = v[i - 1] + rear[i - 1] * w[i - 1]
+        w[i] = v[i] / front[i - 1]
+    return v, w
+
+
+def observation_of(
+    geometry: Any,
+    path: Any,
+    pose: Sequence[float],
+    phi: Sequence[float],
+    reference: tuple[float, float, float, float],
+    ref_s: float,
+    speed_cap: float,
+    last_cmd: tuple[float, float],
+    time_left: float,
+    lookahead_m: Sequence[float],
+    scales: Sequence[float],
+) -> np.ndarray:
+    """The observation from a controller's view of a step, in plain Python (the compiled environment's
+    :func:`~trailersim.envs.kernels.observation_kernel` computes the same, unclipped).
+
+    Args:
+        geometry: ``rear``, ``front``, ``link_m``, ``backward`` (as a loop Geometry).
+        path: the reference path (``evaluate(s)``).
+        pose, phi: the estimated robot pose and hitch angles; ``reference``: ``(x, y, ψ, κ)`` of the
+            reference point; ``ref_s``: its arc length; ``speed_cap``: its speed cap now [m/s].
+        last_cmd: the last command applied; ``time_left``: the share of the episode left.
+        scales: ``(hitch_max_rad, lost_track_m, ahead scale [m], v_max, ω_max)``.
+
+    Lets a trained policy run where the environment does not (a user controller in a league:
+    ``examples/ppo_controller.py``).
+    """
+    from trailersim.kinematics.chain import point_kernel
+
+    x0, y0, th0 = pose
+    thetas = np.empty(len(phi) + 1)
+    thetas[0] = th0
+    for i, p in enumerate(phi):
+        thetas[i + 1] = thetas[i] - p
+    hx, hy = point_kernel(geometry.rear, geometry.front, x0, y0, thetas, geometry.link_m, geometry.backward)
+    lead = thetas[-1] + math.pi if geometry.backward else thetas[0]
+    rx, ry, psi, _ = reference
+    cp, sp = math.cos(psi), math.sin(psi)
+    dx, dy = hx - rx, hy - ry
+    out = [p / scales[0] for p in phi]
+    out += [(cp * dx + sp * dy) / scales[1], (-sp * dx + cp * dy) / scales[1]]
+    out += [math.sin(lead - psi), math.cos(lead - psi)]
+    cl, sl = math.cos(lead), math.sin(lead)
+    for d in lookahead_m:
+        px, py, _, _ = path.evaluate(ref_s + d)
+        ex, ey = px - hx, py - hy
+        out += [(cl * ex + sl * ey) / scales[2], (-sl * ex + cl * ey) / scales[2]]
+    out += [speed_cap / scales[3], last_cmd[0] / scales[3], last_cmd[1] / scales[4], time_left]
+    return np.array(out)
+
+
+class World:
+    """One episode's world: the loop, its kinematic plant (when the engine is kinematic) and the step."""
+
+    def __init__(self, sc: Scenario, loop: ClosedLoop) -> None:
+        self.sc, self.loop = sc, loop
+        self.kinematic = isinstance(loop.plant, KinematicPlant) and loop.compiled()
+
+    def kernel_args(self) -> tuple:
+        plant = self.loop.plant
+        return self.loop.kernel_args(), plant.wheel, plant.q, plant.angles, plant.face
+
+    def step(self, a_v: float, a_w: float, residual: bool, gain: tuple[float, float], repeat: int):
+        """Hold the action for up to ``repeat`` periods; returns ``(periods applied, of them saturated)``."""
+        loop = self.loop
+        before = loop.applied
+        if self.kinematic:
+            what, periods, saturated = kinematic_agent_step(
+                *self.kernel_args(), a_v, a_w, residual, gain[0], gain[1], repeat
+            )
+            self.conclude(int(what))
+            return int(periods), int(saturated)
+        for _ in range(repeat):
+            if loop.apply(*self._command(a_v, a_w, residual, gain)):
+                break
+            loop.observe()
+            if loop.k == loop.steps:  # the end: its row is logged now, no time passes in it
+                loop.apply(*self._command(a_v, a_w, residual, gain))
+                break
+        periods = loop.applied - before
+        saturated = loop.data[before : before + periods, loop.layout.saturated].sum()
+        return periods, int(saturated)
+
+    def conclude(self, what: int) -> None:
+        """The loop's status from what the compiled step found."""
+        if what == CONTINUE:
+            return
+        why = None
+        if what in (COLLISION, FOLD):
+            why = check_reason(self.loop.plant.face, self.loop.plant.world)
+        elif what == PLANT_DIVERGED:
+            why = DIVERGED_WHY
+        self.loop.conclude(what, why)
+
+    def _command(self, a_v, a_w, residual, gain):
+        if not residual:
+            return a_v * gain[0], a_w * gain[1], None
+        v, w, ref_speed = self.loop.stack.decide(self.loop.last_observation)
+        return v + a_v * gain[0], w + a_w * gain[1], ref_speed
+
+
+class TrailerTrackingV1Env(gym.Env):
+    """Reverse a robot with n trailers along a path (see the module's text)."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}  # noqa: RUF012 - Gymnasium's convention
+
+    def __init__(
+        self,
+        scenario: str | Path | Mapping[str, Any] | None = None,
+        engine: str = "kinematic",
+        render_mode: str | None = None,
+        *,
+        action_repeat: int = DEFAULT_REPEAT,
+        residual: bool = False,
+        residual_scale: float = 0.25,
+        lookahead_m: Sequence[float] = (0.25, 0.5, 1.0, 2.0),
+        error_scale_m: float = 0.5,
+        smoothness_weight: float = 0.1,
+        saturation_weight: float = 0.1,
+        start: Mapping[str, tuple[float, float]] | None = None,
+        scenarios: Sequence[str | Path | Mapping[str, Any]] | None = None,
+        curriculum: Callable[[int, np.random.Generator], Mapping[str, Any]] | None = None,
+        width: int = 640,
+        height: int = 480,
+    ) -> None:
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        if not (isinstance(action_repeat, int) and 1 <= action_repeat <= 1000):
+            raise ValueError(f"action_repeat: expected an integer from 1 to 1000, got {action_repeat!r}")
+        if not (
+            0 <= smoothness_weight and 0 <= saturation_weight and smoothness_weight + saturation_weight <= 1
+        ):
+            raise ValueError("smoothness_weight and saturation_weight: expected shares >= 0 summing to <= 1")
+        if not error_scale_m > 0 or not residual_scale > 0:
+            raise ValueError("error_scale_m and residual_scale: expected numbers > 0")
+        self.engine = Engine(engine)
+        self.render_mode = render_mode
+        self.action_repeat = action_repeat
+        self.residual, self.residual_scale = bool(residual), float(residual_scale)
+        self.lookahead_m = np.array([float(d) for d in lookahead_m], dtype=float)
+        self.error_scale_m = float(error_scale_m)
+        self.weights = {"smoothness": float(smoothness_weight), "saturation": float(saturation_weight)}
+        self.start = dict(DEFAULT_START if start is None else start)
+        self._check_start(self.start)
+        self.curriculum = curriculum
+        self._sources = [_scenario_source(s) for s in (scenarios or [scenario])]
+        self._source = self._sources[0]
+        self.scenario = self._load(self._source, {})
+        self._size = (width, height)
+        self._shape_of(self.scenario)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        self.world: World | None = None
+        self.episode = 0
+        self._profiles: dict[int, Any] = {}
+        self._plant = None
+        self._renderer = None
+
+    # -- the spaces ---------------------------------------------------------------------------------
+
+    def _shape_of(self, sc: Scenario) -> None:
+        """The observation's parts, bounds, scales and jump bounds for the scenario's train."""
+        n, m = sc.vehicle.trailers, len(self.lookahead_m)
+        sizes = {
+            "hitch": n,
+            "error": 2,
+            "heading": 2,
+            "ahead": 2 * m,
+            "speed": 1,
+            "command": 2,
+            "time_left": 1,
+        }
+        self.observation_structure: dict[str, slice] = {}
+        at = 0
+        for name, size in sizes.items():
+            self.observation_structure[name] = slice(at, at + size)
+            at += size
+        low, high = np.empty(at), np.empty(at)
+        for name, part in self.observation_structure.items():
+            bound = BOUNDS.get(name)
+            low[part], high[part] = (
+                (-bound, bound) if bound is not None else (0.0, 2.0 if name == "speed" else 1.0)
+            )
+        self.observation_space = spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
+        self._obs = np.zeros(at)  # the kernel's output
+        lim = sc.limits
+        ahead = float(self.lookahead_m.max(initial=0.0)) + sc.metrics.lost_track_m
+        self.scales = np.array(
+            [lim.hitch_max_rad, sc.metrics.lost_track_m, ahead, lim.v_max_mps, lim.w_max_radps]
+        )
+        self.gain = (
+            (self.residual_scale * lim.v_max_mps, self.residual_scale * lim.w_max_radps)
+            if self.residual
+            else (lim.v_max_mps, lim.w_max_radps)
+        )
+        self.jump_bounds = self._jump_bounds(sc, ahead)
+
+    def _jump_bounds(self, sc: Scenario, ahead: float) -> np.ndarray:
+        """The most each observation component can move in one agent step (see the module's text)."""
+        lim, c, veh = sc.limits, sc.controller, sc.vehicle
+        tau = self.action_repeat * c.period_s
+        speeds, rates = chain_speed_bounds(veh.rear, veh.front, lim.v_max_mps, lim.w_max_radps)
+        lead = veh.trailers if c.backward else 0
+        v_point = speeds[lead] + c.virtual_link_m * rates[lead]  # the tracked point's speed
+        profile = plan(sc)
+        s_max = float(np.max(profile.speed_mps))
+        kappa = max((abs(p.curvature) for p in sc.path.pieces), default=0.0)
+        lost = sc.metrics.lost_track_m
+        out = np.empty(self.observation_space.shape)
+        st = self.observation_structure
+        out[st["hitch"]] = (rates[:-1] + rates[1:]) * tau / lim.hitch_max_rad
+        out[st["error"]] = (v_point + s_max * (1.0 + kappa * lost)) * tau / lost
+        out[st["heading"]] = (rates[lead] + kappa * s_max) * tau
+        out[st["ahead"]] = (v_point + s_max * (1.0 + kappa * ahead) + rates[lead] * ahead) * tau / ahead
+        out[st["speed"]] = profile.accel_mps2 * tau / lim.v_max_mps
+        out[st["command"]] = (
+            np.array([lim.dv_max_mps2 / lim.v_max_mps, lim.dw_max_radps2 / lim.w_max_radps]) * tau
+        )
+        out[st["time_left"]] = self.action_repeat / sc.control_steps
+        return out
+
+    # -- scenarios ----------------------------------------------------------------------------------
+
+    def _load(self, source, overrides: Mapping[str, Any]) -> Scenario:
+        raw, name, folder, stem = source
+        return scenario_from_dict(raw, source=name, stem=stem, folder=folder, overrides=overrides)
+
+    @staticmethod
+    def _check_start(start: Mapping[str, Any]) -> None:
+        for key, span in start.items():
+            if key not in START_KEYS:
+                raise ValueError(f"start: unknown key {key!r} (expected {', '.join(sorted(START_KEYS))})")
+            lo, hi = span
+            if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
+                raise ValueError(f"start.{key}: expected a range (low, high) with low <= high, got {span!r}")
+
+    def _draw_start(self, start: Mapping[str, tuple[float, float]], n: int) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for key, (lo, hi) in start.items():
+            if key == "hitch_rad":
+                out[f"initial.{key}"] = [float(x) for x in self.np_random.uniform(lo, hi, n)] if n else []
+            else:
+                out[f"initial.{key}"] = float(self.np_random.uniform(lo, hi))
+        return out
+
+    # -- the Gymnasium API --------------------------------------------------------------------------
+
+    def reset(self, *, seed: int | None = None, options: Mapping[str, Any] | None = None):
+        super().reset(seed=seed)
+        options = dict(options or {})
+        if self.curriculum is not None:
+            options = {**dict(self.curriculum(self.episode, self.np_random) or {}), **options}
+        start = dict(options.get("start", self.start))
+        self._check_start(start)
+        choice = options.get("scenario")
+        if choice is None:
+            index = int(self.np_random.integers(len(self._sources))) if len(self._sources) > 1 else 0
+            source = self._sources[index]
+        elif isinstance(choice, int):
+            index, source = choice, self._sources[choice]
+        else:
+            index, source = -1, _scenario_source(choice)
+        probe = self._load(source, dict(options.get("overrides", {})))
+        overrides = {
+            **dict(options.get("overrides", {})),
+            "seed": int(self.np_random.integers(2**63)),
+            **self._draw_start(start, probe.vehicle.trailers),
+        }
+        sc = self._load(source, overrides)
+        if sc.vehicle.trailers != self.scenario.vehicle.trailers or len(self._sources) > 1 or index < 0:
+            self._shape_of(sc)
+        self.scenario = sc
+        profile = self._profiles.get(index) if index >= 0 else None
+        if profile is None:
+            profile = plan(sc)
+            if index >= 0:
+                self._profiles[index] = profile
+        loop = make_loop(sc, self.engine, profile=profile, plant=self._physics_plant(sc))
+        loop.observe()
+        self.world = World(sc, loop)
+        self.episode += 1
+        self._last_cmd = (0.0, 0.0)
+        err = observation_kernel(loop.kernel_args(), self.lookahead_m, self.scales, self._obs)
+        return self._observation(), self._info(err, {}, 0)
+
+    def _physics_plant(self, sc: Scenario):
+        if self.engine is not Engine.PHYSICS:
+            return None
+        from trailersim.build import initial_configuration
+        from trailersim.engines.physics import PhysicsPlant
+
+        q0 = initial_configuration(sc)
+        if self._plant is not None and self._plant.params == sc.physics:
+            self._plant.reset(q0)
+        else:
+            self._plant = PhysicsPlant(sc.physics, q0, sc.controller.period_s)
+        return self._plant
+
+    def step(self, action):
+        world = self.world
+        if world is None or world.loop.done:
+            raise RuntimeError("call reset() before step() (the episode is over)")
+        try:
+            a = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError):
+            a = np.full(0, np.nan)
+        if a.shape != (2,) or not np.all(np.isfinite(a)):
+            raise ValueError(f"action: expected 2 finite numbers (a_v, a_w), got {action!r}")
+        a = np.clip(a, -1.0, 1.0)
+        periods, saturated = world.step(
+            float(a[0]), float(a[1]), self.residual, self.gain, self.action_repeat
+        )
+        err = observation_kernel(world.loop.kernel_args(), self.lookahead_m, self.scales, self._obs)
+        reward, terms, terminated, truncated = self._outcome(world.loop, err, periods, saturated)
+        return self._observation(), reward, terminated, truncated, self._info(err, terms, periods)
+
+    def _outcome(self, loop: ClosedLoop, err: float, periods: int, saturated: int):
+        """The reward and its terms, and whether the episode terminated or was truncated."""
+        sc, w = self.scenario, self.weights
+        lim, tau = sc.limits, max(periods, 1) * sc.controller.period_s
+        v0, w0 = loop.last_cmd
+        dv = (v0 - self._last_cmd[0]) / (lim.dv_max_mps2 * tau)
+        dw = (w0 - self._last_cmd[1]) / (lim.dw_max_radps2 * tau)
+        self._last_cmd = (v0, w0)
+        terminated = loop.done and loop.status is not Status.OK
+        truncated = loop.done and not terminated
+        terms = {
+            "tracking": 1.0 - min(err / self.error_scale_m, 1.0) if math.isfinite(err) else 0.0,
+            "smoothness": w["smoothness"] * min(0.5 * (dv * dv + dw * dw), 1.0),
+            "saturation": w["saturation"] * saturated / max(periods, 1),
+        }
+        reward = 0.0 if terminated else terms["tracking"] * (1.0 - terms["smoothness"] - terms["saturation"])
+        return float(reward), terms, terminated, truncated
+
+    def _observation(self) -> np.ndarray:
+        space = self.observation_space
+        return np.clip(self._obs, space.low, space.high).astype(np.float32)
+
+    def _info(self, err: float, terms: dict[str, float], periods: int) -> dict[str, Any]:
+        loop = self.world.loop
+        return {
+            "t": loop.k * self.scenario.controller.period_s,
+            "status": loop.status.value,
+            "reason": loop.reason,
+            "err_m": float(err),
+            "reward_terms": terms,
+            "periods": periods,
+        }
+
+    def render(self):
+        if self.render_mode != "rgb_array" or self.world is None:
+            return None
+        from trailersim.outputs.video import FrameRenderer, VideoOptions
+
+        loop = self.world.loop
+        if self._renderer is None:
+            width, height = self._size
+            self._renderer = FrameRenderer(self.scenario, VideoOptions(width=width, height=height))
+        (x0, y0, th0), phi = loop.plant.pose(), loop.plant.hitch()
+        rows = loop.trace()
+        hinge = rows.data[:, [rows.columns.index("hinge_x"), rows.columns.index("hinge_y")]]
+        return self._renderer.frame_at(
+            x0, y0, th0, phi, np.vstack([hinge, loop.tracked_point(x0, y0, th0, phi)])
+        )
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def trace(self):
+        """The episode so far as a :class:`~trailersim.engines.trace.Trace` (``trailersim run``'s rows)."""
+        return self.world.loop.trace()

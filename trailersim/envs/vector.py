@@ -1,0 +1,185 @@
+"""The native vector environment of ``TrailerTracking-v1``: N worlds stepped in one call.
+
+    envs = gymnasium.make_vec("trailersim/TrailerTracking-v1", num_envs=64,
+                              vectorization_mode="vector_entry_point")
+
+Each world is a :class:`~trailersim.envs.v1.TrailerTrackingV1Env` (its scenario, start draws, seeds and
+episode), so world ``i`` after ``reset(seed=s)`` is the single environment after ``reset(seed=s + i)``,
+step for step. With the kinematic engine the worlds' agent steps and observations run in one compiled
+call (:func:`~trailersim.envs.kernels.vector_kernel`) and the rewards as array operations; with the
+physics engine each world steps its own MuJoCo model in turn (its cost is MuJoCo's). Episodes reset
+themselves the step after they end (Gymnasium's ``AutoresetMode.NEXT_STEP``): that step returns the
+new episode's first observation with reward 0, its action ignored.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.vector import AutoresetMode
+from gymnasium.vector.utils import batch_space
+from numba import typed
+
+from trailersim.engines import Engine, Status
+from trailersim.engines.loop import CONTINUE
+from trailersim.envs.kernels import vector_kernel
+from trailersim.envs.v1 import TrailerTrackingV1Env
+
+WHAT, PERIODS, SATURATED, ERROR, LAST_V0, LAST_W0, STEP = range(7)  # vector_kernel's result columns
+
+
+class TrailerTrackingVectorEnv(gym.vector.VectorEnv):
+    """``num_envs`` worlds of ``TrailerTracking-v1``; the other arguments are the single environment's."""
+
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}  # noqa: RUF012
+
+    def __init__(self, num_envs: int, scenario: Any = None, engine: str = "kinematic", **kwargs: Any) -> None:
+        if not (isinstance(num_envs, int) and 1 <= num_envs <= 100_000):
+            raise ValueError(f"num_envs: expected an integer from 1 to 100000, got {num_envs!r}")
+        kwargs.pop("render_mode", None)
+        kwargs.pop("max_episode_steps", None)  # the spec's; each world truncates at its scenario's end
+        self.envs = [TrailerTrackingV1Env(scenario, engine, **kwargs) for _ in range(num_envs)]
+        first = self.envs[0]
+        self.num_envs = num_envs
+        self.engine = Engine(engine)
+        self.single_observation_space = first.observation_space
+        self.single_action_space = first.action_space
+        self.observation_space = batch_space(self.single_observation_space, num_envs)
+        self.action_space = batch_space(self.single_action_space, num_envs)
+        self._ended = np.zeros(num_envs, dtype=bool)
+        self._obs = np.zeros((num_envs, *self.single_observation_space.shape))
+        self._result = np.zeros((num_envs, 7))
+        self._last_cmd = np.zeros((num_envs, 2))
+        self._worlds = None
+
+    # -- helpers ------------------------------------------------------------------------------------
+
+    def _compiled(self) -> bool:
+        return self.engine is Engine.KINEMATIC and all(e.world.kinematic for e in self.envs)
+
+    def _pack(self) -> None:
+        """The typed list of the worlds' kernel arguments (one unboxing per world and episode)."""
+        self._worlds = typed.List([e.world.kernel_args() for e in self.envs]) if self._compiled() else None
+
+    def _check_shape(self) -> None:
+        shape = self.single_observation_space.shape
+        for i, env in enumerate(self.envs):
+            if env.observation_space.shape != shape:
+                raise ValueError(
+                    f"world {i}: its scenario's observation has shape {env.observation_space.shape}, the "
+                    f"vector's {shape}: every scenario of a vector environment needs the same trailers"
+                )
+
+    @staticmethod
+    def _stack_infos(infos: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+        keys = ("t", "err_m", "periods", "status", "reason")
+        out: dict[str, Any] = {}
+        for key in keys:
+            values = [i[key] for i in infos]
+            out[key] = np.array(values, dtype=object if key in ("status", "reason") else float)
+            out[f"_{key}"] = np.ones(len(infos), dtype=bool)
+        return out
+
+    # -- the vector API -----------------------------------------------------------------------------
+
+    def reset(
+        self, *, seed: int | Sequence[int | None] | None = None, options: Mapping[str, Any] | None = None
+    ):
+        if seed is None or isinstance(seed, int | np.integer):
+            seeds = [None if seed is None else int(seed) + i for i in range(self.num_envs)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"seed: expected {self.num_envs} seeds, got {len(seeds)}")
+        obs, infos = [], []
+        for env, s in zip(self.envs, seeds, strict=True):
+            o, info = env.reset(seed=s, options=options)
+            obs.append(o)
+            infos.append(info)
+        self._check_shape()
+        self._ended[:] = False
+        self._last_cmd[:] = 0.0
+        self._pack()
+        return np.stack(obs), self._stack_infos(infos)
+
+    def step(self, actions):
+        actions = np.asarray(actions, dtype=np.float64)
+        if actions.shape != (self.num_envs, 2) or not np.all(np.isfinite(actions)):
+            raise ValueError(
+                f"actions: expected {self.num_envs} × 2 finite numbers, got shape {actions.shape}"
+            )
+        actions = np.clip(actions, -1.0, 1.0)
+        if self._worlds is not None:
+            return self._step_compiled(actions)
+        n = self.num_envs
+        obs = np.empty((n, *self.single_observation_space.shape), dtype=np.float32)
+        rewards, terminated, truncated = np.zeros(n), np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
+        infos: list[dict[str, Any]] = [{} for _ in range(n)]
+        for i, env in enumerate(self.envs):
+            if self._ended[i]:  # the step after an episode ended: the next one begins
+                obs[i], infos[i] = env.reset()
+            else:
+                obs[i], rewards[i], terminated[i], truncated[i], infos[i] = env.step(actions[i])
+        self._ended = terminated | truncated
+        return obs, rewards, terminated, truncated, self._stack_infos(infos)
+
+    def _step_compiled(self, actions):
+        """Every world's agent step in one compiled call; the rewards as :meth:`TrailerTrackingV1Env._outcome`
+        computes them, over arrays."""
+        first, n, result = self.envs[0], self.num_envs, self._result
+        sc = first.scenario
+        restart = np.flatnonzero(self._ended)
+        for i in restart:  # the step after an episode ended: the next one begins
+            _, info = self.envs[i].reset()
+            self._worlds[i] = self.envs[i].world.kernel_args()
+            self._last_cmd[i] = 0.0
+            self._obs[i] = self.envs[i]._obs
+            result[i] = (CONTINUE, 0, 0, info["err_m"], 0.0, 0.0, 0)  # what the reset says
+        active = ~self._ended
+        vector_kernel(
+            self._worlds,
+            actions,
+            active,
+            first.residual,
+            first.gain[0],
+            first.gain[1],
+            first.action_repeat,
+            first.lookahead_m,
+            first.scales,
+            self._obs,
+            result,
+        )
+        space = self.single_observation_space
+        obs = np.clip(self._obs, space.low, space.high).astype(np.float32)
+        what = result[:, WHAT]
+        done = active & (what != CONTINUE)
+        status = np.full(n, Status.OK.value, dtype=object)
+        reason = np.full(n, "", dtype=object)
+        for i in np.flatnonzero(done):
+            loop = self.envs[i].world.loop
+            self.envs[i].world.conclude(int(what[i]))
+            status[i], reason[i] = loop.status.value, loop.reason
+        terminated = done & (status != Status.OK.value)
+        truncated = done & ~terminated
+        # the reward, as the single environment's (the same operations in the same order)
+        lim, w = sc.limits, first.weights
+        periods = result[:, PERIODS]
+        tau = np.maximum(periods, 1) * sc.controller.period_s
+        dv = (result[:, LAST_V0] - self._last_cmd[:, 0]) / (lim.dv_max_mps2 * tau)
+        dw = (result[:, LAST_W0] - self._last_cmd[:, 1]) / (lim.dw_max_radps2 * tau)
+        err = result[:, ERROR]
+        tracking = np.where(np.isfinite(err), 1.0 - np.minimum(err / first.error_scale_m, 1.0), 0.0)
+        smoothness = w["smoothness"] * np.minimum(0.5 * (dv * dv + dw * dw), 1.0)
+        saturation = w["saturation"] * result[:, SATURATED] / np.maximum(periods, 1)
+        rewards = np.where(terminated, 0.0, tracking * (1.0 - smoothness - saturation))
+        rewards[~active] = 0.0
+        self._last_cmd[active] = result[active][:, [LAST_V0, LAST_W0]]
+        self._ended = terminated | truncated
+        t = result[:, STEP] * sc.controller.period_s
+        infos = {"t": t, "err_m": err, "periods": periods.copy(), "status": status, "reason": reason}
+        infos["reward_terms"] = {"tracking": tracking, "smoothness": smoothness, "saturation": saturation}
+        infos.update({f"_{k}": np.ones(n, dtype=bool) for k in ("t", "err_m", "periods", "status", "reason")})
+        return obs, rewards, terminated, truncated, infos
