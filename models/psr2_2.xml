@@ -4,7 +4,7 @@
     <flag autoreset="disable"/>
   </option>
   <default>
-    <default class="/">
+    <default class="psr2_2_trailers">
       <default class="body">
         <geom contype="0" conaffinity="0"/>
       </default>
@@ -15,43 +15,43 @@
         <geom condim="3" group="3" priority="0" friction="1 0.005 0.0001" rgba="0.1 0.1 0.1 0.3"/>
       </default>
       <default class="visual">
-        <geom contype="0" conaffinity="0" group="1" rgba="0.1 0.1 0.1 1"/>
+        <geom contype="0" conaffinity="0" group="2" rgba="0.1 0.1 0.1 1"/>
       </default>
       <default class="ball_caster">
         <geom condim="1" priority="2" friction="0 0 0" mass="0.1" rgba="0.6 0.6 0.6 1"/>
       </default>
     </default>
-    <default class="trailer_1/">
-      <default class="trailer_1/body">
+    <default class="trailer_1">
+      <default class="trailer_1-body">
         <geom contype="0" conaffinity="0"/>
       </default>
-      <default class="trailer_1/chassis">
+      <default class="trailer_1-chassis">
         <geom contype="2" conaffinity="2"/>
       </default>
-      <default class="trailer_1/wheel">
+      <default class="trailer_1-wheel">
         <geom condim="3" group="3" priority="0" friction="1 0.005 0.0001" rgba="0.1 0.1 0.1 0.3"/>
       </default>
-      <default class="trailer_1/visual">
-        <geom contype="0" conaffinity="0" group="1" rgba="0.1 0.1 0.1 1"/>
+      <default class="trailer_1-visual">
+        <geom contype="0" conaffinity="0" group="2" rgba="0.1 0.1 0.1 1"/>
       </default>
-      <default class="trailer_1/ball_caster">
+      <default class="trailer_1-ball_caster">
         <geom condim="1" priority="2" friction="0 0 0" mass="0.1" rgba="0.6 0.6 0.6 1"/>
       </default>
     </default>
-    <default class="trailer_1/trailer_2/">
-      <default class="trailer_1/trailer_2/body">
+    <default class="trailer_1-trailer_2">
+      <default class="trailer_1-trailer_2-body">
         <geom contype="0" conaffinity="0"/>
       </default>
-      <default class="trailer_1/trailer_2/chassis">
+      <default class="trailer_1-trailer_2-chassis">
         <geom contype="2" conaffinity="2"/>
       </default>
-      <default class="trailer_1/trailer_2/wheel">
+      <default class="trailer_1-trailer_2-wheel">
         <geom condim="3" group="3" priority="0" friction="1 0.005 0.0001" rgba="0.1 0.1 0.1 0.3"/>
       </default>
-      <default class="trailer_1/trailer_2/visual">
-        <geom contype="0" conaffinity="0" group="1" rgba="0.1 0.1 0.1 1"/>
+      <default class="trailer_1-trailer_2-visual">
+        <geom contype="0" conaffinity="0" group="2" rgba="0.1 0.1 0.1 1"/>
       </default>
-      <default class="trailer_1/trailer_2/ball_caster">
+      <default class="trailer_1-trailer_2-ball_caster">
         <geom condim="1" priority="2" friction="0 0 0" mass="0.1" rgba="0.6 0.6 0.6 1"/>
       </default>
     </default>
@@ -62,74 +62,74 @@
       <geom name="chassis" class="chassis" type="box" size="0.3 0.225 0.175" mass="60" pos="0 0 0.175" rgba="0.85 0.3 0.25 1"/>
       <geom name="wheel_left_fender" class="chassis" type="box" group="3" size="0.1 0.02 0.1" mass="0" pos="0 0.25 -0.02" rgba="0 0 0 0"/>
       <body name="wheel_left" pos="0 0.25 -0.02">
-        <joint name="wheel_left" class="/" type="hinge" axis="0 1 0" damping="0"/>
+        <joint name="wheel_left" class="psr2_2_trailers" type="hinge" axis="0 1 0" damping="0"/>
         <geom name="wheel_left_tyre" class="wheel" type="sphere" size="0.1" mass="1.5"/>
         <geom name="wheel_left_visual" class="visual" type="cylinder" size="0.1 0.02" mass="0" zaxis="0 1 0"/>
       </body>
       <geom name="wheel_right_fender" class="chassis" type="box" group="3" size="0.1 0.02 0.1" mass="0" pos="0 -0.25 -0.02" rgba="0 0 0 0"/>
       <body name="wheel_right" pos="0 -0.25 -0.02">
-        <joint name="wheel_right" class="/" type="hinge" axis="0 1 0" damping="0"/>
+        <joint name="wheel_right" class="psr2_2_trailers" type="hinge" axis="0 1 0" damping="0"/>
         <geom name="wheel_right_tyre" class="wheel" type="sphere" size="0.1" mass="1.5"/>
         <geom name="wheel_right_visual" class="visual" type="cylinder" size="0.1 0.02" mass="0" zaxis="0 1 0"/>
       </body>
       <geom name="caster_1" class="ball_caster" type="sphere" size="0.03" pos="0.22 0 -0.09"/>
       <geom name="caster_2" class="ball_caster" type="sphere" size="0.03" pos="-0.22 0 -0.09"/>
-      <site name="axle" class="/" pos="0 0 0" size="0.02"/>
-      <site name="wheel_left_centre" class="/" pos="0 0.25 -0.02" size="0.01"/>
-      <site name="wheel_right_centre" class="/" pos="0 -0.25 -0.02" size="0.01"/>
-      <site name="rear_hitch" class="/" pos="-0.52 0 0" size="0.015"/>
-      <body pos="-0.52 0 0" name="trailer_1/">
-        <body name="trailer_1/chassis">
-          <joint name="trailer_1/hitch" class="trailer_1/" type="hinge" axis="0 0 1" damping="0.05"/>
-          <geom name="trailer_1/tongue" class="trailer_1/body" type="capsule" size="0.015" mass="0.5" fromto="0 0 0 -0.52 0 0"/>
-          <geom name="trailer_1/chassis" class="trailer_1/chassis" type="box" size="0.25 0.18 0.06" mass="12" pos="-0.52 0 0.06" rgba="0.2 0.45 0.8 1"/>
-          <geom name="trailer_1/wheel_left_fender" class="trailer_1/chassis" type="box" group="3" size="0.075 0.015 0.075" mass="0" pos="-0.52 0.2 -0.045" rgba="0 0 0 0"/>
-          <body name="trailer_1/wheel_left" pos="-0.52 0.2 -0.045">
-            <joint name="trailer_1/wheel_left" class="trailer_1/" type="hinge" axis="0 1 0" damping="0.02"/>
-            <geom name="trailer_1/wheel_left_tyre" class="trailer_1/wheel" type="sphere" size="0.075" mass="0.5"/>
-            <geom name="trailer_1/wheel_left_visual" class="trailer_1/visual" type="cylinder" size="0.075 0.015" mass="0" zaxis="0 1 0"/>
+      <site name="axle" class="psr2_2_trailers" pos="0 0 0" size="0.02"/>
+      <site name="wheel_left_centre" class="psr2_2_trailers" pos="0 0.25 -0.02" size="0.01"/>
+      <site name="wheel_right_centre" class="psr2_2_trailers" pos="0 -0.25 -0.02" size="0.01"/>
+      <site name="rear_hitch" class="psr2_2_trailers" pos="-0.52 0 0" size="0.015"/>
+      <body pos="-0.52 0 0" name="trailer_1">
+        <body name="trailer_1-chassis">
+          <joint name="trailer_1-hitch" class="trailer_1" type="hinge" axis="0 0 1" damping="0.05"/>
+          <geom name="trailer_1-tongue" class="trailer_1-body" type="capsule" size="0.015" mass="0.5" fromto="0 0 0 -0.52 0 0"/>
+          <geom name="trailer_1-chassis" class="trailer_1-chassis" type="box" size="0.25 0.18 0.06" mass="12" pos="-0.52 0 0.06" rgba="0.2 0.45 0.8 1"/>
+          <geom name="trailer_1-wheel_left_fender" class="trailer_1-chassis" type="box" group="3" size="0.075 0.015 0.075" mass="0" pos="-0.52 0.2 -0.045" rgba="0 0 0 0"/>
+          <body name="trailer_1-wheel_left" pos="-0.52 0.2 -0.045">
+            <joint name="trailer_1-wheel_left" class="trailer_1" type="hinge" axis="0 1 0" damping="0.02"/>
+            <geom name="trailer_1-wheel_left_tyre" class="trailer_1-wheel" type="sphere" size="0.075" mass="0.5"/>
+            <geom name="trailer_1-wheel_left_visual" class="trailer_1-visual" type="cylinder" size="0.075 0.015" mass="0" zaxis="0 1 0"/>
           </body>
-          <geom name="trailer_1/wheel_right_fender" class="trailer_1/chassis" type="box" group="3" size="0.075 0.015 0.075" mass="0" pos="-0.52 -0.2 -0.045" rgba="0 0 0 0"/>
-          <body name="trailer_1/wheel_right" pos="-0.52 -0.2 -0.045">
-            <joint name="trailer_1/wheel_right" class="trailer_1/" type="hinge" axis="0 1 0" damping="0.02"/>
-            <geom name="trailer_1/wheel_right_tyre" class="trailer_1/wheel" type="sphere" size="0.075" mass="0.5"/>
-            <geom name="trailer_1/wheel_right_visual" class="trailer_1/visual" type="cylinder" size="0.075 0.015" mass="0" zaxis="0 1 0"/>
+          <geom name="trailer_1-wheel_right_fender" class="trailer_1-chassis" type="box" group="3" size="0.075 0.015 0.075" mass="0" pos="-0.52 -0.2 -0.045" rgba="0 0 0 0"/>
+          <body name="trailer_1-wheel_right" pos="-0.52 -0.2 -0.045">
+            <joint name="trailer_1-wheel_right" class="trailer_1" type="hinge" axis="0 1 0" damping="0.02"/>
+            <geom name="trailer_1-wheel_right_tyre" class="trailer_1-wheel" type="sphere" size="0.075" mass="0.5"/>
+            <geom name="trailer_1-wheel_right_visual" class="trailer_1-visual" type="cylinder" size="0.075 0.015" mass="0" zaxis="0 1 0"/>
           </body>
-          <geom name="trailer_1/caster_1" class="trailer_1/ball_caster" type="sphere" size="0.03" pos="-0.32 0 -0.09"/>
-          <geom name="trailer_1/caster_2" class="trailer_1/ball_caster" type="sphere" size="0.03" pos="-0.72 0 -0.09"/>
-          <site name="trailer_1/axle" class="trailer_1/" pos="-0.52 0 0" size="0.02"/>
-          <site name="trailer_1/rear_hitch" class="trailer_1/" pos="-1.04 0 0" size="0.015"/>
-          <body pos="-1.04 0 0" name="trailer_1/trailer_2/">
-            <body name="trailer_1/trailer_2/chassis">
-              <joint name="trailer_1/trailer_2/hitch" class="trailer_1/trailer_2/" type="hinge" axis="0 0 1" damping="0.05"/>
-              <geom name="trailer_1/trailer_2/tongue" class="trailer_1/trailer_2/body" type="capsule" size="0.015" mass="0.5" fromto="0 0 0 -0.52 0 0"/>
-              <geom name="trailer_1/trailer_2/chassis" class="trailer_1/trailer_2/chassis" type="box" size="0.25 0.18 0.06" mass="12" pos="-0.52 0 0.06" rgba="0.2 0.45 0.8 1"/>
-              <geom name="trailer_1/trailer_2/wheel_left_fender" class="trailer_1/trailer_2/chassis" type="box" group="3" size="0.075 0.015 0.075" mass="0" pos="-0.52 0.2 -0.045" rgba="0 0 0 0"/>
-              <body name="trailer_1/trailer_2/wheel_left" pos="-0.52 0.2 -0.045">
-                <joint name="trailer_1/trailer_2/wheel_left" class="trailer_1/trailer_2/" type="hinge" axis="0 1 0" damping="0.02"/>
-                <geom name="trailer_1/trailer_2/wheel_left_tyre" class="trailer_1/trailer_2/wheel" type="sphere" size="0.075" mass="0.5"/>
-                <geom name="trailer_1/trailer_2/wheel_left_visual" class="trailer_1/trailer_2/visual" type="cylinder" size="0.075 0.015" mass="0" zaxis="0 1 0"/>
+          <geom name="trailer_1-caster_1" class="trailer_1-ball_caster" type="sphere" size="0.03" pos="-0.32 0 -0.09"/>
+          <geom name="trailer_1-caster_2" class="trailer_1-ball_caster" type="sphere" size="0.03" pos="-0.72 0 -0.09"/>
+          <site name="trailer_1-axle" class="trailer_1" pos="-0.52 0 0" size="0.02"/>
+          <site name="trailer_1-rear_hitch" class="trailer_1" pos="-1.04 0 0" size="0.015"/>
+          <body pos="-1.04 0 0" name="trailer_1-trailer_2">
+            <body name="trailer_1-trailer_2-chassis">
+              <joint name="trailer_1-trailer_2-hitch" class="trailer_1-trailer_2" type="hinge" axis="0 0 1" damping="0.05"/>
+              <geom name="trailer_1-trailer_2-tongue" class="trailer_1-trailer_2-body" type="capsule" size="0.015" mass="0.5" fromto="0 0 0 -0.52 0 0"/>
+              <geom name="trailer_1-trailer_2-chassis" class="trailer_1-trailer_2-chassis" type="box" size="0.25 0.18 0.06" mass="12" pos="-0.52 0 0.06" rgba="0.2 0.45 0.8 1"/>
+              <geom name="trailer_1-trailer_2-wheel_left_fender" class="trailer_1-trailer_2-chassis" type="box" group="3" size="0.075 0.015 0.075" mass="0" pos="-0.52 0.2 -0.045" rgba="0 0 0 0"/>
+              <body name="trailer_1-trailer_2-wheel_left" pos="-0.52 0.2 -0.045">
+                <joint name="trailer_1-trailer_2-wheel_left" class="trailer_1-trailer_2" type="hinge" axis="0 1 0" damping="0.02"/>
+                <geom name="trailer_1-trailer_2-wheel_left_tyre" class="trailer_1-trailer_2-wheel" type="sphere" size="0.075" mass="0.5"/>
+                <geom name="trailer_1-trailer_2-wheel_left_visual" class="trailer_1-trailer_2-visual" type="cylinder" size="0.075 0.015" mass="0" zaxis="0 1 0"/>
               </body>
-              <geom name="trailer_1/trailer_2/wheel_right_fender" class="trailer_1/trailer_2/chassis" type="box" group="3" size="0.075 0.015 0.075" mass="0" pos="-0.52 -0.2 -0.045" rgba="0 0 0 0"/>
-              <body name="trailer_1/trailer_2/wheel_right" pos="-0.52 -0.2 -0.045">
-                <joint name="trailer_1/trailer_2/wheel_right" class="trailer_1/trailer_2/" type="hinge" axis="0 1 0" damping="0.02"/>
-                <geom name="trailer_1/trailer_2/wheel_right_tyre" class="trailer_1/trailer_2/wheel" type="sphere" size="0.075" mass="0.5"/>
-                <geom name="trailer_1/trailer_2/wheel_right_visual" class="trailer_1/trailer_2/visual" type="cylinder" size="0.075 0.015" mass="0" zaxis="0 1 0"/>
+              <geom name="trailer_1-trailer_2-wheel_right_fender" class="trailer_1-trailer_2-chassis" type="box" group="3" size="0.075 0.015 0.075" mass="0" pos="-0.52 -0.2 -0.045" rgba="0 0 0 0"/>
+              <body name="trailer_1-trailer_2-wheel_right" pos="-0.52 -0.2 -0.045">
+                <joint name="trailer_1-trailer_2-wheel_right" class="trailer_1-trailer_2" type="hinge" axis="0 1 0" damping="0.02"/>
+                <geom name="trailer_1-trailer_2-wheel_right_tyre" class="trailer_1-trailer_2-wheel" type="sphere" size="0.075" mass="0.5"/>
+                <geom name="trailer_1-trailer_2-wheel_right_visual" class="trailer_1-trailer_2-visual" type="cylinder" size="0.075 0.015" mass="0" zaxis="0 1 0"/>
               </body>
-              <geom name="trailer_1/trailer_2/caster_1" class="trailer_1/trailer_2/ball_caster" type="sphere" size="0.03" pos="-0.32 0 -0.09"/>
-              <geom name="trailer_1/trailer_2/caster_2" class="trailer_1/trailer_2/ball_caster" type="sphere" size="0.03" pos="-0.72 0 -0.09"/>
-              <site name="trailer_1/trailer_2/axle" class="trailer_1/trailer_2/" pos="-0.52 0 0" size="0.02"/>
-              <site name="trailer_1/trailer_2/rear_hitch" class="trailer_1/trailer_2/" pos="-1.04 0 0" size="0.015"/>
+              <geom name="trailer_1-trailer_2-caster_1" class="trailer_1-trailer_2-ball_caster" type="sphere" size="0.03" pos="-0.32 0 -0.09"/>
+              <geom name="trailer_1-trailer_2-caster_2" class="trailer_1-trailer_2-ball_caster" type="sphere" size="0.03" pos="-0.72 0 -0.09"/>
+              <site name="trailer_1-trailer_2-axle" class="trailer_1-trailer_2" pos="-0.52 0 0" size="0.02"/>
+              <site name="trailer_1-trailer_2-rear_hitch" class="trailer_1-trailer_2" pos="-1.04 0 0" size="0.015"/>
             </body>
           </body>
         </body>
       </body>
-      <camera name="track" class="/" fovy="45" pos="-3.34 -4.84 3.56" xyaxes="0.92149196 -0.38839744 0 0.21791401 0.51701167 0.82777558" mode="trackcom"/>
+      <camera name="track" class="psr2_2_trailers" fovy="45" pos="-3.34 -4.84 3.56" xyaxes="0.92149196 -0.38839744 0 0.21791401 0.51701167 0.82777558" mode="trackcom"/>
     </body>
   </worldbody>
   <actuator>
-    <velocity name="wheel_left_motor" class="/" forcelimited="true" forcerange="-25 25" joint="wheel_left" kv="60"/>
-    <velocity name="wheel_right_motor" class="/" forcelimited="true" forcerange="-25 25" joint="wheel_right" kv="60"/>
+    <velocity name="wheel_left_motor" class="psr2_2_trailers" forcerange="-25 25" joint="wheel_left" kv="60" ctrlrange="-1.25 1.25"/>
+    <velocity name="wheel_right_motor" class="psr2_2_trailers" forcerange="-25 25" joint="wheel_right" kv="60" ctrlrange="-1.25 1.25"/>
   </actuator>
   <sensor>
     <framepos name="robot_pos" objtype="site" objname="axle"/>
@@ -144,17 +144,20 @@
     <contact name="chassis_touch" geom1="chassis" data="found"/>
     <contact name="wheel_left_tyre_ground" geom1="wheel_left_tyre" data="found"/>
     <contact name="wheel_right_tyre_ground" geom1="wheel_right_tyre" data="found"/>
-    <jointpos name="trailer_1/hitch_pot" joint="trailer_1/hitch"/>
-    <velocimeter name="trailer_1/axle_vel" site="trailer_1/axle"/>
-    <contact name="trailer_1/chassis_touch" geom1="trailer_1/chassis" data="found"/>
-    <contact name="trailer_1/wheel_left_tyre_ground" geom1="trailer_1/wheel_left_tyre" data="found"/>
-    <contact name="trailer_1/wheel_right_tyre_ground" geom1="trailer_1/wheel_right_tyre" data="found"/>
-    <framequat name="trailer_1/axle_quat" objtype="site" objname="trailer_1/axle"/>
-    <jointpos name="trailer_1/trailer_2/hitch_pot" joint="trailer_1/trailer_2/hitch"/>
-    <velocimeter name="trailer_1/trailer_2/axle_vel" site="trailer_1/trailer_2/axle"/>
-    <contact name="trailer_1/trailer_2/chassis_touch" geom1="trailer_1/trailer_2/chassis" data="found"/>
-    <contact name="trailer_1/trailer_2/wheel_left_tyre_ground" geom1="trailer_1/trailer_2/wheel_left_tyre" data="found"/>
-    <contact name="trailer_1/trailer_2/wheel_right_tyre_ground" geom1="trailer_1/trailer_2/wheel_right_tyre" data="found"/>
-    <framequat name="trailer_1/trailer_2/axle_quat" objtype="site" objname="trailer_1/trailer_2/axle"/>
+    <jointpos name="trailer_1-hitch_pot" joint="trailer_1-hitch"/>
+    <velocimeter name="trailer_1-axle_vel" site="trailer_1-axle"/>
+    <contact name="trailer_1-chassis_touch" geom1="trailer_1-chassis" data="found"/>
+    <contact name="trailer_1-wheel_left_tyre_ground" geom1="trailer_1-wheel_left_tyre" data="found"/>
+    <contact name="trailer_1-wheel_right_tyre_ground" geom1="trailer_1-wheel_right_tyre" data="found"/>
+    <framequat name="trailer_1-axle_quat" objtype="site" objname="trailer_1-axle"/>
+    <jointpos name="trailer_1-trailer_2-hitch_pot" joint="trailer_1-trailer_2-hitch"/>
+    <velocimeter name="trailer_1-trailer_2-axle_vel" site="trailer_1-trailer_2-axle"/>
+    <contact name="trailer_1-trailer_2-chassis_touch" geom1="trailer_1-trailer_2-chassis" data="found"/>
+    <contact name="trailer_1-trailer_2-wheel_left_tyre_ground" geom1="trailer_1-trailer_2-wheel_left_tyre" data="found"/>
+    <contact name="trailer_1-trailer_2-wheel_right_tyre_ground" geom1="trailer_1-trailer_2-wheel_right_tyre" data="found"/>
+    <framequat name="trailer_1-trailer_2-axle_quat" objtype="site" objname="trailer_1-trailer_2-axle"/>
   </sensor>
+  <keyframe>
+    <key name="home" qpos="0 0 0.12 1 0 0 0 0 0 0 0 0 0 0 0"/>
+  </keyframe>
 </mujoco>

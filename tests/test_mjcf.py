@@ -15,7 +15,7 @@ from trailersim.kinematics.drive import wheel_speeds
 from trailersim.mjcf.params import ModelParams
 from trailersim.mjcf.pose import HITCH_SIGN
 from trailersim.mjcf.scene import build_model, scene_xml
-from trailersim.mjcf.vehicle import build_vehicle, to_xml, trailer_prefix
+from trailersim.mjcf.vehicle import to_xml, trailer_prefix
 
 from .conftest import defaults
 
@@ -126,11 +126,68 @@ def test_measured_distances_are_the_link_lengths(vehicle):
 
 
 @pytest.mark.parametrize("n", [1, 2, 3])
-def test_models_folder_is_what_the_generator_writes(n):
+def test_models_folder_is_what_the_generator_writes(n, tmp_path):
+    from trailersim.cli import main
+
     vehicle, scene = ROOT / "models" / f"psr2_{n}.xml", ROOT / "models" / f"scene_psr2_{n}.xml"
     hint = f"regenerate with: trailersim model --trailers {n} --out {vehicle.relative_to(ROOT)} --scene"
-    assert vehicle.read_text() == to_xml(build_vehicle(psr2(n)).root), hint
-    assert scene.read_text() == scene_xml(vehicle.name, psr2(n)), hint
+    assert main(["model", "--trailers", str(n), "--out", str(tmp_path / vehicle.name), "--scene"]) == 0
+    assert vehicle.read_text() == (tmp_path / vehicle.name).read_text(), hint
+    assert scene.read_text() == (tmp_path / scene.name).read_text() == scene_xml(vehicle.name, psr2(n)), hint
+    default = (ROOT / "models" / "scene.xml").read_text()
+    assert default == scene_xml("psr2_3.xml", psr2(3)), "models/scene.xml: the 3-trailer scene"
+
+
+LEGACY = ("forcelimited", "ctrllimited", "actlimited")  # MuJoCo infers them from the ranges ("auto")
+
+
+@pytest.mark.parametrize("path", MODEL_FILES, ids=[p.name for p in MODEL_FILES])
+def test_model_files_follow_menagerie_and_pymjcf_reads_them_back(path):
+    """PyMJCF parses every file (no '/' in an identifier) and compiles it; visual geoms in group 2,
+    collision geoms in 3; every actuator has a ctrlrange; a home keyframe; no legacy attributes."""
+    from lxml import etree
+
+    model = mjcf.from_path(str(path))
+    physics = mjcf.Physics.from_mjcf_model(model)
+    assert physics.model.nkey == 1 and physics.model.key(0).name == "home"
+    text = path.read_text()
+    assert not any(f'{attr}="' in text for attr in LEGACY)
+    vehicle = path if not path.name.startswith("scene") else path.with_name(path.name.removeprefix("scene_"))
+    if path.name == "scene.xml":
+        vehicle = path.with_name("psr2_3.xml")
+    tree = etree.parse(str(vehicle))
+    for servo in tree.find("actuator"):
+        low, high = map(float, servo.get("ctrlrange").split())
+        assert low < 0 < high
+    m = physics.model
+    for g in range(m.ngeom):
+        touches = m.geom_contype[g] or m.geom_conaffinity[g]
+        if m.geom_bodyid[g] and not touches and m.geom_group[g] not in (2,):  # seen only: group 2
+            assert m.geom_rgba[g][3] == 0 or m.geom(g).name.endswith(("tongue", "payload")), m.geom(g).name
+    assert {int(m.geom_group[g]) for g in range(m.ngeom) if m.geom_bodyid[g]} <= {0, 2, 3}
+
+
+def test_the_models_folder_carries_what_menagerie_asks_for():
+    folder = ROOT / "models"
+    for name in ("LICENSE", "CHANGELOG.md", "README.md", "scene.xml"):
+        assert (folder / name).is_file(), name
+    assert (folder / "LICENSE").read_text() == (ROOT / "LICENSE").read_text()
+
+
+def test_model_of_a_scenario_is_the_model_its_run_builds_with_its_world(tmp_path):
+    """`trailersim model --scenario`: the vehicle and a scene with the world, read back by PyMJCF, compile to
+    the counts of the model a run of the scenario generates."""
+    from trailersim.cli import main
+    from trailersim.scenario import load_scenario
+
+    out = tmp_path / "corridor.xml"
+    assert main(["model", "--scenario", "scenarios/corridor.toml", "--out", str(out), "--scene"]) == 0
+    from_files = mjcf.Physics.from_mjcf_model(mjcf.from_path(str(tmp_path / "scene_corridor.xml"))).model
+    generated = compiled(load_scenario("scenarios/corridor.toml").physics)
+    for count in ("nbody", "njnt", "ngeom", "nsite", "nu", "nsensor", "ncam", "nlight"):
+        assert getattr(from_files, count) == getattr(generated, count), count
+    walls = [from_files.geom(g).name for g in range(from_files.ngeom) if "wall" in from_files.geom(g).name]
+    assert walls  # the world is in the scene
 
 
 @pytest.mark.parametrize("n", [1, 3])

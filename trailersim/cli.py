@@ -39,6 +39,7 @@ examples:
   trailersim compare scenarios/ --controllers vltm,lq_path,pursuit_lq --out out/league
   trailersim report out/league
   trailersim model --trailers 3 --out psr2_3.xml
+  trailersim model --scenario scenarios/corridor.toml --out corridor.xml --scene
 """
 
 
@@ -186,16 +187,23 @@ def _parser() -> argparse.ArgumentParser:
 
     model = sub.add_parser(
         "model",
-        help="write the generated MJCF model of a PSR2 with n trailers",
+        help="write the generated MJCF model: the standard PSR2 with n trailers, or a scenario's",
         description=(
-            "Write the vehicle's MJCF (the robot and its n trailers, no floor). With --out FILE and "
-            "--scene, also write scene_FILE beside it: floor, light and cameras around an <include> of "
-            "FILE, for `python -m mujoco.viewer --mjcf scene_FILE`."
+            "Write the vehicle's MJCF (the robot and its trailers, no floor): the standard PSR2 with "
+            "--trailers N, or the vehicle a run of --scenario FILE builds. With --out FILE and --scene, also "
+            "write scene_FILE beside it: floor, light, cameras (and the scenario's world) around an "
+            "<include> of FILE, for `python -m mujoco.viewer --mjcf scene_FILE`. The files are read back by "
+            "dm_control.mjcf.from_path (no '/' in names) and carry a home keyframe."
         ),
     )
-    model.add_argument("--trailers", type=int, required=True, metavar="N", help="number of trailers")
+    which = model.add_mutually_exclusive_group(required=True)
+    which.add_argument("--trailers", type=int, metavar="N", help="the standard PSR2 with N trailers")
+    which.add_argument("--scenario", metavar="FILE.toml", help="the vehicle (and world) of a scenario file")
     model.add_argument(
-        "--caster", choices=("ball", "swivel"), default="ball", help="caster type (default: ball)"
+        "--caster",
+        choices=("ball", "swivel"),
+        default="ball",
+        help="with --trailers: caster type (default: ball)",
     )
     model.add_argument("--out", metavar="FILE", help="output file (default: standard output)")
     model.add_argument("--scene", action="store_true", help="also write scene_FILE beside --out FILE")
@@ -514,19 +522,21 @@ def _cmd_controllers(args: argparse.Namespace) -> int:
 
 
 def _cmd_model(args: argparse.Namespace) -> int:
-    if not 0 <= args.trailers <= 20:
+    if args.trailers is not None and not 0 <= args.trailers <= 20:
         raise BadInput(f"--trailers: expected an integer from 0 to 20, got {args.trailers}")
     if args.scene and not args.out:
         raise BadInput("--scene: needs --out FILE (the scene includes that file)")
     from trailersim.mjcf.scene import scene_xml
-    from trailersim.mjcf.vehicle import build_vehicle, to_xml
+    from trailersim.mjcf.vehicle import build_vehicle, portable_xml
     from trailersim.scenario import scenario_from_dict
 
-    # The standard vehicle: the scenario defaults (PSR2 links, floor, timestep) with n trailers.
-    params = scenario_from_dict(
-        {"vehicle": {"trailers": args.trailers}, "physics": {"caster": args.caster}}
-    ).physics
-    xml = to_xml(build_vehicle(params).root)
+    if args.scenario:
+        sc = _load_single(args.scenario)
+    else:  # the standard vehicle: the scenario defaults (PSR2 links, floor, timestep) with n trailers
+        sc = scenario_from_dict({"vehicle": {"trailers": args.trailers}, "physics": {"caster": args.caster}})
+    params, lim = sc.physics, sc.limits
+    wheel_max = (lim.v_max_mps + 0.5 * params.robot.track_m * lim.w_max_radps) / params.robot.wheel_radius_m
+    xml = portable_xml(build_vehicle(params).root, wheel_max)
     if not args.out:
         sys.stdout.write(xml)
         return EXIT_OK

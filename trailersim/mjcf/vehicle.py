@@ -207,7 +207,7 @@ def _add_defaults(model: mjcf.RootElement) -> None:
     d_visual = model.default.add("default", dclass="visual")
     d_visual.geom.contype = 0
     d_visual.geom.conaffinity = 0
-    d_visual.geom.group = 1
+    d_visual.geom.group = 2  # Menagerie's visual group (collision geoms are in group 3)
     d_visual.geom.rgba = [0.1, 0.1, 0.1, 1]
     d_ball = model.default.add("default", dclass="ball_caster")
     d_ball.geom.condim = 1
@@ -360,8 +360,7 @@ def add_vehicle(root: mjcf.RootElement, p: ModelParams) -> VehicleModel:
             name=f"{j.name}_motor",
             joint=j,
             kv=p.wheel_kv,
-            forcelimited=True,
-            forcerange=[-p.wheel_torque_max_nm, p.wheel_torque_max_nm],
+            forcerange=[-p.wheel_torque_max_nm, p.wheel_torque_max_nm],  # limited: MuJoCo's "auto"
         )
         for j in wheel_joints
     )
@@ -409,5 +408,41 @@ def build_vehicle(p: ModelParams) -> VehicleModel:
 
 
 def to_xml(root: mjcf.RootElement) -> str:
-    """The MJCF text of a generated model."""
+    """The MJCF text of a generated model, as PyMJCF writes it (its scoped names: ``trailer_1/hitch``)."""
     return root.to_xml_string(precision=XML_PRECISION)
+
+
+def portable_name(value: str, model: str) -> str:
+    """A PyMJCF scoped identifier as one that PyMJCF reads back: ``trailer_1/trailer_2/hitch`` →
+    ``trailer_1-trailer_2-hitch``, the class ``trailer_1/`` → ``trailer_1``, the root class ``/`` →
+    ``model``."""
+    return value.rstrip("/").replace("/", "-") or model
+
+
+def portable_xml(root: mjcf.RootElement, wheel_speed_max_radps: float) -> str:
+    """The model as a file others can use (``models/``, ``trailersim model``).
+
+    PyMJCF scopes the names of attached components with ``/``, which no MJCF parser of PyMJCF's reads
+    back (``dm_control.mjcf.from_path``: "an identifier cannot contain a '/'"); here every identifier and
+    reference has its ``/`` replaced (:func:`portable_name`), file paths excepted. Following MuJoCo
+    Menagerie, the wheel servos get a ``ctrlrange`` (± ``wheel_speed_max_radps``, the fastest wheel speed
+    the limits allow) and the model a ``home`` keyframe (at rest, as generated).
+    """
+    import mujoco
+    from lxml import etree
+
+    tree = root.to_xml(precision=XML_PRECISION)
+    model = tree.get("model", "model")
+    for element in tree.iter():
+        for key, value in element.attrib.items():
+            if key != "file" and "/" in value:
+                element.set(key, portable_name(value, model))
+    actuators = tree.find("actuator")
+    for servo in actuators if actuators is not None else ():
+        limit = float(wheel_speed_max_radps)
+        servo.set("ctrlrange", f"{-limit:.6g} {limit:.6g}")
+    text = etree.tostring(tree, pretty_print=True, encoding="unicode")
+    qpos0 = mujoco.MjModel.from_xml_string(text).qpos0
+    keyframe = etree.SubElement(tree, "keyframe")
+    etree.SubElement(keyframe, "key", name="home", qpos=" ".join(f"{q:.9g}" for q in qpos0))
+    return etree.tostring(tree, pretty_print=True, encoding="unicode")
