@@ -101,6 +101,9 @@
     <velocimeter name="axle_vel" site="axle"/>
     <jointpos name="wheel_left_angle" joint="wheel_left"/>
     <jointpos name="wheel_right_angle" joint="wheel_right"/>
+    <gyro name="robot_gyro" site="axle"/>
+    <actuatorfrc name="wheel_left_motor_torque" actuator="wheel_left_motor"/>
+    <actuatorfrc name="wheel_right_motor_torque" actuator="wheel_right_motor"/>
     <contact name="chassis_touch" geom1="chassis" data="found"/>
     <contact name="wheel_left_tyre_ground" geom1="wheel_left_tyre" data="found"/>
     <contact name="wheel_right_tyre_ground" geom1="wheel_right_tyre" data="found"/>

@@ -76,9 +76,10 @@ def test_model_compiles_with_counts_as_a_function_of_n(n, caster):
     # free joint, 2 wheel hinges; per trailer a hitch and 2 wheel hinges; a swivel caster adds 2 hinges
     assert m.njnt == 3 + 3 * n + (2 * 2 * (n + 1) if swivel else 0)
     assert m.nu == 2
-    # pose pos/quat, 2 wheel speeds, 2 wheel-centre velocimeters, robot axle, 2 wheel encoders, and the
-    # chassis' and 2 wheels' contacts; per trailer a pot, an axle velocimeter and quaternion, and its 3 contacts
-    assert m.nsensor == 12 + 6 * n
+    # pose pos/quat, 2 wheel speeds, 2 wheel-centre velocimeters, robot axle, 2 wheel encoders, the gyro,
+    # 2 servo torques, and the chassis' and 2 wheels' contacts; per trailer a pot, an axle velocimeter and
+    # quaternion, and its 3 contacts
+    assert m.nsensor == 15 + 6 * n
     assert [m.sensor(i).type for i in range(m.nsensor)].count(mujoco.mjtSensor.mjSENS_CONTACT) == 3 * (n + 1)
     assert [m.sensor(i).type for i in range(m.nsensor)].count(mujoco.mjtSensor.mjSENS_JOINTPOS) == n + 2
 

@@ -186,3 +186,23 @@ def test_mujoco_warnings_are_silent_under_quiet(tmp_path, caplog, monkeypatch, q
     assert main(args + (["--quiet"] if quiet else [])) == 0  # a divergence is a result
     logged = [r for r in caplog.records if r.name == "trailersim.mujoco"]
     assert bool(logged) is not quiet
+
+
+def test_the_dynamics_figures_see_a_drive_that_cannot_follow():
+    """At the paper's speed the body follows its commands (sub-mm/s, no torque at its bound, the engines
+    never 1 cm apart); with the servo's torque bound cut to 0.15 N·m the same run saturates, lags, and the
+    figures at the parting say so (the torque at its bound, not slip)."""
+    import dataclasses
+
+    sc = load_scenario("scenarios/circle_r2.toml", {"duration_s": 12.0})
+    slow = run_scenario(sc)
+    d = slow.runs["physics"].summary["dynamics"]
+    assert d["v0_tracking_rms_mps"] < 2e-3 and d["torque_saturated_fraction"] == 0.0
+    assert slow.summary["comparison"]["parted_at_s"] is None
+    weak = dataclasses.replace(sc, physics=dataclasses.replace(sc.physics, wheel_torque_max_nm=0.15))
+    result = run_scenario(weak)
+    d = result.runs["physics"].summary["dynamics"]
+    assert d["torque_saturated_fraction"] > 0.2 and d["v0_tracking_rms_mps"] > 5e-3
+    parting = result.summary["comparison"]["at_parting"]
+    assert result.summary["comparison"]["parted_at_s"] < 2.0  # in the start's acceleration
+    assert parting["torque_saturated_fraction"] > 0.9 and parting["wheel_slip_max_mps"] < 1e-3

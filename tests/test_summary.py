@@ -73,12 +73,42 @@ def test_slip_block_equals_a_plain_loop():
 
 
 def test_only_physics_summaries_have_a_slip_block():
-    tr = _trace(np.random.default_rng(4), extra=PHYSICS_COLUMNS)
+    from trailersim.engines.trace import physics_columns
+
+    tr = _trace(np.random.default_rng(4), extra=physics_columns(2))
     kw = {"settle_after_s": 1.0, "period_s": 0.01, "reference": {"path_kind": "line"}}
     physics, kinematic = engine_summary(tr, Engine.PHYSICS, **kw), engine_summary(tr, Engine.KINEMATIC, **kw)
-    assert physics["slip"] == slip(tr) and "slip" not in kinematic
+    assert physics["slip"] == slip(tr) and "slip" not in kinematic and "dynamics" not in kinematic
     assert physics["reference"] == kinematic["reference"] == {"path_kind": "line"}
     assert (
         physics["status"] == "ok"
         and physics["tracking"] == summarize(tr, settle_after_s=1.0, period_s=0.01)["tracking"]
     )
+
+
+def test_dynamics_block_and_the_parting_time_equal_a_plain_loop():
+    """Achieved against commanded, row by row: row k's measured speed against the command of row k − 1;
+    the engines part at the first row where the hinges are more than 1 cm apart."""
+    from trailersim.engines.trace import physics_columns
+    from trailersim.outputs.summary import dynamics
+
+    rng = np.random.default_rng(7)
+    phys = _trace(rng, n=2, extra=physics_columns(2))
+    cols = phys.columns
+    phys.data[:, cols.index("torque_saturated")] = rng.integers(0, 2, len(phys.data))
+    d = dynamics(phys)
+    v, vc = phys.column("v0_actual"), phys.column("v0_cmd")
+    errors = [v[0]] + [v[k] - vc[k - 1] for k in range(1, len(v))]
+    assert d["v0_tracking_rms_mps"] == pytest.approx(math.sqrt(sum(e * e for e in errors) / len(errors)))
+    assert d["v0_tracking_max_mps"] == pytest.approx(max(abs(e) for e in errors))
+    assert d["torque_saturated_fraction"] == pytest.approx(phys.column("torque_saturated").mean())
+    kin = _trace(np.random.default_rng(8), n=2)
+    kin.data[:, kin.columns.index("hinge_x")] = phys.column("hinge_x")
+    kin.data[:, kin.columns.index("hinge_y")] = phys.column("hinge_y")
+    assert compare(kin, phys)["parted_at_s"] is None  # the same hinges: never apart
+    kin.data[120:, kin.columns.index("hinge_x")] += 0.0101
+    kin.data[60, kin.columns.index("hinge_y")] += 0.009  # close, but not apart
+    c = compare(kin, phys)
+    assert c["parted_at_s"] == pytest.approx(1.2)
+    assert c["at_parting"]["hinge_diff_m"] == pytest.approx(0.0101)
+    assert c["at_parting"]["v0_cmd_mps"] == phys.column("v0_cmd")[120]

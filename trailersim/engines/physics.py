@@ -103,6 +103,9 @@ class Addresses(NamedTuple):
         ground: each wheel's contacts with the ground (``contact``, found), shape ``(2 (n + 1),)``.
         obstacles: each wall's and box's contacts (found), shape ``(m,)``.
         chassis: each chassis' contacts, with an obstacle or another chassis (found), shape ``(n + 1,)``.
+        forward: the robot axle's forward velocimeter component; yaw_rate: its gyro's z component.
+        torques: the driven wheels' servo torque sensors (left, right), shape ``(2,)``.
+        torque_max_nm: their torque bound [N·m].
     """
 
     root: int
@@ -118,6 +121,13 @@ class Addresses(NamedTuple):
     ground: np.ndarray
     obstacles: np.ndarray
     chassis: np.ndarray
+    forward: int
+    yaw_rate: int
+    torques: np.ndarray
+    torque_max_nm: float
+
+
+TORQUE_AT_LIMIT = 1.0 - 1e-9  # a servo torque this close to its bound is saturated
 
 
 @njit(cache=True)
@@ -157,6 +167,11 @@ def read_kernel(qpos, sensordata, adr, theta, radius_m, buffers):
         if sensordata[adr.ground[g]] == 0.0:
             lifted += 1.0
     extra[k + 2], extra[k + 3], extra[k + 4] = pitch, roll, lifted
+    extra[k + 5], extra[k + 6] = sensordata[adr.forward], sensordata[adr.yaw_rate + 2]
+    left, right = sensordata[adr.torques[0]], sensordata[adr.torques[1]]
+    extra[k + 7], extra[k + 8] = left, right
+    at_limit = max(abs(left), abs(right)) >= TORQUE_AT_LIMIT * adr.torque_max_nm
+    extra[k + 9] = 1.0 if at_limit else 0.0
 
 
 @njit(cache=True, inline="always")
@@ -247,10 +262,11 @@ class PhysicsPlant:
         nstep: physics steps per control period.
         actuators: actuator ids of the driven wheels (left, right).
 
-    Extra trace columns: ``lat_vel_0..n`` (sideways speed of each axle
-    midpoint [m/s], the violated non-holonomic constraint) and
+    Extra trace columns (:func:`~trailersim.engines.trace.physics_columns`): ``lat_vel_0..n`` (sideways
+    speed of each axle midpoint [m/s], the violated non-holonomic constraint),
     ``wheel_slip_left``/``_right`` (rim speed minus ground speed of the driven
-    wheels [m/s]).
+    wheels [m/s]), the largest pitch and roll, the wheels off the ground, the
+    robot's achieved ``v0_actual``, ``w0_actual``, and the servo torques.
     """
 
     def __init__(self, params: ModelParams, q0: Sequence[float], period_s: float) -> None:
@@ -287,6 +303,10 @@ class PhysicsPlant:
             ground=ints(int(bind(s).adr) for s in vm.ground_sensors),
             obstacles=ints(int(bind(s).adr) for s in vm.obstacle_sensors),
             chassis=ints(int(bind(s).adr) for s in vm.chassis_sensors),
+            forward=int(bind(vm.axle_sensors[0]).adr),  # velocimeter x: forward
+            yaw_rate=int(bind(vm.robot_gyro).adr),
+            torques=ints(int(bind(s).adr) for s in vm.motor_forces),
+            torque_max_nm=float(params.wheel_torque_max_nm),
         )
         self._chassis_geoms = {int(bind(s.geom1).element_id): i for i, s in enumerate(vm.chassis_sensors)}
         self._obstacle_geoms = {int(bind(s.geom1).element_id): i for i, s in enumerate(vm.obstacle_sensors)}

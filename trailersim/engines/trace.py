@@ -90,7 +90,9 @@ def trace_columns(trailers: int, extra: tuple[str, ...] = ()) -> tuple[str, ...]
 
 def physics_columns(trailers: int) -> tuple[str, ...]:
     """The physics plant's own columns: each axle's sideways speed, the driven wheels' slip, the largest
-    pitch and roll of any body [rad] and how many wheels are off the ground."""
+    pitch and roll of any body [rad], how many wheels are off the ground, the robot's achieved forward
+    speed and yaw rate (``v0_actual`` [m/s], ``w0_actual`` [rad/s], measured at its axle), the driven
+    wheels' servo torques [N·m] and whether either is at its limit (``torque_saturated``, 0 or 1)."""
     return (
         *(f"lat_vel_{i}" for i in range(trailers + 1)),
         "wheel_slip_left",
@@ -98,6 +100,11 @@ def physics_columns(trailers: int) -> tuple[str, ...]:
         "pitch_max",
         "roll_max",
         "wheels_off",
+        "v0_actual",
+        "w0_actual",
+        "torque_left",
+        "torque_right",
+        "torque_saturated",
     )
 
 

@@ -77,6 +77,8 @@ class VehicleModel:
     chassis_sensors: list  # contact (found) of the chassis of bodies 0..n: an obstacle or another chassis
     ground_sensors: list  # contact (found) of each wheel tyre with the ground, robot's first (0: lifted)
     body_quats: list  # framequat of the axle sites of bodies 0..n (the robot's is pose_quat)
+    robot_gyro: object = None  # gyro at the robot's axle site: its yaw rate (z) is what ω0 achieves
+    motor_forces: tuple = ()  # actuatorfrc of the driven wheels' servos (left, right) [N·m]
     obstacle_sensors: list = ()  # contact (found) of each wall and box (the scene's: see add_world)
 
 
@@ -370,6 +372,8 @@ def add_vehicle(root: mjcf.RootElement, p: ModelParams) -> VehicleModel:
     centre_sensors = tuple(root.sensor.add("velocimeter", name=f"{s.name}_vel", site=s) for s in centres)
     axle_sensors = [root.sensor.add("velocimeter", name="axle_vel", site=axle)]
     encoders = tuple(root.sensor.add("jointpos", name=f"{j.name}_angle", joint=j) for j in wheel_joints)
+    gyro = root.sensor.add("gyro", name="robot_gyro", site=axle)
+    forces = tuple(root.sensor.add("actuatorfrc", name=f"{a.name}_torque", actuator=a) for a in actuators)
     touch, ground = _contact_sensors(root, chassis, tyres)
     chassis_sensors, ground_sensors, quats = [touch], list(ground), [pose_quat]
 
@@ -399,6 +403,8 @@ def add_vehicle(root: mjcf.RootElement, p: ModelParams) -> VehicleModel:
         chassis_sensors=chassis_sensors,
         ground_sensors=ground_sensors,
         body_quats=quats,
+        robot_gyro=gyro,
+        motor_forces=forces,
     )
 
 

@@ -102,7 +102,34 @@ def engine_summary(
     summary["reference"] = reference
     if engine is Engine.PHYSICS and len(trace.data):
         summary["slip"] = slip(trace)
+        summary["dynamics"] = dynamics(trace)
     return summary
+
+
+def _achieved_errors(trace: Trace) -> tuple[np.ndarray, np.ndarray]:
+    """Achieved minus commanded ``(v0, ω0)`` per row: row k's speed and yaw rate, measured at ``t_k``,
+    against the command held over the period before it (row k − 1's); row 0 against (0, 0)."""
+    dv = trace.column("v0_actual") - np.concatenate([[0.0], trace.column("v0_cmd")[:-1]])
+    dw = trace.column("w0_actual") - np.concatenate([[0.0], trace.column("w0_cmd")[:-1]])
+    return dv, dw
+
+
+def dynamics(trace: Trace) -> dict[str, Any]:
+    """The ``dynamics`` block of a physics trace: how the body followed the commands.
+
+    ``v0_tracking_rms_mps`` and ``w0_tracking_rms_radps``: RMS of the achieved minus the commanded robot
+    speed and yaw rate (measured at the robot's axle); ``v0_tracking_max_mps``, ``w0_tracking_max_radps``
+    their largest; ``torque_saturated_fraction``: the share of control steps with a driven wheel's servo
+    at its torque bound.
+    """
+    dv, dw = _achieved_errors(trace)
+    return {
+        "v0_tracking_rms_mps": _rms(dv),
+        "v0_tracking_max_mps": _max(np.abs(dv)),
+        "w0_tracking_rms_radps": _rms(dw),
+        "w0_tracking_max_radps": _max(np.abs(dw)),
+        "torque_saturated_fraction": _mean(trace.column("torque_saturated")),
+    }
 
 
 def reference_figures(
@@ -205,13 +232,18 @@ def summarize(trace: Trace, *, settle_after_s: float, period_s: float) -> dict[s
     }
 
 
+PARTED_M = 0.01  # [m] the engines have parted once their hinges are this far apart
+
+
 def compare(kinematic: Trace, physics: Trace) -> dict[str, Any]:
     """Physics against kinematic over their common rows (same control clock).
 
     Returns:
         ``hinge_rms_diff_m``: RMS over time of ``|h_physics − h_kinematic|``;
         ``hitch_rms_diff_rad``: RMS over time and joints of ``φ`` differences;
-        ``hinge_max_diff_m`` and the number of rows compared.
+        ``hinge_max_diff_m`` and the number of rows compared;
+        ``parted_at_s``: the first time the hinges are more than :data:`PARTED_M` apart (None if never),
+        and ``at_parting``: what the body was doing then (:func:`at_parting`; None if never).
     """
     rows = min(len(kinematic.data), len(physics.data))
     dh = np.hypot(
@@ -219,9 +251,38 @@ def compare(kinematic: Trace, physics: Trace) -> dict[str, Any]:
         physics.column("hinge_y")[:rows] - kinematic.column("hinge_y")[:rows],
     )
     dphi = physics.columns_like("phi_")[:rows] - kinematic.columns_like("phi_")[:rows]
+    apart = np.flatnonzero(dh > PARTED_M)
+    row = int(apart[0]) if apart.size else None
     return {
         "rows_compared": rows,
         "hinge_rms_diff_m": _rms(dh),
         "hinge_max_diff_m": _max(dh),
         "hitch_rms_diff_rad": _rms(dphi) if dphi.size else 0.0,
+        "parted_at_s": None if row is None else float(physics.column("t")[row]),
+        "at_parting": None if row is None else at_parting(physics, row, dh[row], dphi[row]),
+    }
+
+
+def at_parting(physics: Trace, row: int, hinge_diff: float, hitch_diff: np.ndarray) -> dict[str, Any]:
+    """The physics run's figures at the row where the engines parted, to name why: the commands, how far
+    the body's speed and yaw rate were from them (the drive), the torque bound (the motors), the axles'
+    sideways speed and the wheels' slip (the contacts), over the second before it as RMS and at the row.
+    """
+    if "v0_actual" not in physics.columns:
+        return {}
+    dv, dw = _achieved_errors(physics)
+    period = float(physics.column("t")[1] - physics.column("t")[0]) if len(physics.data) > 1 else 1.0
+    lo = max(0, row - round(1.0 / period))
+    lat = np.abs(physics.columns_like("lat_vel_")[lo : row + 1])
+    slip_ = np.abs(np.column_stack([physics.column("wheel_slip_left"), physics.column("wheel_slip_right")]))
+    return {
+        "hinge_diff_m": float(hinge_diff),
+        "hitch_diff_max_rad": float(np.max(np.abs(hitch_diff))) if hitch_diff.size else 0.0,
+        "v0_cmd_mps": float(physics.column("v0_cmd")[row]),
+        "w0_cmd_radps": float(physics.column("w0_cmd")[row]),
+        "v0_error_rms_mps": _rms(dv[lo : row + 1]),
+        "w0_error_rms_radps": _rms(dw[lo : row + 1]),
+        "torque_saturated_fraction": _mean(physics.column("torque_saturated")[lo : row + 1]),
+        "axle_lateral_max_mps": _max(lat),
+        "wheel_slip_max_mps": _max(slip_[lo : row + 1]),
     }
