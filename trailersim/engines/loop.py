@@ -308,8 +308,15 @@ def compiled_step(args):
     ``args`` is :class:`Packed`; returns as :func:`apply_kernel`.
     """
     observe_kernel(args)
+    v, w, ref_speed = controller_proposal(args)
+    return apply_kernel(args, v, w, ref_speed)
+
+
+@njit(cache=True, inline="always")
+def controller_proposal(args):
+    """The built-in controller's ``(v, w, ref_speed)`` for the step just observed (``args``: Packed)."""
     geo, obs = args.geometry, args.obs
-    v, w, ref_speed = control_kernel(
+    return control_kernel(
         args.ctrl,
         geo.rear,
         geo.front,
@@ -323,7 +330,6 @@ def compiled_step(args):
         obs[SPEED_LO],
         obs[SPEED_HI],
     )
-    return apply_kernel(args, v, w, ref_speed)
 
 
 class ClosedLoop:

@@ -26,16 +26,15 @@ from trailersim.engines.loop import (
     REF_X,
     REF_Y,
     SPEED_HI,
-    SPEED_LO,
     K,
     apply_kernel,
+    controller_proposal,
     observe_kernel,
     stepped,
 )
 from trailersim.kinematics.angles import hypot
 from trailersim.kinematics.chain import headings_into, point_kernel
 from trailersim.kinematics.paths import evaluate_kernel
-from trailersim.registry import control_kernel
 
 # what an agent step returns besides the loop's outcome: ``(periods run, periods the safety layer changed)``
 # and the observation's scales ``(hitch_max_rad, lost_track_m, ahead_scale_m, v_max, w_max)``
@@ -48,21 +47,7 @@ def command_of(args, a_v, a_w, residual, gain_v, gain_w):
     mode) the built-in controller's proposal plus it, at the controller's reference speed."""
     if not residual:
         return a_v * gain_v, a_w * gain_w, math.nan
-    geo, obs = args.geometry, args.obs
-    v, w, ref_speed = control_kernel(
-        args.ctrl,
-        geo.rear,
-        geo.front,
-        args.ref.path,
-        args.pose.state.pose,
-        args.hitch.state.phi,
-        obs[REF_X],
-        obs[REF_Y],
-        obs[REF_PSI],
-        obs[REF_S],
-        obs[SPEED_LO],
-        obs[SPEED_HI],
-    )
+    v, w, ref_speed = controller_proposal(args)
     return v + a_v * gain_v, w + a_w * gain_w, ref_speed
 
 

@@ -69,6 +69,7 @@ from gymnasium import spaces
 from trailersim.build import initial_configuration, make_loop, plan
 from trailersim.engines import Engine, Status
 from trailersim.engines.loop import ClosedLoop
+from trailersim.envs.layout import parts
 from trailersim.kinematics.chain import headings_from_hitch
 from trailersim.scenario import Scenario, read_toml_file, scenario_from_dict
 
@@ -127,11 +128,7 @@ class TrailerTrackingEnv(gym.Env):
             "reference_speed": 1,
             "last_command": 2,
         }
-        self.observation_structure: dict[str, slice] = {}
-        start = 0
-        for name, size in sizes.items():
-            self.observation_structure[name] = slice(start, start + size)
-            start += size
+        self.observation_structure, start = parts(sizes)
         reach = self._reach()  # [m] no distance in the observation is larger
         high = np.empty(start)
         for name, bound in {

@@ -96,6 +96,7 @@ from trailersim.engines import Engine, Status
 from trailersim.engines.kinematic import DIVERGED_WHY, KinematicPlant
 from trailersim.engines.loop import COLLISION, CONTINUE, FOLD, PLANT_DIVERGED, ClosedLoop
 from trailersim.envs.kernels import kinematic_agent_step, observation_kernel
+from trailersim.envs.layout import parts
 from trailersim.scenario import Scenario, read_toml_file, scenario_from_dict
 from trailersim.world.geometry import check_reason
 
@@ -308,11 +309,7 @@ class TrailerTrackingV1Env(gym.Env):
             "command": 2,
             "time_left": 1,
         }
-        self.observation_structure: dict[str, slice] = {}
-        at = 0
-        for name, size in sizes.items():
-            self.observation_structure[name] = slice(at, at + size)
-            at += size
+        self.observation_structure, at = parts(sizes)
         low, high = np.empty(at), np.empty(at)
         for name, part in self.observation_structure.items():
             bound = BOUNDS.get(name)

@@ -32,17 +32,8 @@ def mat_mul(a, b):
 
 @njit(cache=True)
 def mat_mul_t(a, b):
-    """``a @ b.T``, shapes ``(m, k) @ (n, k).T``."""
-    m, k = a.shape
-    n = b.shape[0]
-    out = np.zeros((m, n))
-    for i in range(m):
-        for j in range(n):
-            acc = 0.0
-            for p in range(k):
-                acc += a[i, p] * b[j, p]
-            out[i, j] = acc
-    return out
+    """``a @ b.T``, shapes ``(m, k) @ (n, k).T`` (the same sums as :func:`mat_mul`, in the same order)."""
+    return mat_mul(a, b.T)
 
 
 @njit(cache=True)
