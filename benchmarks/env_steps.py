@@ -74,7 +74,7 @@ def main() -> None:
             phys = engine == "physics"
             steps = args.steps // (4 if phys else 1)
             one = single_rate(trailersim.envs.ENV_ID_V1, steps, engine=engine, action_repeat=repeat)
-            vec_steps = max(5, steps // n // (2 if phys else 1))
+            vec_steps = max(20, steps // n)
             many = vector_rate(vec_steps, n, engine=engine, action_repeat=repeat)
             print(f"{f'v1, one env, action_repeat {repeat}':<44} {engine:>9} {one:>10.0f} {one:>14.0f}")
             print(
