@@ -6,15 +6,18 @@ held for ``action_repeat`` control periods, as in the environment. Needs the ``r
 
     [controller]
     kind = "ppo_controller.py:make"
-    policy = "../out/ppo_1/ppo.zip"   # relative to the working folder
-    duration_s = 60.0                 # the episode the policy was trained on (its time_left input)
+    policy = "out/ppo_1/ppo.zip"      # relative to the working folder (the default)
+    duration_s = 60.0                 # the episode the policy was trained on: its time_left (the default)
 
-``trailersim compare examples/ppo_line.toml --controllers vltm,examples/ppo_controller.py:make`` puts it in
-a league (the league's cells use the scenario's ``[controller]`` keys).
+``trailersim compare examples/ppo_line.toml --controllers vltm,ppo_controller.py:make`` puts it in a
+league (the file's path is relative to the scenario's folder). There the scenario's ``[controller]``
+keys must suit every controller of the league, so leave ``policy`` and ``duration_s`` at their
+defaults (or set ``TRAILERSIM_PPO_POLICY``).
 """
 
 from __future__ import annotations
 
+import os
 from types import SimpleNamespace
 
 import numpy as np
@@ -84,7 +87,7 @@ def make(context: Context) -> PolicyController:
     params = context.params
     return PolicyController(
         context,
-        policy=str(params.get("policy", "out/ppo_1/ppo.zip")),
+        policy=str(params.get("policy", os.environ.get("TRAILERSIM_PPO_POLICY", "out/ppo_1/ppo.zip"))),
         duration_s=float(params.get("duration_s", 60.0)),
         action_repeat=int(params.get("action_repeat", DEFAULT_REPEAT)),
     )
