@@ -97,7 +97,7 @@
       <site name="rear_hitch" class="psr2_3_trailers" pos="-0.52 0 0" size="0.015"/>
       <body pos="-0.52 0 0" name="trailer_1">
         <body name="trailer_1-chassis">
-          <joint name="trailer_1-hitch" class="trailer_1" type="hinge" axis="0 0 1" damping="0.05"/>
+          <joint name="trailer_1-hitch" class="trailer_1" type="hinge" axis="0 0 1" range="-1.5 1.5" damping="0.05"/>
           <geom name="trailer_1-tongue" class="trailer_1-body" type="capsule" size="0.015" mass="0.5" fromto="0 0 0 -0.52 0 0"/>
           <geom name="trailer_1-chassis" class="trailer_1-chassis" type="box" size="0.25 0.18 0.06" mass="12" pos="-0.52 0 0.06" rgba="0.2 0.45 0.8 1"/>
           <geom name="trailer_1-wheel_left_fender" class="trailer_1-chassis" type="box" group="3" size="0.075 0.015 0.075" mass="0" pos="-0.52 0.2 -0.045" rgba="0 0 0 0"/>
@@ -118,7 +118,7 @@
           <site name="trailer_1-rear_hitch" class="trailer_1" pos="-1.04 0 0" size="0.015"/>
           <body pos="-1.04 0 0" name="trailer_1-trailer_2">
             <body name="trailer_1-trailer_2-chassis">
-              <joint name="trailer_1-trailer_2-hitch" class="trailer_1-trailer_2" type="hinge" axis="0 0 1" damping="0.05"/>
+              <joint name="trailer_1-trailer_2-hitch" class="trailer_1-trailer_2" type="hinge" axis="0 0 1" range="-1.5 1.5" damping="0.05"/>
               <geom name="trailer_1-trailer_2-tongue" class="trailer_1-trailer_2-body" type="capsule" size="0.015" mass="0.5" fromto="0 0 0 -0.52 0 0"/>
               <geom name="trailer_1-trailer_2-chassis" class="trailer_1-trailer_2-chassis" type="box" size="0.25 0.18 0.06" mass="12" pos="-0.52 0 0.06" rgba="0.2 0.45 0.8 1"/>
               <geom name="trailer_1-trailer_2-wheel_left_fender" class="trailer_1-trailer_2-chassis" type="box" group="3" size="0.075 0.015 0.075" mass="0" pos="-0.52 0.2 -0.045" rgba="0 0 0 0"/>
@@ -139,7 +139,7 @@
               <site name="trailer_1-trailer_2-rear_hitch" class="trailer_1-trailer_2" pos="-1.04 0 0" size="0.015"/>
               <body pos="-1.04 0 0" name="trailer_1-trailer_2-trailer_3">
                 <body name="trailer_1-trailer_2-trailer_3-chassis">
-                  <joint name="trailer_1-trailer_2-trailer_3-hitch" class="trailer_1-trailer_2-trailer_3" type="hinge" axis="0 0 1" damping="0.05"/>
+                  <joint name="trailer_1-trailer_2-trailer_3-hitch" class="trailer_1-trailer_2-trailer_3" type="hinge" axis="0 0 1" range="-1.5 1.5" damping="0.05"/>
                   <geom name="trailer_1-trailer_2-trailer_3-tongue" class="trailer_1-trailer_2-trailer_3-body" type="capsule" size="0.015" mass="0.5" fromto="0 0 0 -0.52 0 0"/>
                   <geom name="trailer_1-trailer_2-trailer_3-chassis" class="trailer_1-trailer_2-trailer_3-chassis" type="box" size="0.25 0.18 0.06" mass="12" pos="-0.52 0 0.06" rgba="0.2 0.45 0.8 1"/>
                   <geom name="trailer_1-trailer_2-trailer_3-wheel_left_fender" class="trailer_1-trailer_2-trailer_3-chassis" type="box" group="3" size="0.075 0.015 0.075" mass="0" pos="-0.52 0.2 -0.045" rgba="0 0 0 0"/>

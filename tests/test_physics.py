@@ -206,3 +206,31 @@ def test_the_dynamics_figures_see_a_drive_that_cannot_follow():
     parting = result.summary["comparison"]["at_parting"]
     assert result.summary["comparison"]["parted_at_s"] < 2.0  # in the start's acceleration
     assert parting["torque_saturated_fraction"] > 0.9 and parting["wheel_slip_max_mps"] < 1e-3
+
+
+def test_a_hitch_at_its_stop_is_a_jackknife_in_both_engines_and_the_physics_hinge_holds_there():
+    """Too tight a circle with the jackknife check moved out of the way (3 rad): the stop (0.8 rad) ends the
+    run in both engines, and MuJoCo's joint limit holds the physics hinge at it."""
+    import mujoco
+
+    sc = load_scenario(
+        "scenarios/circle_r2.toml",
+        {
+            "path.radius_m": 0.9,
+            "duration_s": 120.0,
+            "limits.hitch_max_rad": 3.0,
+            "vehicle.trailer.hitch_stop_rad": [0.8, 0.8, 0.8],
+        },
+    )
+    result = run_scenario(sc)
+    for engine, run in result.runs.items():
+        assert run.summary["status"] == "jackknife", engine
+        assert "reached its stop (hitch_stop_rad 0.8)" in run.summary["reason"], run.summary["reason"]
+    phi = np.abs(result.runs["physics"].trace.columns_like("phi_"))
+    assert phi.max() <= 0.8 + 0.01  # held at the stop (MuJoCo's limits are soft: a little past)
+    plant = PhysicsPlant(sc.physics, initial_configuration(sc), sc.controller.period_s)
+    hitches = [j for j in range(plant.model.njnt) if plant.model.joint(j).name.endswith("hitch")]
+    assert len(hitches) == 3
+    for j in hitches:
+        assert plant.model.jnt_limited[j] and np.allclose(plant.model.jnt_range[j], [-0.8, 0.8])
+    assert mujoco.mj_name2id(plant.model, mujoco.mjtObj.mjOBJ_JOINT, "trailer_1/hitch") in hitches

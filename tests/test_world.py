@@ -102,10 +102,11 @@ def test_a_wall_across_the_path_ends_both_engines_in_a_collision_when_the_footpr
 
 def test_a_fold_is_a_jackknife_by_touch_in_both_engines_not_bodies_passing_through():
     """A reversing turn far tighter than the train can follow, with the hitch limit out of the way: the
-    trailers fold until two that are not neighbours touch."""
+    trailers fold until two that are not neighbours touch (the hitches' stops out of the way too)."""
     overrides = {
         "duration_s": 120.0,
         "limits.hitch_max_rad": 3.1,
+        "vehicle.trailer.hitch_stop_rad": [3.1, 3.1, 3.1],
         "limits.v_max_mps": 0.3,
         "limits.w_max_radps": 1.0,
         "limits.dv_max_mps2": 1.0,

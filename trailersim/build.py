@@ -154,5 +154,6 @@ def make_loop(
         point_link_m=c.virtual_link_m,
         backward=c.backward,
         hitch_max_rad=sc.limits.hitch_max_rad,
+        hitch_stop_rad=sc.physics.hitch_stop_rad,
         lost_track_m=sc.metrics.lost_track_m,
     )

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import NamedTuple, Protocol
 
 import numpy as np
@@ -148,13 +148,18 @@ class Geometry(NamedTuple):
     backward: bool
 
 
+STOP_REACHED_RAD = 0.005  # [rad] a hitch this close to its stop has reached it
+
+
 class Checks(NamedTuple):
-    """What ends a run: ``|φ_i|`` beyond ``hitch_max_rad`` [rad], a hinge error beyond ``lost_track_m``
-    [m], or ``steps`` control periods done."""
+    """What ends a run: ``|φ_i|`` beyond ``hitch_max_rad`` [rad] or at its stop ``hitch_stop_rad[i]``
+    [rad] (within :data:`STOP_REACHED_RAD`), a hinge error beyond ``lost_track_m`` [m], or ``steps``
+    control periods done."""
 
     hitch_max_rad: float
     lost_track_m: float
     steps: int
+    hitch_stop_rad: np.ndarray
 
 
 class Readings(NamedTuple):
@@ -259,10 +264,11 @@ def apply_kernel(args, v, w, ref_speed):
     row[lay.rate_limited] = 1.0 if rate_limited else 0.0
     row[lay.extra : lay.width] = extra
     lstate[ROWS] = k + 1
-    worst = 0.0
+    worst, stopped = 0.0, False
     for i in range(n):
         worst = max(worst, abs(true[3 + i]))
-    if n and worst > checks.hitch_max_rad:
+        stopped = stopped or abs(true[3 + i]) >= checks.hitch_stop_rad[i] - STOP_REACHED_RAD
+    if n and (worst > checks.hitch_max_rad or stopped):
         return JACKKNIFE, v0, w0
     if not math.isfinite(err):
         return NONFINITE_STATE, v0, w0
@@ -352,6 +358,7 @@ class ClosedLoop:
         point_link_m, backward: where the tracked point ``h`` lies (see
             :func:`trailersim.kinematics.chain.controlled_point`).
         hitch_max_rad: ``|φ_i|`` beyond it ends the run as a jackknife [rad].
+        hitch_stop_rad: each hitch's mechanical stop [rad]: reaching it is a jackknife too (empty: none).
         lost_track_m: hinge error beyond it ends the run as lost track [m].
 
     Attributes:
@@ -381,12 +388,19 @@ class ClosedLoop:
         backward: bool,
         hitch_max_rad: float,
         lost_track_m: float,
+        hitch_stop_rad: Sequence[float] = (),
     ) -> None:
         self.plant, self.stack = plant, stack
         self.pots, self.loc, self.encoders = pots, loc, encoders
         self.vehicle, self.steps = vehicle, steps
         self.link, self.backward = point_link_m, backward
         self.hitch_max_rad, self.lost_track_m = hitch_max_rad, lost_track_m
+        stops = (
+            np.asarray(hitch_stop_rad, dtype=float)
+            if len(hitch_stop_rad)
+            else np.full(vehicle.trailers, np.inf)
+        )
+        self.hitch_stop_rad = stops
         self.dt = stack.period_s
         n = vehicle.trailers
         self.columns, self.layout = trace_layout(n, plant.extra_columns)
@@ -436,7 +450,9 @@ class ClosedLoop:
         st, v = self.stack, self.vehicle
         return Packed(
             geometry=Geometry(v.rear, v.front, float(self.dt), float(self.link), bool(self.backward)),
-            checks=Checks(float(self.hitch_max_rad), float(self.lost_track_m), int(self.steps)),
+            checks=Checks(
+                float(self.hitch_max_rad), float(self.lost_track_m), int(self.steps), self.hitch_stop_rad
+            ),
             pot=self.pots.arrays,
             loc=self.loc.arrays,
             enc=self.encoders.arrays,
@@ -580,12 +596,20 @@ class ClosedLoop:
         t = float(row[lay.t])
         if what == JACKKNIFE:
             phi = np.abs(row[lay.true + 3 : lay.true + 3 + n])
+            at_stop = np.flatnonzero(phi >= self.hitch_stop_rad - STOP_REACHED_RAD)
             worst = int(np.argmax(phi))
             self.status = Status.JACKKNIFE
-            self.reason = (
-                f"|phi_{worst + 1}| = {phi[worst]:.3f} rad exceeded hitch_max_rad "
-                f"{self.hitch_max_rad:g} at t = {t:.2f} s"
-            )
+            if at_stop.size and phi[worst] <= self.hitch_max_rad:
+                i = int(at_stop[0])
+                self.reason = (
+                    f"|phi_{i + 1}| = {phi[i]:.3f} rad reached its stop (hitch_stop_rad "
+                    f"{self.hitch_stop_rad[i]:g}) at t = {t:.2f} s"
+                )
+            else:
+                self.reason = (
+                    f"|phi_{worst + 1}| = {phi[worst]:.3f} rad exceeded hitch_max_rad "
+                    f"{self.hitch_max_rad:g} at t = {t:.2f} s"
+                )
         elif what == NONFINITE_STATE:
             self.status, self.reason = Status.DIVERGED, f"non-finite state or command at t = {t:.2f} s"
         elif what == LOST_TRACK:

@@ -39,6 +39,9 @@ class BodyParams:
     caster_offset_m: float
 
 
+HITCH_STOP_RAD = 1.5  # [rad] a hitch's mechanical stop by default: past the jackknife check's 1.2
+
+
 PSR2_ROBOT = BodyParams(
     mass_kg=60.0,
     size_m=(0.6, 0.45, 0.35),
@@ -105,6 +108,7 @@ class ModelParams:
     world: World = field(default_factory=World)
     robot: BodyParams = field(default=PSR2_ROBOT)
     trailer: BodyParams = field(default=PSR2_TRAILER)
+    hitch_stop_rad: tuple[float, ...] = ()  # [rad] each hitch's stop, either way (empty: none)
     hitch_height_m: float = 0.12  # [m] of every body frame
     caster_radius_m: float = 0.03  # [m] ball radius / swivel wheel radius
     swivel_trail_m: float = 0.03  # [m] swivel wheel centre behind its pivot

@@ -226,7 +226,11 @@ def _trailer(i: int, p: ModelParams, parent_site) -> dict:
     model = mjcf.RootElement(model=f"trailer_{i}")
     _add_defaults(model)
     chassis = model.worldbody.add("body", name="chassis")
-    hitch = chassis.add("joint", name="hitch", type="hinge", axis=[0, 0, 1], damping=p.hitch_damping)
+    stop = p.hitch_stop_rad[i - 1] if p.hitch_stop_rad else None
+    limits = {"range": [-stop, stop]} if stop is not None else {}  # a mechanical stop, either way
+    hitch = chassis.add(
+        "joint", name="hitch", type="hinge", axis=[0, 0, 1], damping=p.hitch_damping, **limits
+    )
     if (
         p.uneven_ground
     ):  # off a flat floor the trailer pitches and rolls about its hitch (a ball-like coupling)

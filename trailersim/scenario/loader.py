@@ -206,6 +206,7 @@ def _build(source: str, v: Values, folder: FsPath) -> Scenario:
         physics=ModelParams(
             vehicle=vehicle,
             footprints=footprints,
+            hitch_stop_rad=tuple(v["vehicle.trailer.hitch_stop_rad"]),
             world=world,
             uneven_ground=world.has_elevation,
             payload_kg=v["physics.payload_kg"],

@@ -24,7 +24,7 @@ from typing import Any
 
 from trailersim import registry
 from trailersim.engines.trace import physics_columns, trace_layout
-from trailersim.mjcf.params import GROUND_EXTENT_M, PSR2_ROBOT, PSR2_TRAILER
+from trailersim.mjcf.params import GROUND_EXTENT_M, HITCH_STOP_RAD, PSR2_ROBOT, PSR2_TRAILER
 from trailersim.registry import controller_keys, estimator_keys
 from trailersim.scenario.keys import OPTIONAL, REQUIRED, Derived, Key, Unmet, Values
 from trailersim.scenario.reader import ScenarioError, Table
@@ -502,6 +502,16 @@ KEYS: tuple[Key, ...] = (
         ge=0.0,
         le=20.0,
         check=_footprint_length("trailer"),
+    ),
+    Key(
+        name="vehicle.trailer.hitch_stop_rad",
+        type="numbers",
+        count="n",
+        doc="each hitch's mechanical stop, either way (reaching it is a jackknife)",
+        default=HITCH_STOP_RAD,
+        unit="rad",
+        gt=0.05,
+        lt=math.pi,
     ),
     # [limits]
     Key(
