@@ -270,3 +270,44 @@ def test_open_loop_driving_at_high_friction_matches_the_kinematic_model(v0, w0):
 def test_lower_friction_means_more_axle_sideslip():
     slip = [_drive(psr2(3, floor_friction=mu), 0.1, 0.1, 10.0)[2] for mu in (1.0, 0.3, 0.1)]
     assert slip[0] < slip[1] < slip[2], slip
+
+
+def test_a_declared_body_is_the_compiled_model():
+    """examples/lab_robot.toml declares every body key: the compiled model carries its masses, its drive,
+    and wheels of the declared radius (the rolling distance per revolution, driven on the floor)."""
+    import dataclasses
+
+    from trailersim.build import initial_configuration
+    from trailersim.engines.physics import PhysicsPlant
+    from trailersim.scenario import load_scenario
+
+    lab = load_scenario(ROOT / "examples" / "lab_robot.toml")
+    psr2 = load_scenario(ROOT / "scenarios" / "single_trailer.toml")
+    assert lab.physics.robot.mass_kg == 8.0 and lab.physics.trailer.wheel_radius_m == 0.04
+
+    def declared(p):
+        r, t = p.robot, p.trailer
+        return r.mass_kg + 2 * r.wheel_mass_kg + t.mass_kg + 2 * t.wheel_mass_kg + sum(p.payload_kg)
+
+    def total(p):
+        return float(compiled(p).body_subtreemass[0])
+
+    # what the generator adds besides the declared masses (casters, tongue) is the same for both bodies
+    assert total(lab.physics) - declared(lab.physics) == pytest.approx(
+        total(psr2.physics) - declared(psr2.physics)
+    )
+    m = compiled(lab.physics)
+    np.testing.assert_allclose(m.actuator_gainprm[:, 0], 1.0)
+    np.testing.assert_allclose(m.actuator_forcerange, [[-0.5, 0.5], [-0.5, 0.5]])
+    # the wheel radius, from rolling: the robot's travel over the driven wheels' turn
+    sc = dataclasses.replace(lab, physics=dataclasses.replace(lab.physics, floor_friction=2.0))
+    plant = PhysicsPlant(sc.physics, initial_configuration(sc), 0.01)
+    root = plant._poser.root_qpos
+    start = plant.data.qpos[root : root + 2].copy()
+    wheel = plant.model.actuator_trnid[plant.actuators[0], 0]
+    angle0 = plant.data.qpos[plant.model.jnt_qposadr[wheel]]
+    for _ in range(200):  # 2 s straight ahead at 0.05 m/s
+        assert plant.advance(0.05, 0.0, 0.01) is None
+    turned = plant.data.qpos[plant.model.jnt_qposadr[wheel]] - angle0
+    travel = float(np.hypot(*(plant.data.qpos[root : root + 2] - start)))
+    assert travel / abs(turned) == pytest.approx(0.035, rel=0.01)

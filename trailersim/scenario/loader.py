@@ -24,7 +24,7 @@ from trailersim.control.params import ControllerParams, EstimatorParams
 from trailersim.kinematics import paths
 from trailersim.kinematics.chain import Vehicle, axle_positions
 from trailersim.kinematics.limits import Limits
-from trailersim.mjcf.params import GROUND_EXTENT_M, ModelParams, Patch
+from trailersim.mjcf.params import GROUND_EXTENT_M, PSR2_ROBOT, PSR2_TRAILER, BodyParams, ModelParams, Patch
 from trailersim.registry import source_digest
 from trailersim.scenario.reader import ScenarioError, apply_overrides, read_toml_file
 from trailersim.scenario.schema import Values, read_values
@@ -206,6 +206,10 @@ def _build(source: str, v: Values, folder: FsPath) -> Scenario:
         physics=ModelParams(
             vehicle=vehicle,
             footprints=footprints,
+            robot=_body(v, "robot", PSR2_ROBOT),
+            trailer=_body(v, "trailer", PSR2_TRAILER),
+            wheel_kv=v["physics.wheel_kv"],
+            wheel_torque_max_nm=v["physics.wheel_torque_max_nm"],
             hitch_stop_rad=tuple(v["vehicle.trailer.hitch_stop_rad"]),
             world=world,
             uneven_ground=world.has_elevation,
@@ -227,6 +231,21 @@ def _build(source: str, v: Values, folder: FsPath) -> Scenario:
     )
     _check_world(source, sc)
     return sc
+
+
+def _body(v: Values, kind: str, standard: BodyParams) -> BodyParams:
+    """The declared body of ``kind`` (``robot`` or ``trailer``): the chassis box is its footprint, its
+    height and mass, its wheels and casters from ``[vehicle.KIND]`` (the PSR2's by default)."""
+    key = f"vehicle.{kind}."
+    return BodyParams(
+        mass_kg=v[key + "mass_kg"],
+        size_m=(standard.size_m[0], standard.size_m[1], v[key + "height_m"]),
+        wheel_radius_m=v[key + "wheel_radius_m"],
+        wheel_width_m=v[key + "wheel_width_m"],
+        track_m=v[key + "track_m"],
+        wheel_mass_kg=v[key + "wheel_mass_kg"],
+        caster_offset_m=v[key + "caster_offset_m"],
+    )
 
 
 def _footprints(v: Values) -> tuple[Footprint, ...]:

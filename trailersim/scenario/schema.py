@@ -24,7 +24,14 @@ from typing import Any
 
 from trailersim import registry
 from trailersim.engines.trace import physics_columns, trace_layout
-from trailersim.mjcf.params import GROUND_EXTENT_M, HITCH_STOP_RAD, PSR2_ROBOT, PSR2_TRAILER
+from trailersim.mjcf.params import (
+    GROUND_EXTENT_M,
+    HITCH_STOP_RAD,
+    PSR2_ROBOT,
+    PSR2_TRAILER,
+    BodyParams,
+    ModelParams,
+)
 from trailersim.registry import controller_keys, estimator_keys
 from trailersim.scenario.keys import OPTIONAL, REQUIRED, Derived, Key, Unmet, Values
 from trailersim.scenario.reader import ScenarioError, Table
@@ -411,6 +418,37 @@ _SEGMENT = (
     ),
 )
 
+BODY_FIELDS = (  # the declared body's keys per body kind: field of BodyParams, what it is, unit, bounds
+    ("mass_kg", "chassis mass, wheels excluded", "kg", 0.1, 10_000.0),
+    ("height_m", "chassis height", "m", 0.01, 5.0),
+    ("wheel_radius_m", "radius of the wheels", "m", 0.01, 2.0),
+    ("wheel_width_m", "width of the wheels", "m", 0.005, 1.0),
+    ("track_m", "distance between the wheel centres", "m", 0.05, 10.0),
+    ("wheel_mass_kg", "mass of one wheel", "kg", 0.01, 1_000.0),
+    ("caster_offset_m", "the casters lie this far ahead of and behind the axle", "m", 0.0, 10.0),
+)
+
+
+def _body_value(body: BodyParams, field: str) -> float:
+    return body.size_m[2] if field == "height_m" else getattr(body, field)
+
+
+def _body_keys(kind: str, body: BodyParams, whose: str) -> tuple[Key, ...]:
+    """``vehicle.KIND.FIELD`` for every field of :data:`BODY_FIELDS` (the PSR2's as defaults)."""
+    return tuple(
+        Key(
+            name=f"vehicle.{kind}.{field}",
+            type="number",
+            doc=f"{whose} {text}",
+            default=_body_value(body, field),
+            unit=unit,
+            gt=low,
+            le=high,
+        )
+        for field, text, unit, low, high in BODY_FIELDS
+    )
+
+
 KEYS: tuple[Key, ...] = (
     Key(
         name="name",
@@ -503,6 +541,8 @@ KEYS: tuple[Key, ...] = (
         le=20.0,
         check=_footprint_length("trailer"),
     ),
+    *_body_keys("robot", PSR2_ROBOT, "the robot's"),
+    *_body_keys("trailer", PSR2_TRAILER, "every trailer's"),
     Key(
         name="vehicle.trailer.hitch_stop_rad",
         type="numbers",
@@ -843,6 +883,24 @@ KEYS: tuple[Key, ...] = (
     ),
     *estimator_keys(),
     # [physics]
+    Key(
+        name="physics.wheel_kv",
+        type="number",
+        doc="velocity servo gain of each driven wheel (torque per rad/s of speed error)",
+        default=ModelParams.wheel_kv,
+        unit="N·m·s/rad",
+        gt=0.0,
+        le=1e5,
+    ),
+    Key(
+        name="physics.wheel_torque_max_nm",
+        type="number",
+        doc="torque bound of each driven wheel's servo",
+        default=ModelParams.wheel_torque_max_nm,
+        unit="N·m",
+        gt=0.0,
+        le=1e5,
+    ),
     Key(
         name="physics.timestep_s",
         type="number",
