@@ -234,3 +234,36 @@ def test_a_hitch_at_its_stop_is_a_jackknife_in_both_engines_and_the_physics_hing
     for j in hitches:
         assert plant.model.jnt_limited[j] and np.allclose(plant.model.jnt_range[j], [-0.8, 0.8])
     assert mujoco.mj_name2id(plant.model, mujoco.mjtObj.mjOBJ_JOINT, "trailer_1/hitch") in hitches
+
+
+def test_a_declared_dc_motor_follows_its_speed_torque_line():
+    """physics.drive = "dc_motor": the wheel torque is (kt / R)(V_a − kt ω) with V_a = kt ω_cmd up to the
+    supply V, at any command and wheel speed (MuJoCo's actuator force, against the formula); a motor whose
+    no-load speed is below the paper's circle's wheel speed runs on its line, and the figures count it."""
+    import mujoco
+
+    kt, r, v = 0.8, 2.0, 6.0  # [N·m/A], [Ω], [V]: no-load speed 7.5 rad/s, stall torque 2.4 N·m
+    motor = {
+        "physics.drive": "dc_motor",
+        "physics.motor_torque_constant": kt,
+        "physics.motor_resistance_ohm": r,
+        "physics.motor_voltage_v": v,
+        "duration_s": 20.0,
+    }
+    sc = load_scenario("scenarios/circle_r2.toml", motor)
+    plant = PhysicsPlant(sc.physics, initial_configuration(sc), sc.controller.period_s)
+    m, d = plant.model, plant.data
+    left = plant.actuators[0]
+    dof = m.jnt_dofadr[m.actuator_trnid[left, 0]]
+    for command, speed in [(2.0, 0.0), (2.0, 1.5), (20.0, 0.0), (20.0, 5.0), (-20.0, 3.0), (-1.0, -4.0)]:
+        d.ctrl[:] = 0.0
+        d.ctrl[left] = command
+        d.qvel[dof] = speed
+        mujoco.mj_forward(m, d)
+        volts = min(max(kt * command, -v), v)
+        assert d.actuator_force[left] == pytest.approx(kt / r * (volts - kt * speed), rel=1e-9, abs=1e-12)
+    weak = load_scenario("scenarios/circle_r2.toml", {**motor, "physics.motor_voltage_v": 0.3})
+    figures = run_engine(weak, "physics").summary["dynamics"]
+    assert figures["torque_saturated_fraction"] > 0.1
+    strong = run_engine(sc, "physics").summary["dynamics"]
+    assert strong["torque_saturated_fraction"] < figures["torque_saturated_fraction"]

@@ -105,7 +105,9 @@ class Addresses(NamedTuple):
         chassis: each chassis' contacts, with an obstacle or another chassis (found), shape ``(n + 1,)``.
         forward: the robot axle's forward velocimeter component; yaw_rate: its gyro's z component.
         torques: the driven wheels' servo torque sensors (left, right), shape ``(2,)``.
-        torque_max_nm: their torque bound [N·m].
+        torque_max_nm: their torque bound [N·m] (the servo's).
+        motor: a DC motor's ``(kt / R, V, kt)``: its torque bound at wheel speed ω is
+            ``(kt / R)(V ∓ kt ω)`` (zeros: the servo), shape ``(3,)``.
     """
 
     root: int
@@ -125,6 +127,7 @@ class Addresses(NamedTuple):
     yaw_rate: int
     torques: np.ndarray
     torque_max_nm: float
+    motor: np.ndarray
 
 
 TORQUE_AT_LIMIT = 1.0 - 1e-9  # a servo torque this close to its bound is saturated
@@ -170,7 +173,15 @@ def read_kernel(qpos, sensordata, adr, theta, radius_m, buffers):
     extra[k + 5], extra[k + 6] = sensordata[adr.forward], sensordata[adr.yaw_rate + 2]
     left, right = sensordata[adr.torques[0]], sensordata[adr.torques[1]]
     extra[k + 7], extra[k + 8] = left, right
-    at_limit = max(abs(left), abs(right)) >= TORQUE_AT_LIMIT * adr.torque_max_nm
+    if adr.motor[0] > 0.0:  # a DC motor: on its speed–torque line
+        at_limit = False
+        for side in range(2):
+            torque, speed = sensordata[adr.torques[side]], sensordata[adr.rims[side]]
+            along = speed if torque >= 0.0 else -speed
+            bound = adr.motor[0] * (adr.motor[1] - adr.motor[2] * along)
+            at_limit = at_limit or abs(torque) >= TORQUE_AT_LIMIT * bound
+    else:
+        at_limit = max(abs(left), abs(right)) >= TORQUE_AT_LIMIT * adr.torque_max_nm
     extra[k + 9] = 1.0 if at_limit else 0.0
 
 
@@ -307,6 +318,15 @@ class PhysicsPlant:
             yaw_rate=int(bind(vm.robot_gyro).adr),
             torques=ints(int(bind(s).adr) for s in vm.motor_forces),
             torque_max_nm=float(params.wheel_torque_max_nm),
+            motor=np.array(
+                [
+                    params.motor_torque_constant / params.motor_resistance_ohm,
+                    params.motor_voltage_v,
+                    params.motor_torque_constant,
+                ]
+                if params.drive == "dc_motor"
+                else [0.0, 0.0, 0.0]
+            ),
         )
         self._chassis_geoms = {int(bind(s.geom1).element_id): i for i, s in enumerate(vm.chassis_sensors)}
         self._obstacle_geoms = {int(bind(s.geom1).element_id): i for i, s in enumerate(vm.obstacle_sensors)}

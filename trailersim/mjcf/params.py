@@ -114,6 +114,10 @@ class ModelParams:
     swivel_trail_m: float = 0.03  # [m] swivel wheel centre behind its pivot
     wheel_kv: float = 60.0  # [N·m·s/rad] velocity servo gain of a driven wheel
     wheel_torque_max_nm: float = 25.0  # [N·m] torque bound of a driven wheel
+    drive: str = "servo"  # "servo" (kv, torque bound) or "dc_motor" (the motor_* figures)
+    motor_torque_constant: float = 2.0  # [N·m/A] at the wheel
+    motor_resistance_ohm: float = 1.0  # [Ω]
+    motor_voltage_v: float = 24.0  # [V] supply
     wheel_damping: float = 0.02  # [N·m·s/rad] bearing damping of passive wheels
     hitch_damping: float = 0.05  # [N·m·s/rad] kingpin damping
     uneven_ground: bool = False  # hitches that also pitch and roll, sprung casters (see mjcf.vehicle)
@@ -122,6 +126,20 @@ class ModelParams:
     caster_travel_m: float = 0.03  # [m] a sprung caster's travel either way
     caster_stiffness: float = 3000.0  # [N/m] a sprung caster's spring (no preload: it only steadies)
     caster_damping: float = 60.0  # [N·s/m]
+
+    @property
+    def drive_gain(self) -> float:
+        """The drive's torque per rad/s of speed error [N·m·s/rad]: ``kv``, or a DC motor's ``kt² / R``."""
+        if self.drive == "dc_motor":
+            return self.motor_torque_constant**2 / self.motor_resistance_ohm
+        return self.wheel_kv
+
+    @property
+    def no_load_speed_radps(self) -> float:
+        """A DC motor's speed at full voltage with no load, ``V / kt`` [rad/s] (inf for the servo)."""
+        if self.drive == "dc_motor":
+            return self.motor_voltage_v / self.motor_torque_constant
+        return float("inf")
 
     def footprint(self, body: int) -> Footprint:
         """Body ``body``'s chassis on the floor (0: the robot)."""

@@ -295,6 +295,35 @@ def _trailer(i: int, p: ModelParams, parent_site) -> dict:
     }
 
 
+def _drive(root: mjcf.RootElement, p: ModelParams, joint):
+    """A driven wheel's actuator; its control is the commanded wheel speed [rad/s].
+
+    The servo: ``τ = kv (ω_cmd − ω)`` within ± the torque bound. The DC motor: the voltage is
+    ``kt ω_cmd`` up to the supply ``V``, and ``τ = kt i = (kt / R)(V_a − kt ω)``; so a general actuator
+    of gain ``kt² / R`` on the command (clamped at the no-load speed ``V / kt``) and bias ``−kt² / R``
+    on the speed: below the clamp a servo of gain ``kt² / R``, at it the motor's speed–torque line.
+    """
+    name = f"{joint.name}_motor"
+    if p.drive != "dc_motor":
+        return root.actuator.add(
+            "velocity",
+            name=name,
+            joint=joint,
+            kv=p.wheel_kv,
+            forcerange=[-p.wheel_torque_max_nm, p.wheel_torque_max_nm],  # limited: MuJoCo's "auto"
+        )
+    gain, top = p.drive_gain, p.no_load_speed_radps
+    return root.actuator.add(
+        "general",
+        name=name,
+        joint=joint,
+        gainprm=[gain],
+        biasprm=[0.0, 0.0, -gain],
+        biastype="affine",
+        ctrlrange=[-top, top],
+    )
+
+
 def _contact_sensors(model: mjcf.RootElement, chassis, tyres: list) -> tuple:
     """A body's ``contact`` sensors: its chassis' contacts (with an obstacle or another chassis) and each
     wheel's with the ground (0: lifted)."""
@@ -360,16 +389,7 @@ def add_vehicle(root: mjcf.RootElement, p: ModelParams) -> VehicleModel:
     eye = target + np.array([-0.4 * length - 1.0, -0.9 * length - 2.5, 0.6 * length + 2.0])
     robot.add("camera", name="track", mode="trackcom", pos=eye, xyaxes=_look_at_xyaxes(eye, target), fovy=45)
 
-    actuators = tuple(
-        root.actuator.add(
-            "velocity",
-            name=f"{j.name}_motor",
-            joint=j,
-            kv=p.wheel_kv,
-            forcerange=[-p.wheel_torque_max_nm, p.wheel_torque_max_nm],  # limited: MuJoCo's "auto"
-        )
-        for j in wheel_joints
-    )
+    actuators = tuple(_drive(root, p, j) for j in wheel_joints)
     pose_pos = root.sensor.add("framepos", name="robot_pos", objtype="site", objname=axle)
     pose_quat = root.sensor.add("framequat", name="robot_quat", objtype="site", objname=axle)
     wheel_sensors = tuple(root.sensor.add("jointvel", name=f"{j.name}_vel", joint=j) for j in wheel_joints)
@@ -450,7 +470,8 @@ def portable_xml(root: mjcf.RootElement, wheel_speed_max_radps: float) -> str:
     actuators = tree.find("actuator")
     for servo in actuators if actuators is not None else ():
         limit = float(wheel_speed_max_radps)
-        servo.set("ctrlrange", f"{-limit:.6g} {limit:.6g}")
+        if servo.get("ctrlrange") is None:  # a DC motor's is its no-load speed already
+            servo.set("ctrlrange", f"{-limit:.6g} {limit:.6g}")
     text = etree.tostring(tree, pretty_print=True, encoding="unicode")
     qpos0 = mujoco.MjModel.from_xml_string(text).qpos0
     keyframe = etree.SubElement(tree, "keyframe")

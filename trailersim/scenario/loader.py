@@ -208,8 +208,7 @@ def _build(source: str, v: Values, folder: FsPath) -> Scenario:
             footprints=footprints,
             robot=_body(v, "robot", PSR2_ROBOT),
             trailer=_body(v, "trailer", PSR2_TRAILER),
-            wheel_kv=v["physics.wheel_kv"],
-            wheel_torque_max_nm=v["physics.wheel_torque_max_nm"],
+            **_drive(v),
             hitch_stop_rad=tuple(v["vehicle.trailer.hitch_stop_rad"]),
             world=world,
             uneven_ground=world.has_elevation,
@@ -231,6 +230,18 @@ def _build(source: str, v: Values, folder: FsPath) -> Scenario:
     )
     _check_world(source, sc)
     return sc
+
+
+def _drive(v: Values) -> dict[str, Any]:
+    """The driven wheels' drive: the servo's gain and torque bound, or the DC motor's figures."""
+    if v["physics.drive"] == "dc_motor":
+        return {
+            "drive": "dc_motor",
+            "motor_torque_constant": v["physics.motor_torque_constant"],
+            "motor_resistance_ohm": v["physics.motor_resistance_ohm"],
+            "motor_voltage_v": v["physics.motor_voltage_v"],
+        }
+    return {"wheel_kv": v["physics.wheel_kv"], "wheel_torque_max_nm": v["physics.wheel_torque_max_nm"]}
 
 
 def _body(v: Values, kind: str, standard: BodyParams) -> BodyParams:
