@@ -283,10 +283,10 @@ def test_a_declared_body_is_the_compiled_model():
 
     lab = load_scenario(ROOT / "examples" / "lab_robot.toml")
     psr2 = load_scenario(ROOT / "scenarios" / "single_trailer.toml")
-    assert lab.physics.robot.mass_kg == 8.0 and lab.physics.trailer.wheel_radius_m == 0.04
+    assert lab.physics.robot.mass_kg == 8.0 and lab.physics.trailer_body(1).wheel_radius_m == 0.04
 
     def declared(p):
-        r, t = p.robot, p.trailer
+        r, t = p.robot, p.trailer_body(1)
         return r.mass_kg + 2 * r.wheel_mass_kg + t.mass_kg + 2 * t.wheel_mass_kg + sum(p.payload_kg)
 
     def total(p):
@@ -311,3 +311,18 @@ def test_a_declared_body_is_the_compiled_model():
     turned = plant.data.qpos[plant.model.jnt_qposadr[wheel]] - angle0
     travel = float(np.hypot(*(plant.data.qpos[root : root + 2] - start)))
     assert travel / abs(turned) == pytest.approx(0.035, rel=0.01)
+
+
+def test_each_trailer_has_its_declared_body():
+    """Per-trailer lists: trailer 2 is 15 kg heavier than trailer 1 (the rest of its body alike) and each
+    trailer's tyres have its own radius."""
+    from trailersim.scenario import scenario_from_dict
+
+    sc = scenario_from_dict(
+        {"vehicle": {"trailers": 2, "trailer": {"mass_kg": [5.0, 20.0], "wheel_radius_m": [0.05, 0.09]}}}
+    )
+    m = compiled(sc.physics)
+    first, second = m.body("trailer_1/chassis"), m.body("trailer_1/trailer_2/chassis")
+    assert second.mass[0] - first.mass[0] == pytest.approx(15.0)
+    assert m.geom("trailer_1/wheel_left_tyre").size[0] == pytest.approx(0.05)
+    assert m.geom("trailer_1/trailer_2/wheel_left_tyre").size[0] == pytest.approx(0.09)

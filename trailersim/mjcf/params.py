@@ -108,6 +108,7 @@ class ModelParams:
     world: World = field(default_factory=World)
     robot: BodyParams = field(default=PSR2_ROBOT)
     trailer: BodyParams = field(default=PSR2_TRAILER)
+    trailers: tuple[BodyParams, ...] = ()  # each trailer's own body, trailer 1 first (empty: ``trailer``'s)
     hitch_stop_rad: tuple[float, ...] = ()  # [rad] each hitch's stop, either way (empty: none)
     hitch_height_m: float = 0.12  # [m] of every body frame
     caster_radius_m: float = 0.03  # [m] ball radius / swivel wheel radius
@@ -127,6 +128,10 @@ class ModelParams:
     caster_stiffness: float = 3000.0  # [N/m] a sprung caster's spring (no preload: it only steadies)
     caster_damping: float = 60.0  # [N·s/m]
 
+    def trailer_body(self, i: int) -> BodyParams:
+        """Trailer ``i``'s body (1-based): its own when declared, else the common ``trailer``."""
+        return self.trailers[i - 1] if self.trailers else self.trailer
+
     @property
     def drive_gain(self) -> float:
         """The drive's torque per rad/s of speed error [N·m·s/rad]: ``kv``, or a DC motor's ``kt² / R``."""
@@ -145,7 +150,7 @@ class ModelParams:
         """Body ``body``'s chassis on the floor (0: the robot)."""
         if self.footprints is not None:
             return self.footprints[body]
-        length, width, _ = (self.robot if body == 0 else self.trailer).size_m
+        length, width, _ = (self.robot if body == 0 else self.trailer_body(body)).size_m
         return Footprint(width_m=width, front_m=length / 2, rear_m=length / 2)
 
     impratio: float = 10.0  # elliptic-cone friction-to-normal impedance ratio: stiff rolling

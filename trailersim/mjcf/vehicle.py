@@ -221,7 +221,7 @@ def _add_defaults(model: mjcf.RootElement) -> None:
 
 def _trailer(i: int, p: ModelParams, parent_site) -> dict:
     """Build trailer ``i`` as a component and attach it at ``parent_site``."""
-    v, bp = p.vehicle, p.trailer
+    v, bp = p.vehicle, p.trailer_body(i)
     f, r = v.hitch_front_m[i - 1], v.hitch_rear_m[i]
     model = mjcf.RootElement(model=f"trailer_{i}")
     _add_defaults(model)

@@ -207,7 +207,7 @@ def _build(source: str, v: Values, folder: FsPath) -> Scenario:
             vehicle=vehicle,
             footprints=footprints,
             robot=_body(v, "robot", PSR2_ROBOT),
-            trailer=_body(v, "trailer", PSR2_TRAILER),
+            trailers=tuple(_body(v, "trailer", PSR2_TRAILER, i) for i in range(vehicle.trailers)),
             **_drive(v),
             hitch_stop_rad=tuple(v["vehicle.trailer.hitch_stop_rad"]),
             world=world,
@@ -244,18 +244,22 @@ def _drive(v: Values) -> dict[str, Any]:
     return {"wheel_kv": v["physics.wheel_kv"], "wheel_torque_max_nm": v["physics.wheel_torque_max_nm"]}
 
 
-def _body(v: Values, kind: str, standard: BodyParams) -> BodyParams:
-    """The declared body of ``kind`` (``robot`` or ``trailer``): the chassis box is its footprint, its
-    height and mass, its wheels and casters from ``[vehicle.KIND]`` (the PSR2's by default)."""
-    key = f"vehicle.{kind}."
+def _body(v: Values, kind: str, standard: BodyParams, index: int | None = None) -> BodyParams:
+    """The declared body of ``kind`` (``robot``, or trailer ``index + 1``): the chassis box is its footprint,
+    its height and mass, its wheels and casters from ``[vehicle.KIND]`` (the PSR2's by default)."""
+
+    def value(field: str) -> float:
+        x = v[f"vehicle.{kind}.{field}"]
+        return x if index is None else x[index]
+
     return BodyParams(
-        mass_kg=v[key + "mass_kg"],
-        size_m=(standard.size_m[0], standard.size_m[1], v[key + "height_m"]),
-        wheel_radius_m=v[key + "wheel_radius_m"],
-        wheel_width_m=v[key + "wheel_width_m"],
-        track_m=v[key + "track_m"],
-        wheel_mass_kg=v[key + "wheel_mass_kg"],
-        caster_offset_m=v[key + "caster_offset_m"],
+        mass_kg=value("mass_kg"),
+        size_m=(standard.size_m[0], standard.size_m[1], value("height_m")),
+        wheel_radius_m=value("wheel_radius_m"),
+        wheel_width_m=value("wheel_width_m"),
+        track_m=value("track_m"),
+        wheel_mass_kg=value("wheel_mass_kg"),
+        caster_offset_m=value("caster_offset_m"),
     )
 
 

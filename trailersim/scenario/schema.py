@@ -434,11 +434,14 @@ def _body_value(body: BodyParams, field: str) -> float:
 
 
 def _body_keys(kind: str, body: BodyParams, whose: str) -> tuple[Key, ...]:
-    """``vehicle.KIND.FIELD`` for every field of :data:`BODY_FIELDS` (the PSR2's as defaults)."""
+    """``vehicle.KIND.FIELD`` for every field of :data:`BODY_FIELDS` (the PSR2's as defaults): one number
+    for the robot, one per trailer (or one for all) for the trailers."""
+    per_trailer = kind == "trailer"
     return tuple(
         Key(
             name=f"vehicle.{kind}.{field}",
-            type="number",
+            type="numbers" if per_trailer else "number",
+            count="n" if per_trailer else "",
             doc=f"{whose} {text}",
             default=_body_value(body, field),
             unit=unit,
@@ -542,7 +545,7 @@ KEYS: tuple[Key, ...] = (
         check=_footprint_length("trailer"),
     ),
     *_body_keys("robot", PSR2_ROBOT, "the robot's"),
-    *_body_keys("trailer", PSR2_TRAILER, "every trailer's"),
+    *_body_keys("trailer", PSR2_TRAILER, "each trailer's"),
     Key(
         name="vehicle.trailer.hitch_stop_rad",
         type="numbers",
