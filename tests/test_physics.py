@@ -267,3 +267,36 @@ def test_a_declared_dc_motor_follows_its_speed_torque_line():
     assert figures["torque_saturated_fraction"] > 0.1
     strong = run_engine(sc, "physics").summary["dynamics"]
     assert strong["torque_saturated_fraction"] < figures["torque_saturated_fraction"]
+
+
+def test_the_wheel_servo_answers_a_step_as_a_first_order_lag_of_time_constant_j_over_kv():
+    """The robot lifted off the floor: a driven wheel's speed after a small step command (0.2 rad/s: the
+    servo's torque, kv · 0.2 = 12 N·m, stays inside its 25 N·m bound) is 0.2 (1 − exp(−t / τ)), τ = J / kv,
+    with J the wheel's inertia as the free-floating robot feels it (1 / (M⁻¹)_jj from MuJoCo's own
+    response to the servo's torque). A 10 µs step resolves the 0.1 ms lag."""
+    import dataclasses
+
+    import mujoco
+
+    sc = load_scenario("scenarios/circle_r2.toml", {"vehicle.trailers": 0})
+    plant = PhysicsPlant(dataclasses.replace(sc.physics, timestep_s=1e-5), initial_configuration(sc), 0.01)
+    m, d = plant.model, plant.data
+    d.qpos[plant._poser.root_qpos + 2] += 1.0  # lifted a metre: no contact
+    m.opt.gravity[:] = 0.0
+    d.qvel[:] = 0.0
+    left = plant.actuators[0]
+    dof = m.jnt_dofadr[m.actuator_trnid[left, 0]]
+    d.ctrl[:] = 0.0
+    d.ctrl[left] = 0.2
+    mujoco.mj_forward(m, d)
+    inertia = d.actuator_force[left] / d.qacc[dof]  # the torque over the acceleration it gives, at rest
+    kv = m.actuator_gainprm[left, 0]
+    tau = inertia / kv
+    assert d.actuator_force[left] == pytest.approx(kv * 0.2)  # inside the bound: a linear servo
+    times, speeds = [], []
+    for k in range(round(5 * tau / m.opt.timestep)):
+        mujoco.mj_step(m, d)
+        times.append((k + 1) * m.opt.timestep)
+        speeds.append(d.qvel[dof])
+    expected = 0.2 * (1.0 - np.exp(-np.array(times) / tau))
+    assert np.max(np.abs(np.array(speeds) - expected)) < 0.02 * 0.2  # within 2 % of the step
