@@ -14,4 +14,4 @@ from trailersim.jit_cache import refresh
 os.environ.setdefault("MUJOCO_GL", "egl")
 refresh(Path(__file__).parent)
 
-__version__ = "0.2.0"
+__version__ = "0.3.0"
