@@ -212,9 +212,13 @@ class KinematicPlant:
         if cls.advance is not _ADVANCE or cls.read_into is not _READ_INTO:
             return python_driven(self, args, until)
         what = kinematic_kernel(args, self.wheel, self.q, self.angles, self.face, until)
+        return what, self.reason_for(what)
+
+    def reason_for(self, what: int) -> str | None:
+        """Why a compiled loop of this plant stopped with ``what``, in words (None: the loop's own check)."""
         if what in (COLLISION, FOLD):
-            return what, check_reason(self.face, self.world)
-        return what, DIVERGED_WHY if what == PLANT_DIVERGED else None
+            return check_reason(self.face, self.world)
+        return DIVERGED_WHY if what == PLANT_DIVERGED else None
 
 
 _ADVANCE, _READ_INTO = KinematicPlant.advance, KinematicPlant.read_into

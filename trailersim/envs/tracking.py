@@ -241,11 +241,7 @@ class TrailerTrackingEnv(gym.Env):
         if self._renderer is None:
             width, height = self._size
             self._renderer = FrameRenderer(self.scenario, VideoOptions(width=width, height=height))
-        (x0, y0, th0), phi = self.loop.plant.pose(), self.loop.plant.hitch()
-        rows = self.loop.trace()
-        hinge = rows.data[:, [rows.columns.index("hinge_x"), rows.columns.index("hinge_y")]]
-        here = self.loop.tracked_point(x0, y0, th0, phi)
-        return self._renderer.frame_at(x0, y0, th0, phi, np.vstack([hinge, here]))
+        return self._renderer.frame_of_loop(self.loop)
 
     def close(self) -> None:
         if self._renderer is not None:

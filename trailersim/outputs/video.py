@@ -201,6 +201,13 @@ class FrameRenderer:
         self.poser.pose_configuration(self.data, x0, y0, theta0, phi)
         return self._draw(hinge_xy, None, 0)
 
+    def frame_of_loop(self, loop) -> np.ndarray:
+        """Frame of a :class:`~trailersim.engines.loop.ClosedLoop`'s train now, with its hinge's trace so far
+        (what the Gymnasium environments render)."""
+        (x0, y0, th0), phi = loop.plant.pose(), loop.plant.hitch()
+        hinge = loop.data[: loop.rows, [loop.layout.hinge_x, loop.layout.hinge_y]]
+        return self.frame_at(x0, y0, th0, phi, np.vstack([hinge, loop.tracked_point(x0, y0, th0, phi)]))
+
     def _draw(self, hinge: np.ndarray, ghost: Trace | None, row: int) -> np.ndarray:
         poser, model = self.poser, self.model
         self.renderer.update_scene(self.data, camera=self.camera)

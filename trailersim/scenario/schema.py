@@ -434,21 +434,40 @@ def _body_value(body: BodyParams, field: str) -> float:
 
 
 def _body_keys(kind: str, body: BodyParams, whose: str) -> tuple[Key, ...]:
-    """``vehicle.KIND.FIELD`` for every field of :data:`BODY_FIELDS` (the PSR2's as defaults): one number
-    for the robot, one per trailer (or one for all) for the trailers."""
+    """``vehicle.KIND.*``: the footprint (``width_m``, ``front_m``, ``rear_m``), then every field of
+    :data:`BODY_FIELDS`, the PSR2's as defaults; one number for the robot, one per trailer (or one for all)
+    for the trailers."""
     per_trailer = kind == "trailer"
-    return tuple(
-        Key(
+
+    def key(field: str, doc: str, default: float, **bounds: Any) -> Key:
+        return Key(
             name=f"vehicle.{kind}.{field}",
             type="numbers" if per_trailer else "number",
             count="n" if per_trailer else "",
-            doc=f"{whose} {text}",
-            default=_body_value(body, field),
-            unit=unit,
-            gt=low,
-            le=high,
+            doc=doc,
+            default=default,
+            **bounds,
         )
-        for field, text, unit, low, high in BODY_FIELDS
+
+    half = body.size_m[0] / 2
+    return (
+        key("width_m", f"{whose} footprint (and chassis) width", body.size_m[1], unit="m", gt=0.01, le=20.0),
+        key(
+            "front_m", f"from {whose} axle to the front edge of its footprint", half, unit="m", ge=0.0, le=20
+        ),
+        key(
+            "rear_m",
+            f"from {whose} axle to the rear edge of its footprint",
+            half,
+            unit="m",
+            ge=0.0,
+            le=20.0,
+            check=_footprint_length(kind),
+        ),
+        *(
+            key(field, f"{whose} {text}", _body_value(body, field), unit=unit, gt=low, le=high)
+            for field, text, unit, low, high in BODY_FIELDS
+        ),
     )
 
 
@@ -484,66 +503,7 @@ KEYS: tuple[Key, ...] = (
         ge=0.0,
         le=100.0,
     ),
-    # [vehicle.robot], [vehicle.trailer]: the footprints (the chassis boxes of the generated model)
-    Key(
-        name="vehicle.robot.width_m",
-        type="number",
-        doc="the robot's footprint (and chassis) width",
-        default=PSR2_ROBOT.size_m[1],
-        unit="m",
-        gt=0.01,
-        le=20.0,
-    ),
-    Key(
-        name="vehicle.robot.front_m",
-        type="number",
-        doc="from the robot's axle to the front edge of its footprint",
-        default=PSR2_ROBOT.size_m[0] / 2,
-        unit="m",
-        ge=0.0,
-        le=20.0,
-    ),
-    Key(
-        name="vehicle.robot.rear_m",
-        type="number",
-        doc="from the robot's axle to the rear edge of its footprint",
-        default=PSR2_ROBOT.size_m[0] / 2,
-        unit="m",
-        ge=0.0,
-        le=20.0,
-        check=_footprint_length("robot"),
-    ),
-    Key(
-        name="vehicle.trailer.width_m",
-        type="numbers",
-        count="n",
-        doc="each trailer's footprint (and chassis) width",
-        default=PSR2_TRAILER.size_m[1],
-        unit="m",
-        gt=0.01,
-        le=20.0,
-    ),
-    Key(
-        name="vehicle.trailer.front_m",
-        type="numbers",
-        count="n",
-        doc="from each trailer's axle to the front edge of its footprint",
-        default=PSR2_TRAILER.size_m[0] / 2,
-        unit="m",
-        ge=0.0,
-        le=20.0,
-    ),
-    Key(
-        name="vehicle.trailer.rear_m",
-        type="numbers",
-        count="n",
-        doc="from each trailer's axle to the rear edge of its footprint",
-        default=PSR2_TRAILER.size_m[0] / 2,
-        unit="m",
-        ge=0.0,
-        le=20.0,
-        check=_footprint_length("trailer"),
-    ),
+    # [vehicle.robot], [vehicle.trailer]: the footprints (the generated chassis boxes) and the bodies
     *_body_keys("robot", PSR2_ROBOT, "the robot's"),
     *_body_keys("trailer", PSR2_TRAILER, "each trailer's"),
     Key(
