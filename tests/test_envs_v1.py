@@ -188,8 +188,8 @@ def test_reset_options_start_ranges_scenarios_overrides_and_curriculum():
         env.reset(options={"start": {"speed": (0, 1)}})
 
 
-def test_a_physics_reset_costs_about_a_kinematic_one():
-    """Not a timing test: the physics plant is built once and later resets only restore its state."""
+def test_a_physics_reset_reuses_the_plant_it_built():
+    """The physics plant is built once; a later reset restores its state (what keeps a reset cheap)."""
     env = TrailerTrackingV1Env(scenario=SHORT, engine="physics")
     env.reset(seed=0)
     plant = env._plant
@@ -225,3 +225,23 @@ def test_the_compiled_observation_equals_the_plain_python_one():
             env.scales,
         )
         np.testing.assert_allclose(env._obs, expected, rtol=1e-12, atol=1e-12)
+
+
+def test_overrides_that_move_the_path_or_the_limits_are_planned_and_scaled_for():
+    """A reset's overrides may change the reference speed or the limits: that episode's plan and scales are
+    its own, not the last episode's (the speed part is the reference's cap over v_max)."""
+    env = TrailerTrackingV1Env(scenario=SHORT, start={})
+    st = env.observation_structure["speed"]
+
+    def cap_after_5_s(options=None):
+        env.reset(seed=0, options=options)
+        for _ in range(50):
+            obs, *_ = env.step(np.zeros(2, np.float32))
+        return env.world.loop.kernel_args().obs[7], obs  # the reference speed's cap now
+
+    default_cap, _ = cap_after_5_s()
+    cap, obs = cap_after_5_s({"overrides": {"path.speed_mps": 0.05, "limits.v_max_mps": 0.2}})
+    assert cap == pytest.approx(0.05) and default_cap > 0.06  # its own plan, not the last episode's
+    assert env.scales[3] == 0.2 and obs[st][0] == pytest.approx(0.05 / 0.2, rel=1e-6)  # its own scale
+    cap_after_5_s()
+    assert env.scales[3] == 0.1  # and back

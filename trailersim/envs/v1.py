@@ -82,6 +82,7 @@ curriculum function returns options merged under the reset's own.
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -93,12 +94,11 @@ from gymnasium import spaces
 
 from trailersim.build import make_loop, plan
 from trailersim.engines import Engine, Status
-from trailersim.engines.kinematic import DIVERGED_WHY, KinematicPlant
-from trailersim.engines.loop import COLLISION, CONTINUE, FOLD, PLANT_DIVERGED, ClosedLoop
+from trailersim.engines.kinematic import KinematicPlant
+from trailersim.engines.loop import CONTINUE, ClosedLoop
 from trailersim.envs.kernels import kinematic_agent_step, observation_kernel
 from trailersim.envs.layout import parts
 from trailersim.scenario import Scenario, read_toml_file, scenario_from_dict
-from trailersim.world.geometry import check_reason
 
 DEFAULT_SCENARIO: dict[str, Any] = {  # one trailer reversing along a 10 m line at the paper's speed
     "name": "line_one_trailer",
@@ -223,14 +223,8 @@ class World:
 
     def conclude(self, what: int) -> None:
         """The loop's status from what the compiled step found."""
-        if what == CONTINUE:
-            return
-        why = None
-        if what in (COLLISION, FOLD):
-            why = check_reason(self.loop.plant.face, self.loop.plant.world)
-        elif what == PLANT_DIVERGED:
-            why = DIVERGED_WHY
-        self.loop.conclude(what, why)
+        if what != CONTINUE:
+            self.loop.conclude(what, self.loop.plant.reason_for(what))
 
     def _command(self, a_v, a_w, residual, gain):
         if not residual:
@@ -287,17 +281,31 @@ class TrailerTrackingV1Env(gym.Env):
         self._source = self._sources[0]
         self.scenario = self._load(self._source, {})
         self._size = (width, height)
-        self._shape_of(self.scenario)
+        self._bases: dict[tuple[int, str], tuple[Scenario, Any]] = {}
+        _, profile, self._shaped_for = self._base_for(0, self._source, {})
+        self._shape_of(self.scenario, profile)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self.world: World | None = None
         self.episode = 0
-        self._profiles: dict[int, Any] = {}
         self._plant = None
         self._renderer = None
 
     # -- the spaces ---------------------------------------------------------------------------------
 
-    def _shape_of(self, sc: Scenario) -> None:
+    def _base_for(self, index: int, source, overrides: Mapping[str, Any]) -> tuple[Scenario, Any, Any]:
+        """Scenario ``index`` under a reset's ``overrides`` (which may change the train, the path or the
+        limits), before its seed and start are drawn, with the reference's plan of it and a key to cache
+        both by (None for a scenario given to this reset alone). Made once per scenario and overrides."""
+        key = None if index < 0 else (index, json.dumps(overrides, sort_keys=True, default=str))
+        if key not in self._bases:
+            base = self._load(source, overrides)
+            found = base, plan(base)
+            if key is None:
+                return (*found, None)
+            self._bases[key] = found
+        return (*self._bases[key], key)
+
+    def _shape_of(self, sc: Scenario, profile: Any) -> None:
         """The observation's parts, bounds, scales and jump bounds for the scenario's train."""
         n, m = sc.vehicle.trailers, len(self.lookahead_m)
         sizes = {
@@ -328,16 +336,15 @@ class TrailerTrackingV1Env(gym.Env):
             if self.residual
             else (lim.v_max_mps, lim.w_max_radps)
         )
-        self.jump_bounds = self._jump_bounds(sc, ahead)
+        self.jump_bounds = self._jump_bounds(sc, ahead, profile)
 
-    def _jump_bounds(self, sc: Scenario, ahead: float) -> np.ndarray:
+    def _jump_bounds(self, sc: Scenario, ahead: float, profile: Any) -> np.ndarray:
         """The most each observation component can move in one agent step (see the module's text)."""
         lim, c, veh = sc.limits, sc.controller, sc.vehicle
         tau = self.action_repeat * c.period_s
         speeds, rates = chain_speed_bounds(veh.rear, veh.front, lim.v_max_mps, lim.w_max_radps)
         lead = veh.trailers if c.backward else 0
         v_point = speeds[lead] + c.virtual_link_m * rates[lead]  # the tracked point's speed
-        profile = plan(sc)
         s_max = float(np.max(profile.speed_mps))
         kappa = max((abs(p.curvature) for p in sc.path.pieces), default=0.0)
         lost = sc.metrics.lost_track_m
@@ -395,21 +402,18 @@ class TrailerTrackingV1Env(gym.Env):
             index, source = choice, self._sources[choice]
         else:
             index, source = -1, _scenario_source(choice)
-        probe = self._load(source, dict(options.get("overrides", {})))
+        given = dict(options.get("overrides", {}))
+        base, profile, key = self._base_for(index, source, given)
         overrides = {
-            **dict(options.get("overrides", {})),
+            **given,
             "seed": int(self.np_random.integers(2**63)),
-            **self._draw_start(start, probe.vehicle.trailers),
+            **self._draw_start(start, base.vehicle.trailers),
         }
         sc = self._load(source, overrides)
-        if sc.vehicle.trailers != self.scenario.vehicle.trailers or len(self._sources) > 1 or index < 0:
-            self._shape_of(sc)
+        if key is None or key != self._shaped_for:  # another train, path or limits than the last episode's
+            self._shape_of(sc, profile)
+            self._shaped_for = key
         self.scenario = sc
-        profile = self._profiles.get(index) if index >= 0 else None
-        if profile is None:
-            profile = plan(sc)
-            if index >= 0:
-                self._profiles[index] = profile
         loop = make_loop(sc, self.engine, profile=profile, plant=self._physics_plant(sc))
         loop.observe()
         self.world = World(sc, loop)
@@ -487,16 +491,10 @@ class TrailerTrackingV1Env(gym.Env):
             return None
         from trailersim.outputs.video import FrameRenderer, VideoOptions
 
-        loop = self.world.loop
         if self._renderer is None:
             width, height = self._size
             self._renderer = FrameRenderer(self.scenario, VideoOptions(width=width, height=height))
-        (x0, y0, th0), phi = loop.plant.pose(), loop.plant.hitch()
-        rows = loop.trace()
-        hinge = rows.data[:, [rows.columns.index("hinge_x"), rows.columns.index("hinge_y")]]
-        return self._renderer.frame_at(
-            x0, y0, th0, phi, np.vstack([hinge, loop.tracked_point(x0, y0, th0, phi)])
-        )
+        return self._renderer.frame_of_loop(self.world.loop)
 
     def close(self) -> None:
         if self._renderer is not None:
