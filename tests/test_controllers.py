@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from trailersim.cli import main
+from trailersim.control.catalogue import CONTROLLERS
 from trailersim.control.linear import (
     equilibrium,
     frenet_rates,
@@ -24,7 +25,6 @@ from trailersim.control.linear import (
 from trailersim.control.pursuit_lq import PursuitLQController
 from trailersim.kinematics import paths
 from trailersim.kinematics.chain import Vehicle, axle_positions, controlled_point, state_derivative
-from trailersim.registry import CONTROLLERS
 from trailersim.runs.single import run_engine
 from trailersim.scenario import ScenarioError, load_scenario
 

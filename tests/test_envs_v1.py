@@ -84,7 +84,7 @@ def test_failing_never_pays_better_than_the_zero_action():
     env = TrailerTrackingV1Env()
     _, fail, _, failed = episode(env, lambda o: np.array([-1.0, 1.0], np.float32))
     _, still, still_infos, _ = episode(env, lambda o: np.zeros(2, np.float32))
-    assert failed and env.world.loop.status.value in ("lost_track",)
+    assert failed and env.current.loop.status.value in ("lost_track",)
     horizon = len(still)
     assert len(fail) < horizon and fail.sum() < still[:horizon].sum()
     assert fail[-1] == 0.0  # the failing step earns nothing
@@ -194,7 +194,7 @@ def test_a_physics_reset_reuses_the_plant_it_built():
     env.reset(seed=0)
     plant = env._plant
     env.reset(seed=1)
-    assert env._plant is plant and math.isfinite(env.world.loop.plant.pose()[0])
+    assert env._plant is plant and math.isfinite(env.current.loop.plant.pose()[0])
 
 
 def test_the_compiled_observation_equals_the_plain_python_one():
@@ -206,7 +206,7 @@ def test_the_compiled_observation_equals_the_plain_python_one():
     env.reset(seed=4)
     for _ in range(30):
         env.step(rng.uniform(-1, 1, 2).astype(np.float32))
-        loop = env.world.loop
+        loop = env.current.loop
         if loop.done:
             break
         args = loop.kernel_args()  # what the compiled step left: the estimates and the reference now
@@ -237,7 +237,7 @@ def test_overrides_that_move_the_path_or_the_limits_are_planned_and_scaled_for()
         env.reset(seed=0, options=options)
         for _ in range(50):
             obs, *_ = env.step(np.zeros(2, np.float32))
-        return env.world.loop.kernel_args().obs[7], obs  # the reference speed's cap now
+        return env.current.loop.kernel_args().obs[7], obs  # the reference speed's cap now
 
     default_cap, _ = cap_after_5_s()
     cap, obs = cap_after_5_s({"overrides": {"path.speed_mps": 0.05, "limits.v_max_mps": 0.2}})

@@ -131,7 +131,7 @@ def test_the_run_report_renders_with_every_image_and_the_video(run_folder, tmp_p
     plots = len(list((run_folder / "plots").glob("*.png")))
     assert media_counts(dom) == (plots + 1, 0, 0)  # the plots and the video
     summary = json.loads((run_folder / "summary.json").read_text())
-    from trailersim.runs.execute import flatten
+    from trailersim.outputs.tables import flatten
 
     figures: dict = {}
     for s in summary["engines"].values():

@@ -257,7 +257,7 @@ def test_a_bad_height_field_file_is_exit_2_at_check(tmp_path, capsys, heights, m
 def test_a_key_of_a_table_in_a_list_can_be_set_by_its_index_and_a_bad_index_is_named():
     base = {"world": {"bumps": [{"center": [2.0, 0.0], "length_m": 1.0, "width_m": 0.05, "height_m": 0.02}]}}
     sc = scenario_from_dict(base, overrides={"world.bumps.0.height_m": 0.03})
-    assert sc.world.bumps[0].height_m == 0.03 and base["world"]["bumps"][0]["height_m"] == 0.02
+    assert sc.world.ground[0].height_m == 0.03 and base["world"]["bumps"][0]["height_m"] == 0.02
     with pytest.raises(
         ScenarioError, match=r"world\.bumps\.1\.height_m: expected the index of one of the list's 1"
     ):

@@ -5,26 +5,25 @@ One place builds what a run is made of, for ``trailersim run`` and batches
 and the benchmarks: the reference's speed plan, the initial configuration,
 the sensor models (seeded from the scenario seed, one stream each), the
 control stack (the estimators and the controller from
-:mod:`trailersim.registry`, or user code), and the engine's plant.
+:mod:`trailersim.control.catalogue`, or user code), and the engine's plant.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 import numpy as np
 
-from trailersim import registry
+from trailersim.control import catalogue, user_code
 from trailersim.control.protocol import Context
 from trailersim.control.safety import SafetyLayer
 from trailersim.control.stack import ControllerError, ControlStack
 from trailersim.engines import Engine
 from trailersim.engines.kinematic import KinematicPlant
 from trailersim.engines.loop import ClosedLoop, Plant
-from trailersim.kinematics.chain import train_from_point
 from trailersim.kinematics.reference import Reference, SpeedProfile, plan_speed_profile
 from trailersim.scenario import Scenario
+from trailersim.scenario.loader import scenario_start
 from trailersim.sensors.encoders import Encoders
 from trailersim.sensors.localisation import Localisation
 from trailersim.sensors.potentiometers import Potentiometers
@@ -50,11 +49,7 @@ def initial_configuration(sc: Scenario) -> list[float]:
     direction; forward: the robot) is aligned with the path tangent plus
     ``heading_offset_rad``; the others follow through ``hitch_rad``.
     """
-    ini, c = sc.initial, sc.controller
-    x, y, psi, _ = sc.path.evaluate(0.0)
-    point = (x - ini.lateral_offset_m * math.sin(psi), y + ini.lateral_offset_m * math.cos(psi))
-    heading = psi + (math.pi if c.backward else 0.0) + ini.heading_offset_rad
-    return train_from_point(sc.vehicle, point, heading, ini.hitch_rad, c.virtual_link_m, c.backward)
+    return scenario_start(sc)
 
 
 def sensor_models(sc: Scenario) -> tuple[Potentiometers, Localisation, Encoders]:
@@ -87,19 +82,19 @@ def context_of(sc: Scenario, profile: SpeedProfile) -> Context:
 
 def make_component(choice: str, name: str, folder: str, context: Context, params: dict) -> object:
     """The component ``name`` of ``choice`` (``"controller.kind"``, ``"estimator.hitch"``,
-    ``"estimator.pose"``): a built-in from its registry entry, else user code's factory called now.
+    ``"estimator.pose"``): a built-in from its catalogue entry, else user code's factory called now.
 
     Raises:
         ControllerError: the factory raised.
-        registry.PluginImportError: user code that cannot be imported (the schema checks this first).
+        user_code.PluginImportError: user code that cannot be imported (the schema checks this first).
     """
-    entry = registry.entry_of(choice, name)
-    factory = registry.import_factory(name, folder, choice) if entry is None else None
+    entry = catalogue.entry_of(choice, name)
+    factory = user_code.import_factory(name, folder, choice) if entry is None else None
     try:
         return entry.factory(context, params) if entry is not None else factory(context)
     except (Exception, SystemExit) as err:  # user code must not end the program, whatever it raises
         raise ControllerError(
-            f"{registry.WHAT[choice]} {name!r}: its factory failed: {type(err).__name__}: {err}"
+            f"{catalogue.WHAT[choice]} {name!r}: its factory failed: {type(err).__name__}: {err}"
         ) from err
 
 

@@ -506,7 +506,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 def _cmd_controllers(args: argparse.Namespace) -> int:
-    from trailersim.registry import CONTROLLERS, HITCH_ESTIMATORS, POSE_ESTIMATORS
+    from trailersim.control.catalogue import CONTROLLERS, HITCH_ESTIMATORS, POSE_ESTIMATORS
 
     width = max(map(len, [*CONTROLLERS, *HITCH_ESTIMATORS, *POSE_ESTIMATORS]))
     for name, entry in CONTROLLERS.items():

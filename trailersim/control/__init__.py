@@ -12,5 +12,6 @@ says what a controller or a user's estimator is given and sees,
 :mod:`~trailersim.control.stack` holds one run's components, and
 :mod:`~trailersim.control.params` the settings of the scenario's
 ``[controller]`` and ``[estimator]`` tables. The built-ins are chosen by name
-through :mod:`trailersim.registry`.
+through the catalogue (:mod:`~trailersim.control.catalogue`); user code through
+:mod:`~trailersim.control.user_code`.
 """

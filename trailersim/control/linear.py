@@ -35,6 +35,7 @@ import numpy as np
 from numba import njit
 
 from trailersim.control.protocol import Observation, Proposal
+from trailersim.keys import Key
 from trailersim.kinematics.chain import (
     InfeasibleCircleError,
     Vehicle,
@@ -342,3 +343,35 @@ def path_step(kernel, controller, obs: Observation) -> Proposal:
 def wrap(angle: float) -> float:
     """``angle`` in ``[−π, π)``."""
     return wrap_kernel(float(angle))
+
+
+# -- the scenario keys it owns (the catalogue, trailersim.choices.catalogue, lists them) ----------------
+
+
+HITCH_WEIGHT = Key(
+    name="controller.hitch_weight",
+    type="number",
+    doc="LQ weight on each hitch angle's deviation from the steady state φ_i − φ*_i",
+    default=1.0,
+    unit="1/rad²",
+    ge=0.0,
+    le=1e6,
+)
+INPUT_WEIGHT = Key(
+    name="controller.input_weight",
+    type="number",
+    doc="LQ weight on the yaw rate per unit speed (larger: gentler steering)",
+    default=1.0,
+    unit="m²",
+    gt=0.0,
+    le=1e6,
+)
+SPEED_GAIN = Key(
+    name="controller.speed_gain",
+    type="number",
+    doc="along-track feedback: the tracked point speeds up by this times the arc length it lags",
+    default=1.0,
+    unit="1/s",
+    ge=0.0,
+    le=100.0,
+)

@@ -51,6 +51,7 @@ from trailersim.control.linear import (
     wrap_kernel,
 )
 from trailersim.control.protocol import Context, Observation, Proposal
+from trailersim.keys import Key
 from trailersim.kinematics.chain import Vehicle, headings_into, point_kernel
 from trailersim.kinematics.limits import Limits
 from trailersim.kinematics.paths import Path
@@ -76,6 +77,11 @@ class LQPathFace(NamedTuple):
     speed_gain: float
     table: np.ndarray
     foot: np.ndarray
+
+
+def idle_face() -> LQPathFace:
+    """The face the compiled loop carries while another controller is chosen (never read)."""
+    return LQPathFace(0.0, 0.0, 0.0, 0.0, 0.0, np.zeros((0, 0)), np.zeros(2))
 
 
 @njit(cache=True)
@@ -217,3 +223,26 @@ def make(context: Context) -> LQPathController:
     )
     controller.prepare()  # every gain the run needs, so that a failure shows now
     return controller
+
+
+# -- the scenario keys it owns (the catalogue, trailersim.choices.catalogue, lists them) ----------------
+
+
+LATERAL_WEIGHT = Key(
+    name="controller.lateral_weight",
+    type="number",
+    doc="LQ weight on the tracked point's lateral offset z",
+    default=100.0,
+    unit="1/m²",
+    gt=0.0,
+    le=1e6,
+)
+HEADING_WEIGHT = Key(
+    name="controller.heading_weight",
+    type="number",
+    doc="LQ weight on the last trailer's heading error θ̃",
+    default=10.0,
+    unit="1/rad²",
+    ge=0.0,
+    le=1e6,
+)

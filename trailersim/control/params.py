@@ -43,7 +43,8 @@ class EstimatorParams:
         pose: the same for the pose.
         folder: the folder a ``file.py`` is relative to (the scenario file's).
         params: the chosen built-ins' own keys by dotted name, in the scenario's units
-            (``"estimator.hitch_noise_deg"``); their entries in :mod:`trailersim.registry` read them.
+            (``"estimator.hitch_noise_deg"``); their catalogue entries
+            (:mod:`trailersim.control.catalogue`) read them.
     """
 
     hitch: str

@@ -55,6 +55,7 @@ from trailersim.control.linear import (
     propose_kernel,
 )
 from trailersim.control.protocol import Context, Observation, Proposal
+from trailersim.keys import Key
 from trailersim.kinematics.angles import hypot, square
 from trailersim.kinematics.chain import Vehicle, axle_kernel, headings_into
 from trailersim.kinematics.limits import Limits
@@ -103,6 +104,11 @@ class PursuitFace(NamedTuple):
     below: int
     table: np.ndarray
     foot: np.ndarray
+
+
+def idle_face() -> PursuitFace:
+    """The face the compiled loop carries while another controller is chosen (never read)."""
+    return PursuitFace(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0, np.zeros((0, 0)), np.zeros(2))
 
 
 @njit(cache=True)
@@ -213,3 +219,17 @@ def make(context: Context) -> PursuitLQController:
         input_weight=p["input_weight"],
         speed_gain=p["speed_gain"],
     )
+
+
+# -- the scenario keys it owns (the catalogue, trailersim.choices.catalogue, lists them) ----------------
+
+
+LOOKAHEAD_M = Key(
+    name="controller.lookahead_m",
+    type="number",
+    doc="pure pursuit's look-ahead along the path from the tracked point",
+    default=0.5,
+    unit="m",
+    ge=0.05,
+    le=100.0,
+)

@@ -29,6 +29,7 @@ import numpy as np
 from numba import njit
 
 from trailersim.control.protocol import Context, Observation, Proposal
+from trailersim.keys import Key
 from trailersim.kinematics.chain import Vehicle, headings_into, input_map_kernel, point_kernel
 from trailersim.kinematics.limits import Limits
 
@@ -59,6 +60,11 @@ class VLTMFace(NamedTuple):
     backward: bool
     v_max: float
     w_max: float
+
+
+def idle_face() -> VLTMFace:
+    """The face the compiled loop carries while another controller is chosen (never read)."""
+    return VLTMFace(0.0, 0.0, False, False, 0.0, 0.0)
 
 
 @njit(cache=True, inline="always")
@@ -184,3 +190,23 @@ def make(context: Context) -> VLTMController:
         gain=p["gain"],
         feedforward=p["feedforward"],
     )
+
+
+# -- the scenario keys it owns (the catalogue, trailersim.choices.catalogue, lists them) ----------------
+
+
+GAIN = Key(
+    name="controller.gain",
+    type="number",
+    doc="k of the hinge error feedback",
+    default=1.0,
+    unit="1/s",
+    gt=0.0,
+    le=1000.0,
+)
+FEEDFORWARD = Key(
+    name="controller.feedforward",
+    type="boolean",
+    doc="add the reference velocity ṗ_d to the feedback (false: the paper's pure form)",
+    default=True,
+)

@@ -39,8 +39,6 @@ from trailersim.engines.loop import (
 )
 from trailersim.kinematics.chain import Vehicle, derivative_into
 from trailersim.kinematics.drive import wheel_speeds
-from trailersim.world.geometry import COLLISION as TOUCHED_OBSTACLE
-from trailersim.world.geometry import FOLD as TOUCHED_BODY
 from trailersim.world.geometry import WorldFace, check_kernel, check_reason
 from trailersim.world.records import World
 
@@ -114,19 +112,14 @@ def kinematic_advance(rear, front, wheel, q, angles, v0, w0, dt):
 
 
 @njit(cache=True, inline="always")
-def touched(world, rear, front, q):
-    """After a period: :data:`COLLISION`, :data:`FOLD` or :data:`CONTINUE` (see
-    :func:`trailersim.world.geometry.check_kernel`)."""
-    found = check_kernel(world, rear, front, q)
-    if found == TOUCHED_OBSTACLE:
-        return COLLISION
-    if found == TOUCHED_BODY:
-        return FOLD
-    return CONTINUE
+def touched(world_face, rear, front, q):
+    """After a period: :data:`COLLISION`, :data:`FOLD` or :data:`CONTINUE` (the codes of
+    :mod:`trailersim.outcomes`, which :func:`trailersim.world.geometry.check_kernel` answers in)."""
+    return check_kernel(world_face, rear, front, q)
 
 
 @njit(cache=True)
-def kinematic_kernel(args, wheel, q, angles, world, until):
+def kinematic_kernel(args, wheel, q, angles, world_face, until):
     """The kinematic engine's whole loop, compiled, from step ``args.lstate[0]`` to at most step ``until``.
 
     Returns :data:`CONTINUE` when it stopped at ``until``, else how the run ended.
@@ -139,7 +132,7 @@ def kinematic_kernel(args, wheel, q, angles, world, until):
             return what
         if not kinematic_advance(geo.rear, geo.front, wheel, q, angles, v0, w0, geo.period_s):
             return PLANT_DIVERGED
-        what = touched(world, geo.rear, geo.front, q)
+        what = touched(world_face, geo.rear, geo.front, q)
         if what != CONTINUE:
             return what
         stepped(lstate)

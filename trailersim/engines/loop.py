@@ -9,7 +9,7 @@ their plant.
 The loop's work is compiled (numba): :func:`observe_kernel` (sensors and
 estimators) and :func:`apply_kernel` (reference, safety layer, logging into a
 preallocated trace, termination checks) are the two halves of a control step
-around the controller. With built-in components (:mod:`trailersim.registry`)
+around the controller. With built-in components (:mod:`trailersim.control.catalogue`)
 the whole step is one compiled call: the kinematic engine runs its entire loop
 compiled (:func:`trailersim.engines.kinematic.kinematic_kernel`), the physics
 engine too (:func:`trailersim.engines.physics.physics_kernel`). User code (a
@@ -32,12 +32,24 @@ from typing import NamedTuple, Protocol
 import numpy as np
 from numba import njit
 
+from trailersim.control.catalogue import PYTHON
 from trailersim.control.estimators.hitch import HitchState
 from trailersim.control.estimators.pose import PoseState
 from trailersim.control.protocol import EstimatorObservation, Observation
 from trailersim.control.safety import SafetyFace, limit_kernel
 from trailersim.control.stack import ControlStack, StepRecord
 from trailersim.engines import Status
+from trailersim.engines.dispatch import (
+    ControllerPart,
+    HitchPart,
+    PosePart,
+    control_kernel,
+    controller_part,
+    estimate_hitch,
+    estimate_pose,
+    hitch_part,
+    pose_part,
+)
 from trailersim.engines.trace import Trace, TraceLayout, trace_columns, trace_layout
 from trailersim.kinematics.angles import hypot
 from trailersim.kinematics.chain import (
@@ -49,17 +61,16 @@ from trailersim.kinematics.chain import (
 )
 from trailersim.kinematics.reference import ReferenceFace, advance_kernel, bounds_kernel
 from trailersim.kinematics.reference import point_kernel as ref_point
-from trailersim.registry import (
-    PYTHON,
-    ControllerPart,
-    HitchPart,
-    PosePart,
-    control_kernel,
-    controller_part,
-    estimate_hitch,
-    estimate_pose,
-    hitch_part,
-    pose_part,
+from trailersim.outcomes import (  # what a step's checks found (apply_kernel's first result)
+    COLLISION,
+    CONTINUE,
+    DONE,
+    FOLD,
+    JACKKNIFE,
+    LOST_TRACK,
+    NONFINITE_COMMAND,
+    NONFINITE_STATE,
+    PLANT_DIVERGED,
 )
 from trailersim.sensors.encoders import EncoderFace, Encoders, odometry_kernel
 from trailersim.sensors.localisation import Localisation, LocFace, fix_kernel
@@ -67,9 +78,6 @@ from trailersim.sensors.potentiometers import Potentiometers, PotFace, measure_k
 
 __all__ = ["Trace", "trace_columns"]  # re-exported: where version 0.2 had them
 
-# What a step's checks found (apply_kernel's first result).
-CONTINUE, DONE, JACKKNIFE, NONFINITE_STATE, LOST_TRACK, NONFINITE_COMMAND, PLANT_DIVERGED = range(7)
-COLLISION, FOLD = 7, 8  # what a plant found after a period: the train touched an obstacle, or itself
 CHUNK_STEPS = 500  # a compiled loop returns to Python this often (progress bars, time limits)
 # The loop's own state ``lstate``: the step, the rows logged, the commands applied, the last command.
 K, ROWS, APPLIED, LAST_V0, LAST_W0 = range(5)
@@ -205,8 +213,8 @@ def observe_kernel(args):
     """Sensors and the built-in estimators at step ``k``; what the controller sees of the reference goes
     into ``args.obs``, the readings into ``args.readings``, the estimates into the estimators' states.
 
-    ``args`` is :class:`Packed`. An estimator of user code (code :data:`~trailersim.registry.PYTHON`) is
-    left to :meth:`ClosedLoop.observe`.
+    ``args`` is :class:`Packed`. An estimator of user code (code
+    :data:`~trailersim.control.catalogue.PYTHON`) is left to :meth:`ClosedLoop.observe`.
     """
     geo, lstate, obs, rd = args.geometry, args.lstate, args.obs, args.readings
     dt = geo.period_s

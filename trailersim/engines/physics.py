@@ -49,7 +49,7 @@ from trailersim.engines.loop import (
     python_driven,
     stepped,
 )
-from trailersim.engines.trace import physics_columns
+from trailersim.engines.trace import PhysicsLayout, physics_layout
 from trailersim.kinematics.angles import remainder
 from trailersim.kinematics.chain import axle_positions
 from trailersim.kinematics.drive import wheel_speeds
@@ -101,13 +101,14 @@ class Addresses(NamedTuple):
         centres: the driven wheels' centre forward velocimeter components, shape ``(2,)``.
         quats: each body's orientation (``framequat`` at its axle), shape ``(n + 1,)``.
         ground: each wheel's contacts with the ground (``contact``, found), shape ``(2 (n + 1),)``.
-        obstacles: each wall's and box's contacts (found), shape ``(m,)``.
+        obstacles: each obstacle's contacts (found), in :attr:`World.obstacles` order, shape ``(m,)``.
         chassis: each chassis' contacts, with an obstacle or another chassis (found), shape ``(n + 1,)``.
         forward: the robot axle's forward velocimeter component; yaw_rate: its gyro's z component.
         torques: the driven wheels' servo torque sensors (left, right), shape ``(2,)``.
         torque_max_nm: their torque bound [N·m] (the servo's).
         motor: a DC motor's ``(kt / R, V, kt)``: its torque bound at wheel speed ω is
             ``(kt / R)(V ∓ kt ω)`` (zeros: the servo), shape ``(3,)``.
+        cols: where each of the plant's own columns goes in ``Buffers.extra``.
     """
 
     root: int
@@ -128,6 +129,7 @@ class Addresses(NamedTuple):
     torques: np.ndarray
     torque_max_nm: float
     motor: np.ndarray
+    cols: PhysicsLayout
 
 
 TORQUE_AT_LIMIT = 1.0 - 1e-9  # a servo torque this close to its bound is saturated
@@ -154,11 +156,11 @@ def read_kernel(qpos, sensordata, adr, theta, radius_m, buffers):
     for i in range(n):
         true[3 + i] = HITCH_SIGN * qpos[adr.hitch_qpos[i]]
         sensed[3 + i] = HITCH_SIGN * sensordata[adr.pots[i]]
-    k = adr.lateral.shape[0]  # the lateral velocities, the two wheels' slip, pitch, roll, wheels lifted
-    for i in range(k):
-        extra[i] = sensordata[adr.lateral[i]]
+    c = adr.cols
+    for i in range(adr.lateral.shape[0]):
+        extra[c.lat_vel + i] = sensordata[adr.lateral[i]]
     for side in range(2):
-        extra[k + side] = radius_m * sensordata[adr.rims[side]] - sensordata[adr.centres[side]]
+        extra[c.wheel_slip + side] = radius_m * sensordata[adr.rims[side]] - sensordata[adr.centres[side]]
     pitch, roll = 0.0, 0.0
     for b in range(adr.quats.shape[0]):
         a = adr.quats[b]
@@ -169,10 +171,10 @@ def read_kernel(qpos, sensordata, adr, theta, radius_m, buffers):
     for g in range(adr.ground.shape[0]):
         if sensordata[adr.ground[g]] == 0.0:
             lifted += 1.0
-    extra[k + 2], extra[k + 3], extra[k + 4] = pitch, roll, lifted
-    extra[k + 5], extra[k + 6] = sensordata[adr.forward], sensordata[adr.yaw_rate + 2]
+    extra[c.pitch_max], extra[c.roll_max], extra[c.wheels_off] = pitch, roll, lifted
+    extra[c.v0_actual], extra[c.w0_actual] = sensordata[adr.forward], sensordata[adr.yaw_rate + 2]
     left, right = sensordata[adr.torques[0]], sensordata[adr.torques[1]]
-    extra[k + 7], extra[k + 8] = left, right
+    extra[c.torque], extra[c.torque + 1] = left, right
     if adr.motor[0] > 0.0:  # a DC motor: on its speed–torque line
         at_limit = False
         for side in range(2):
@@ -182,7 +184,7 @@ def read_kernel(qpos, sensordata, adr, theta, radius_m, buffers):
             at_limit = at_limit or abs(torque) >= TORQUE_AT_LIMIT * bound
     else:
         at_limit = max(abs(left), abs(right)) >= TORQUE_AT_LIMIT * adr.torque_max_nm
-    extra[k + 9] = 1.0 if at_limit else 0.0
+    extra[c.torque_saturated] = 1.0 if at_limit else 0.0
 
 
 @njit(cache=True, inline="always")
@@ -273,7 +275,7 @@ class PhysicsPlant:
         nstep: physics steps per control period.
         actuators: actuator ids of the driven wheels (left, right).
 
-    Extra trace columns (:func:`~trailersim.engines.trace.physics_columns`): ``lat_vel_0..n`` (sideways
+    Extra trace columns (:data:`~trailersim.engines.trace.PHYSICS_COLUMNS`): ``lat_vel_0..n`` (sideways
     speed of each axle midpoint [m/s], the violated non-holonomic constraint),
     ``wheel_slip_left``/``_right`` (rim speed minus ground speed of the driven
     wheels [m/s]), the largest pitch and roll, the wheels off the ground, the
@@ -291,7 +293,7 @@ class PhysicsPlant:
         self.model, self.data = self.physics.model.ptr, self.physics.data.ptr
         self.nstep = round(period_s / params.timestep_s)
         n = params.vehicle.trailers
-        self.extra_columns = physics_columns(n)
+        self.extra_columns, cols = physics_layout(n)
         bind = self.physics.bind
         self._poser = Poser(self.physics, vm, params.hitch_height_m)
         self.actuators = tuple(int(bind(a).element_id) for a in vm.wheel_actuators)
@@ -327,6 +329,7 @@ class PhysicsPlant:
                 if params.drive == "dc_motor"
                 else [0.0, 0.0, 0.0]
             ),
+            cols=cols,
         )
         self._chassis_geoms = {int(bind(s.geom1).element_id): i for i, s in enumerate(vm.chassis_sensors)}
         self._obstacle_geoms = {int(bind(s.geom1).element_id): i for i, s in enumerate(vm.obstacle_sensors)}

@@ -9,6 +9,7 @@ schema's memory rule counts. This module imports neither numba nor MuJoCo.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -88,24 +89,117 @@ def trace_columns(trailers: int, extra: tuple[str, ...] = ()) -> tuple[str, ...]
     return trace_layout(trailers, extra)[0]
 
 
-def physics_columns(trailers: int) -> tuple[str, ...]:
-    """The physics plant's own columns: each axle's sideways speed, the driven wheels' slip, the largest
-    pitch and roll of any body [rad], how many wheels are off the ground, the robot's achieved forward
-    speed and yaw rate (``v0_actual`` [m/s], ``w0_actual`` [rad/s], measured at its axle), the driven
-    wheels' servo torques [N·m] and whether either is at its limit (``torque_saturated``, 0 or 1)."""
-    return (
-        *(f"lat_vel_{i}" for i in range(trailers + 1)),
-        "wheel_slip_left",
-        "wheel_slip_right",
-        "pitch_max",
-        "roll_max",
+class PhysicsColumn(NamedTuple):
+    """One quantity of the physics plant's own columns.
+
+    Attributes:
+        slot: its field in :class:`PhysicsLayout` (where the read kernel writes it).
+        names: its CSV columns for ``n`` trailers, ``names(n)``.
+        sensors: the :class:`~trailersim.mjcf.vehicle.VehicleModel` field of the MJCF sensors it is read
+            from, and their MuJoCo kind (``("axle_sensors", "velocimeter")``).
+        unit: its unit.
+        meaning: one line for the docs.
+    """
+
+    slot: str
+    names: Callable[[int], tuple[str, ...]]
+    sensors: tuple[tuple[str, str], ...]
+    unit: str
+    meaning: str
+
+
+# The physics plant's own columns, in row order: the one table that names them, places them (the read
+# kernel writes each by its slot), and says which sensors of the model they are read from.
+PHYSICS_COLUMNS: tuple[PhysicsColumn, ...] = (
+    PhysicsColumn(
+        "lat_vel",
+        lambda n: tuple(f"lat_vel_{i}" for i in range(n + 1)),
+        (("axle_sensors", "velocimeter"),),
+        "m/s",
+        "each axle midpoint's sideways speed (the violated non-holonomic constraint)",
+    ),
+    PhysicsColumn(
+        "wheel_slip",
+        lambda n: ("wheel_slip_left", "wheel_slip_right"),
+        (("wheel_sensors", "jointvel"), ("wheel_centre_sensors", "velocimeter")),
+        "m/s",
+        "the driven wheels' rim speed minus their centres' ground speed",
+    ),
+    PhysicsColumn(
+        "pitch_max", lambda n: ("pitch_max",), (("body_quats", "framequat"),), "rad", "the largest pitch"
+    ),
+    PhysicsColumn(
+        "roll_max", lambda n: ("roll_max",), (("body_quats", "framequat"),), "rad", "the largest roll"
+    ),
+    PhysicsColumn(
         "wheels_off",
+        lambda n: ("wheels_off",),
+        (("ground_sensors", "contact"),),
+        "",
+        "how many wheels are off the ground",
+    ),
+    PhysicsColumn(
         "v0_actual",
+        lambda n: ("v0_actual",),
+        (("axle_sensors", "velocimeter"),),
+        "m/s",
+        "the robot's achieved forward speed at its axle",
+    ),
+    PhysicsColumn(
         "w0_actual",
-        "torque_left",
-        "torque_right",
+        lambda n: ("w0_actual",),
+        (("robot_gyro", "gyro"),),
+        "rad/s",
+        "the robot's achieved yaw rate",
+    ),
+    PhysicsColumn(
+        "torque",
+        lambda n: ("torque_left", "torque_right"),
+        (("motor_forces", "actuatorfrc"),),
+        "N·m",
+        "the driven wheels' drive torques",
+    ),
+    PhysicsColumn(
         "torque_saturated",
-    )
+        lambda n: ("torque_saturated",),
+        (("motor_forces", "actuatorfrc"), ("wheel_sensors", "jointvel")),
+        "",
+        "1 when either drive is at its torque bound (the servo's, or the motor's speed–torque line)",
+    ),
+)
+
+
+class PhysicsLayout(NamedTuple):
+    """Where each of :data:`PHYSICS_COLUMNS` starts in the plant's extra columns; ``width`` their count."""
+
+    lat_vel: int
+    wheel_slip: int
+    pitch_max: int
+    roll_max: int
+    wheels_off: int
+    v0_actual: int
+    w0_actual: int
+    torque: int
+    torque_saturated: int
+    width: int
+
+
+def physics_layout(trailers: int) -> tuple[tuple[str, ...], PhysicsLayout]:
+    """The physics plant's own column names for ``trailers`` trailers and their :class:`PhysicsLayout`."""
+    starts, columns = {}, []
+    for column in PHYSICS_COLUMNS:
+        starts[column.slot] = len(columns)
+        columns.extend(column.names(trailers))
+    return tuple(columns), PhysicsLayout(**starts, width=len(columns))
+
+
+def physics_columns(trailers: int) -> tuple[str, ...]:
+    """The physics plant's own columns (:data:`PHYSICS_COLUMNS`): each axle's sideways speed, the driven
+    wheels' slip, the largest pitch and roll of any body [rad], how many wheels are off the ground, the
+    robot's achieved forward speed and yaw rate (``v0_actual`` [m/s], ``w0_actual`` [rad/s], measured at its
+    axle), the driven wheels' servo torques [N·m] and whether either is at its limit (``torque_saturated``,
+    0 or 1)."""
+    return physics_layout(trailers)[0]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -143,6 +237,17 @@ class Trace:
     def column(self, name: str) -> np.ndarray:
         """One column, shape ``(nrow,)``."""
         return self.data[:, self.columns.index(name)]
+
+    def configurations(self) -> np.ndarray:
+        """The true configuration of every row, ``(x0, y0, θ0..θn)``, shape ``(nrow, n + 3)``: the headings
+        from the hitch angles, ``θ_i = θ_0 − Σ_{j≤i} φ_j`` (the one place they are turned into headings)."""
+        n = sum(1 for c in self.columns if c.startswith("phi_") and c[4:].isdigit())
+        names = ["x0", "y0", "theta0", *(f"phi_{i}" for i in range(1, n + 1))]
+        cols = self.data[:, [self.columns.index(c) for c in names]]
+        states = np.empty((len(cols), n + 3))
+        states[:, :3] = cols[:, :3]
+        states[:, 3:] = cols[:, 2:3] - np.cumsum(cols[:, 3:], axis=1)
+        return states
 
     def columns_like(self, prefix: str) -> np.ndarray:
         """Columns ``prefix1..prefixN`` stacked, shape ``(nrow, N)``."""

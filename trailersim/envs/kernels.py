@@ -11,6 +11,7 @@ step of the agent is a step in which time does not pass.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -36,9 +37,53 @@ from trailersim.kinematics.angles import hypot
 from trailersim.kinematics.chain import headings_into, point_kernel
 from trailersim.kinematics.paths import evaluate_kernel
 
-# what an agent step returns besides the loop's outcome: ``(periods run, periods the safety layer changed)``
-# and the observation's scales ``(hitch_max_rad, lost_track_m, ahead_scale_m, v_max, w_max)``
+# the observation's scales ``(hitch_max_rad, lost_track_m, ahead_scale_m, v_max, w_max)``, by index
 HITCH_SCALE, ERROR_SCALE, AHEAD_SCALE, V_SCALE, W_SCALE = range(5)
+# the columns of :func:`vector_kernel`'s result rows: the loop's outcome, the periods run, the periods the
+# safety layer changed, the true hinge error [m], the last command applied (v0 [m/s], ω0 [rad/s]), the step
+WHAT, PERIODS, SATURATED, ERROR, CMD_V0, CMD_W0, STEP = range(7)
+RESULT_WIDTH = 7
+
+
+def observation_sizes(trailers: int, lookahead: int) -> dict[str, int]:
+    """The observation's parts in order, each with its length: the one source of its layout.
+
+    ``hitch`` the estimated angles, ``error`` the tracked point's along- and cross-path error, ``heading``
+    the leading body's heading from the path's (sin, cos), ``ahead`` the path ahead at each of the
+    ``lookahead`` distances (x, y in the tracked point's frame), ``speed`` the reference's admissible speed,
+    ``command`` the last command (v0, ω0), ``time_left`` the share of the episode left.
+    """
+    return {
+        "hitch": trailers,
+        "error": 2,
+        "heading": 2,
+        "ahead": 2 * lookahead,
+        "speed": 1,
+        "command": 2,
+        "time_left": 1,
+    }
+
+
+class ObservationLayout(NamedTuple):
+    """Where each part of :func:`observation_sizes` starts in the observation vector; ``width`` its length."""
+
+    hitch: int
+    error: int
+    heading: int
+    ahead: int
+    speed: int
+    command: int
+    time_left: int
+    width: int
+
+
+def observation_layout(trailers: int, lookahead: int) -> ObservationLayout:
+    """The :class:`ObservationLayout` of a train of ``trailers`` with ``lookahead`` points ahead."""
+    starts, at = {}, 0
+    for name, size in observation_sizes(trailers, lookahead).items():
+        starts[name] = at
+        at += size
+    return ObservationLayout(**starts, width=at)
 
 
 @njit(cache=True, inline="always")
@@ -52,7 +97,7 @@ def command_of(args, a_v, a_w, residual, gain_v, gain_w):
 
 
 @njit(cache=True)
-def kinematic_agent_step(args, wheel, q, angles, world, a_v, a_w, residual, gain_v, gain_w, repeat):
+def kinematic_agent_step(args, wheel, q, angles, world_face, a_v, a_w, residual, gain_v, gain_w, repeat):
     """Hold the agent's action over up to ``repeat`` periods of the kinematic plant, observing after each.
 
     Step k must have been observed (its readings and estimates made) before the call; on return the step
@@ -72,7 +117,7 @@ def kinematic_agent_step(args, wheel, q, angles, world, a_v, a_w, residual, gain
         saturated += int(args.trace[k, lay.saturated])  # an applied period's row
         if not kinematic_advance(geo.rear, geo.front, wheel, q, angles, v0, w0, geo.period_s):
             return PLANT_DIVERGED, p + 1, saturated
-        what = touched(world, geo.rear, geo.front, q)
+        what = touched(world_face, geo.rear, geo.front, q)
         if what != CONTINUE:
             return what, p + 1, saturated
         stepped(lstate)
@@ -86,33 +131,32 @@ def kinematic_agent_step(args, wheel, q, angles, world, a_v, a_w, residual, gain
 
 
 @njit(cache=True)
-def observation_kernel(args, lookahead, scales, out):
+def observation_kernel(args, lookahead, scales, lay, out):
     """The agent's observation of the step now into ``out`` (see ``TrailerTrackingV1Env``), and the true
-    hinge error [m], which the reward pays for.
+    hinge error [m], which the reward pays for. ``lay`` is :class:`ObservationLayout`.
 
     Everything is from the estimates (what a controller sees): the hitch angles, and the tracked point
     and the leading body's heading of the estimated pose; the path is the reference's.
     """
     geo, obs, true = args.geometry, args.obs, args.buffers.true
     n = geo.front.shape[0]
-    if out.shape[0] != n + 4 + 2 * lookahead.shape[0] + 4:
+    if out.shape[0] != lay.width or lay.ahead - lay.hitch != n or lay.speed - lay.ahead != 2 * lookahead.size:
         raise ValueError("the observation buffer does not fit the train")
     pose, phi = args.pose.state.pose, args.hitch.state.phi
     thetas = np.empty(n + 1)
     headings_into(pose[2], phi, thetas)
     hx, hy = point_kernel(geo.rear, geo.front, pose[0], pose[1], thetas, geo.link_m, geo.backward)
     lead = thetas[n] + math.pi if geo.backward else thetas[0]
-    j = 0
     for i in range(n):
-        out[j] = phi[i] / scales[HITCH_SCALE]
-        j += 1
+        out[lay.hitch + i] = phi[i] / scales[HITCH_SCALE]
     psi = obs[REF_PSI]
     cp, sp = math.cos(psi), math.sin(psi)
     dx, dy = hx - obs[REF_X], hy - obs[REF_Y]  # the tracked point from the reference, in the path's frame
-    out[j], out[j + 1] = (cp * dx + sp * dy) / scales[ERROR_SCALE], (-sp * dx + cp * dy) / scales[ERROR_SCALE]
+    e = lay.error
+    out[e], out[e + 1] = (cp * dx + sp * dy) / scales[ERROR_SCALE], (-sp * dx + cp * dy) / scales[ERROR_SCALE]
     rel = lead - psi
-    out[j + 2], out[j + 3] = math.sin(rel), math.cos(rel)
-    j += 4
+    out[lay.heading], out[lay.heading + 1] = math.sin(rel), math.cos(rel)
+    j = lay.ahead
     cl, sl = math.cos(lead), math.sin(lead)
     for d in lookahead:  # the path ahead of the reference point, in the tracked point's frame
         px, py, _, _ = evaluate_kernel(args.ref.path, obs[REF_S] + d)
@@ -122,10 +166,10 @@ def observation_kernel(args, lookahead, scales, out):
             (-sl * ex + cl * ey) / scales[AHEAD_SCALE],
         )
         j += 2
-    out[j] = obs[SPEED_HI] / scales[V_SCALE]
-    out[j + 1] = args.lstate[LAST_V0] / scales[V_SCALE]
-    out[j + 2] = args.lstate[LAST_W0] / scales[W_SCALE]
-    out[j + 3] = 1.0 - args.lstate[K] / args.checks.steps
+    out[lay.speed] = obs[SPEED_HI] / scales[V_SCALE]
+    out[lay.command] = args.lstate[LAST_V0] / scales[V_SCALE]
+    out[lay.command + 1] = args.lstate[LAST_W0] / scales[W_SCALE]
+    out[lay.time_left] = 1.0 - args.lstate[K] / args.checks.steps
     # the true error, for the reward
     headings_into(true[2], true[3:], thetas)
     tx, ty = point_kernel(geo.rear, geo.front, true[0], true[1], thetas, geo.link_m, geo.backward)
@@ -133,21 +177,23 @@ def observation_kernel(args, lookahead, scales, out):
 
 
 @njit(cache=True)
-def vector_kernel(worlds, actions, active, residual, gain_v, gain_w, repeat, lookahead, scales, out, result):
+def vector_kernel(
+    episodes, actions, active, residual, gain_v, gain_w, repeat, lookahead, scales, lay, out, result
+):
     """:func:`kinematic_agent_step` and :func:`observation_kernel` for every active world, in one call.
 
-    ``worlds`` is a typed list of ``(Packed, wheel, q, angles, world face)``; ``actions`` shape ``(N, 2)``;
-    ``out`` the observations ``(N, d)``; ``result`` rows ``(what, periods, saturated, true error, v0, ω0,
-    step)``: the last command applied and the step now.
+    ``episodes`` is a typed list of ``(Packed, wheel, q, angles, world face)``, one per world;
+    ``actions`` shape ``(N, 2)``; ``out`` the observations ``(N, d)`` laid out by ``lay``; ``result``
+    rows of the columns :data:`WHAT` .. :data:`STEP` (the last command applied and the step now).
     """
-    for i in range(len(worlds)):
+    for i in range(len(episodes)):
         if not active[i]:
             continue
-        args, wheel, q, angles, world = worlds[i]
+        args, wheel, q, angles, world_face = episodes[i]
         what, periods, saturated = kinematic_agent_step(
-            args, wheel, q, angles, world, actions[i, 0], actions[i, 1], residual, gain_v, gain_w, repeat
+            args, wheel, q, angles, world_face, actions[i, 0], actions[i, 1], residual, gain_v, gain_w, repeat
         )
-        err = observation_kernel(args, lookahead, scales, out[i])
-        result[i, 0], result[i, 1], result[i, 2], result[i, 3] = what, periods, saturated, err
-        lstate = args.lstate
-        result[i, 4], result[i, 5], result[i, 6] = lstate[LAST_V0], lstate[LAST_W0], lstate[K]
+        err = observation_kernel(args, lookahead, scales, lay, out[i])
+        row, lstate = result[i], args.lstate
+        row[WHAT], row[PERIODS], row[SATURATED], row[ERROR] = what, periods, saturated, err
+        row[CMD_V0], row[CMD_W0], row[STEP] = lstate[LAST_V0], lstate[LAST_W0], lstate[K]

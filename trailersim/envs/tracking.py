@@ -62,13 +62,13 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
 from trailersim.build import initial_configuration, make_loop, plan
 from trailersim.engines import Engine, Status
 from trailersim.engines.loop import ClosedLoop
+from trailersim.envs.base import TrailerEnvBase
 from trailersim.envs.layout import parts
 from trailersim.kinematics.chain import headings_from_hitch
 from trailersim.scenario import Scenario, read_toml_file, scenario_from_dict
@@ -76,7 +76,7 @@ from trailersim.scenario import Scenario, read_toml_file, scenario_from_dict
 RANDOM_START = {"initial.lateral_offset_m": 0.2, "initial.heading_offset_rad": 0.1}  # ± half-widths
 
 
-class TrailerTrackingEnv(gym.Env):
+class TrailerTrackingEnv(TrailerEnvBase):
     """Reverse a robot with n trailers along a scenario's path (see the module docstring)."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 30}  # noqa: RUF012 - Gymnasium's convention
@@ -233,20 +233,8 @@ class TrailerTrackingEnv(gym.Env):
         reward = float(sum(terms.values()))
         return self._vector(), reward, terminated, truncated, self._info(terms)
 
-    def render(self):
-        if self.render_mode != "rgb_array" or self.loop is None:
-            return None
-        from trailersim.outputs.video import FrameRenderer, VideoOptions
-
-        if self._renderer is None:
-            width, height = self._size
-            self._renderer = FrameRenderer(self.scenario, VideoOptions(width=width, height=height))
-        return self._renderer.frame_of_loop(self.loop)
-
-    def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+    def _live_loop(self):
+        return self.loop
 
     # -- helpers -----------------------------------------------------------------------------------
 

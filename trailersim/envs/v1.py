@@ -88,7 +88,6 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
@@ -96,8 +95,15 @@ from trailersim.build import make_loop, plan
 from trailersim.engines import Engine, Status
 from trailersim.engines.kinematic import KinematicPlant
 from trailersim.engines.loop import CONTINUE, ClosedLoop
-from trailersim.envs.kernels import kinematic_agent_step, observation_kernel
+from trailersim.envs.base import TrailerEnvBase
+from trailersim.envs.kernels import (
+    kinematic_agent_step,
+    observation_kernel,
+    observation_layout,
+    observation_sizes,
+)
 from trailersim.envs.layout import parts
+from trailersim.envs.reward import reward, reward_terms
 from trailersim.scenario import Scenario, read_toml_file, scenario_from_dict
 
 DEFAULT_SCENARIO: dict[str, Any] = {  # one trailer reversing along a 10 m line at the paper's speed
@@ -189,8 +195,8 @@ def observation_of(
     return np.array(out)
 
 
-class World:
-    """One episode's world: the loop, its kinematic plant (when the engine is kinematic) and the step."""
+class Episode:
+    """One episode: its scenario, the loop, the kinematic plant (when the engine is kinematic), the step."""
 
     def __init__(self, sc: Scenario, loop: ClosedLoop) -> None:
         self.sc, self.loop = sc, loop
@@ -233,7 +239,7 @@ class World:
         return v + a_v * gain[0], w + a_w * gain[1], ref_speed
 
 
-class TrailerTrackingV1Env(gym.Env):
+class TrailerTrackingV1Env(TrailerEnvBase):
     """Reverse a robot with n trailers along a path (see the module's text)."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}  # noqa: RUF012 - Gymnasium's convention
@@ -285,7 +291,7 @@ class TrailerTrackingV1Env(gym.Env):
         _, profile, self._shaped_for = self._base_for(0, self._source, {})
         self._shape_of(self.scenario, profile)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-        self.world: World | None = None
+        self.current: Episode | None = None  # the episode now
         self.episode = 0
         self._plant = None
         self._renderer = None
@@ -308,16 +314,8 @@ class TrailerTrackingV1Env(gym.Env):
     def _shape_of(self, sc: Scenario, profile: Any) -> None:
         """The observation's parts, bounds, scales and jump bounds for the scenario's train."""
         n, m = sc.vehicle.trailers, len(self.lookahead_m)
-        sizes = {
-            "hitch": n,
-            "error": 2,
-            "heading": 2,
-            "ahead": 2 * m,
-            "speed": 1,
-            "command": 2,
-            "time_left": 1,
-        }
-        self.observation_structure, at = parts(sizes)
+        self.observation_structure, at = parts(observation_sizes(n, m))
+        self.observation_layout = observation_layout(n, m)
         low, high = np.empty(at), np.empty(at)
         for name, part in self.observation_structure.items():
             bound = BOUNDS.get(name)
@@ -416,10 +414,12 @@ class TrailerTrackingV1Env(gym.Env):
         self.scenario = sc
         loop = make_loop(sc, self.engine, profile=profile, plant=self._physics_plant(sc))
         loop.observe()
-        self.world = World(sc, loop)
+        self.current = Episode(sc, loop)
         self.episode += 1
         self._last_cmd = (0.0, 0.0)
-        err = observation_kernel(loop.kernel_args(), self.lookahead_m, self.scales, self._obs)
+        err = observation_kernel(
+            loop.kernel_args(), self.lookahead_m, self.scales, self.observation_layout, self._obs
+        )
         return self._observation(), self._info(err, {}, 0)
 
     def _physics_plant(self, sc: Scenario):
@@ -436,8 +436,8 @@ class TrailerTrackingV1Env(gym.Env):
         return self._plant
 
     def step(self, action):
-        world = self.world
-        if world is None or world.loop.done:
+        episode = self.current
+        if episode is None or episode.loop.done:
             raise RuntimeError("call reset() before step() (the episode is over)")
         try:
             a = np.asarray(action, dtype=np.float64)
@@ -446,37 +446,45 @@ class TrailerTrackingV1Env(gym.Env):
         if a.shape != (2,) or not np.all(np.isfinite(a)):
             raise ValueError(f"action: expected 2 finite numbers (a_v, a_w), got {action!r}")
         a = np.clip(a, -1.0, 1.0)
-        periods, saturated = world.step(
+        periods, saturated = episode.step(
             float(a[0]), float(a[1]), self.residual, self.gain, self.action_repeat
         )
-        err = observation_kernel(world.loop.kernel_args(), self.lookahead_m, self.scales, self._obs)
-        reward, terms, terminated, truncated = self._outcome(world.loop, err, periods, saturated)
-        return self._observation(), reward, terminated, truncated, self._info(err, terms, periods)
+        err = observation_kernel(
+            episode.loop.kernel_args(), self.lookahead_m, self.scales, self.observation_layout, self._obs
+        )
+        paid, terms, terminated, truncated = self._outcome(episode.loop, err, periods, saturated)
+        return self._observation(), paid, terminated, truncated, self._info(err, terms, periods)
 
     def _outcome(self, loop: ClosedLoop, err: float, periods: int, saturated: int):
         """The reward and its terms, and whether the episode terminated or was truncated."""
-        sc, w = self.scenario, self.weights
-        lim, tau = sc.limits, max(periods, 1) * sc.controller.period_s
-        v0, w0 = loop.last_cmd
-        dv = (v0 - self._last_cmd[0]) / (lim.dv_max_mps2 * tau)
-        dw = (w0 - self._last_cmd[1]) / (lim.dw_max_radps2 * tau)
-        self._last_cmd = (v0, w0)
+        sc = self.scenario
+        terms = reward_terms(
+            err,
+            loop.last_cmd,
+            self._last_cmd,
+            saturated,
+            periods,
+            limits=sc.limits,
+            period_s=sc.controller.period_s,
+            weights=self.weights,
+            error_scale_m=self.error_scale_m,
+        )
+        self._last_cmd = loop.last_cmd
         terminated = loop.done and loop.status is not Status.OK
         truncated = loop.done and not terminated
-        terms = {
-            "tracking": 1.0 - min(err / self.error_scale_m, 1.0) if math.isfinite(err) else 0.0,
-            "smoothness": w["smoothness"] * min(0.5 * (dv * dv + dw * dw), 1.0),
-            "saturation": w["saturation"] * saturated / max(periods, 1),
-        }
-        reward = 0.0 if terminated else terms["tracking"] * (1.0 - terms["smoothness"] - terms["saturation"])
-        return float(reward), terms, terminated, truncated
+        return (
+            float(reward(terms, terminated)),
+            {k: float(v) for k, v in terms.items()},
+            terminated,
+            truncated,
+        )
 
     def _observation(self) -> np.ndarray:
         space = self.observation_space
         return np.clip(self._obs, space.low, space.high).astype(np.float32)
 
     def _info(self, err: float, terms: dict[str, float], periods: int) -> dict[str, Any]:
-        loop = self.world.loop
+        loop = self.current.loop
         return {
             "t": loop.k * self.scenario.controller.period_s,
             "status": loop.status.value,
@@ -486,21 +494,9 @@ class TrailerTrackingV1Env(gym.Env):
             "periods": periods,
         }
 
-    def render(self):
-        if self.render_mode != "rgb_array" or self.world is None:
-            return None
-        from trailersim.outputs.video import FrameRenderer, VideoOptions
-
-        if self._renderer is None:
-            width, height = self._size
-            self._renderer = FrameRenderer(self.scenario, VideoOptions(width=width, height=height))
-        return self._renderer.frame_of_loop(self.world.loop)
-
-    def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+    def _live_loop(self):
+        return None if self.current is None else self.current.loop
 
     def trace(self):
         """The episode so far as a :class:`~trailersim.engines.trace.Trace` (``trailersim run``'s rows)."""
-        return self.world.loop.trace()
+        return self.current.loop.trace()

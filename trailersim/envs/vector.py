@@ -25,10 +25,19 @@ from numba import typed
 
 from trailersim.engines import Engine, Status
 from trailersim.engines.loop import CONTINUE
-from trailersim.envs.kernels import vector_kernel
+from trailersim.envs.kernels import (
+    CMD_V0,
+    CMD_W0,
+    ERROR,
+    PERIODS,
+    RESULT_WIDTH,
+    SATURATED,
+    STEP,
+    WHAT,
+    vector_kernel,
+)
+from trailersim.envs.reward import reward, reward_terms
 from trailersim.envs.v1 import TrailerTrackingV1Env
-
-WHAT, PERIODS, SATURATED, ERROR, LAST_V0, LAST_W0, STEP = range(7)  # vector_kernel's result columns
 
 
 class TrailerTrackingVectorEnv(gym.vector.VectorEnv):
@@ -51,18 +60,19 @@ class TrailerTrackingVectorEnv(gym.vector.VectorEnv):
         self.action_space = batch_space(self.single_action_space, num_envs)
         self._ended = np.zeros(num_envs, dtype=bool)
         self._obs = np.zeros((num_envs, *self.single_observation_space.shape))
-        self._result = np.zeros((num_envs, 7))
+        self._result = np.zeros((num_envs, RESULT_WIDTH))
         self._last_cmd = np.zeros((num_envs, 2))
-        self._worlds = None
+        self._episodes = None
 
     # -- helpers ------------------------------------------------------------------------------------
 
     def _compiled(self) -> bool:
-        return self.engine is Engine.KINEMATIC and all(e.world.kinematic for e in self.envs)
+        return self.engine is Engine.KINEMATIC and all(e.current.kinematic for e in self.envs)
 
     def _pack(self) -> None:
         """The typed list of the worlds' kernel arguments (one unboxing per world and episode)."""
-        self._worlds = typed.List([e.world.kernel_args() for e in self.envs]) if self._compiled() else None
+        compiled = self._compiled()
+        self._episodes = typed.List([e.current.kernel_args() for e in self.envs]) if compiled else None
 
     def _check_shape(self) -> None:
         shape = self.single_observation_space.shape
@@ -112,7 +122,7 @@ class TrailerTrackingVectorEnv(gym.vector.VectorEnv):
                 f"actions: expected {self.num_envs} × 2 finite numbers, got shape {actions.shape}"
             )
         actions = np.clip(actions, -1.0, 1.0)
-        if self._worlds is not None:
+        if self._episodes is not None:
             return self._step_compiled(actions)
         n = self.num_envs
         obs = np.empty((n, *self.single_observation_space.shape), dtype=np.float32)
@@ -134,13 +144,14 @@ class TrailerTrackingVectorEnv(gym.vector.VectorEnv):
         restart = np.flatnonzero(self._ended)
         for i in restart:  # the step after an episode ended: the next one begins
             _, info = self.envs[i].reset()
-            self._worlds[i] = self.envs[i].world.kernel_args()
+            self._episodes[i] = self.envs[i].current.kernel_args()
             self._last_cmd[i] = 0.0
             self._obs[i] = self.envs[i]._obs
-            result[i] = (CONTINUE, 0, 0, info["err_m"], 0.0, 0.0, 0)  # what the reset says
+            result[i] = 0.0  # what the reset says: nothing run yet, its error
+            result[i, WHAT], result[i, ERROR] = CONTINUE, info["err_m"]
         active = ~self._ended
         vector_kernel(
-            self._worlds,
+            self._episodes,
             actions,
             active,
             first.residual,
@@ -149,6 +160,7 @@ class TrailerTrackingVectorEnv(gym.vector.VectorEnv):
             first.action_repeat,
             first.lookahead_m,
             first.scales,
+            first.observation_layout,
             self._obs,
             result,
         )
@@ -159,27 +171,30 @@ class TrailerTrackingVectorEnv(gym.vector.VectorEnv):
         status = np.full(n, Status.OK.value, dtype=object)
         reason = np.full(n, "", dtype=object)
         for i in np.flatnonzero(done):
-            loop = self.envs[i].world.loop
-            self.envs[i].world.conclude(int(what[i]))
+            loop = self.envs[i].current.loop
+            self.envs[i].current.conclude(int(what[i]))
             status[i], reason[i] = loop.status.value, loop.reason
         terminated = done & (status != Status.OK.value)
         truncated = done & ~terminated
-        # the reward, as the single environment's (the same operations in the same order)
-        lim, w = sc.limits, first.weights
-        periods = result[:, PERIODS]
-        tau = np.maximum(periods, 1) * sc.controller.period_s
-        dv = (result[:, LAST_V0] - self._last_cmd[:, 0]) / (lim.dv_max_mps2 * tau)
-        dw = (result[:, LAST_W0] - self._last_cmd[:, 1]) / (lim.dw_max_radps2 * tau)
-        err = result[:, ERROR]
-        tracking = np.where(np.isfinite(err), 1.0 - np.minimum(err / first.error_scale_m, 1.0), 0.0)
-        smoothness = w["smoothness"] * np.minimum(0.5 * (dv * dv + dw * dw), 1.0)
-        saturation = w["saturation"] * result[:, SATURATED] / np.maximum(periods, 1)
-        rewards = np.where(terminated, 0.0, tracking * (1.0 - smoothness - saturation))
+        # the reward: the single environment's function, over every world at once
+        periods, err = result[:, PERIODS], result[:, ERROR]
+        terms = reward_terms(
+            err,
+            result[:, [CMD_V0, CMD_W0]],
+            self._last_cmd,
+            result[:, SATURATED],
+            periods,
+            limits=sc.limits,
+            period_s=sc.controller.period_s,
+            weights=first.weights,
+            error_scale_m=first.error_scale_m,
+        )
+        rewards = reward(terms, terminated)
         rewards[~active] = 0.0
-        self._last_cmd[active] = result[active][:, [LAST_V0, LAST_W0]]
+        self._last_cmd[active] = result[active][:, [CMD_V0, CMD_W0]]
         self._ended = terminated | truncated
         t = result[:, STEP] * sc.controller.period_s
         infos = {"t": t, "err_m": err, "periods": periods.copy(), "status": status, "reason": reason}
-        infos["reward_terms"] = {"tracking": tracking, "smoothness": smoothness, "saturation": saturation}
+        infos["reward_terms"] = terms
         infos.update({f"_{k}": np.ones(n, dtype=bool) for k in ("t", "err_m", "periods", "status", "reason")})
         return obs, rewards, terminated, truncated, infos

@@ -22,19 +22,16 @@ import numpy as np
 
 from trailersim.engines import Engine
 from trailersim.engines.loop import Trace
-from trailersim.kinematics.chain import axle_positions, headings_from_hitch
+from trailersim.kinematics.chain import axle_positions
 from trailersim.scenario import Scenario
+from trailersim.world.elements import rectangle_outline
 
 STYLE = {Engine.KINEMATIC: {"linestyle": "-"}, Engine.PHYSICS: {"linestyle": "--"}}
 DPI = 120
 XY_STRIDE_S = 0.2  # [s] between the plotted points of the axle traces
 
 
-def _rectangle(cx: float, cy: float, hl: float, hw: float, yaw: float) -> np.ndarray:
-    """The corners of a rectangle, closed (5 × 2)."""
-    c, s = math.cos(yaw), math.sin(yaw)
-    local = np.array([[hl, hw], [-hl, hw], [-hl, -hw], [hl, -hw], [hl, hw]])
-    return np.column_stack([cx + c * local[:, 0] - s * local[:, 1], cy + s * local[:, 0] + c * local[:, 1]])
+GROUND_STYLE = {"ramps": {"fill": False, "hatch": "//", "color": "0.5"}}  # by list; else a grey fill
 
 
 def _draw_world(ax, sc: Scenario, traces: Mapping[str, Trace]) -> None:
@@ -43,28 +40,19 @@ def _draw_world(ax, sc: Scenario, traces: Mapping[str, Trace]) -> None:
     from matplotlib.patches import Polygon
 
     world = sc.world
-    for _, rect in world.obstacles:
-        ax.add_patch(Polygon(_rectangle(*rect), closed=True, color="0.35", alpha=0.9))
-    for r in world.ramps:
-        ax.add_patch(
-            Polygon(
-                _rectangle(*r.center, r.size[0] / 2, r.size[1] / 2, r.yaw_rad),
-                fill=False,
-                hatch="//",
-                color="0.5",
-            )
-        )
-    for b in world.bumps:
-        ax.add_patch(
-            Polygon(_rectangle(*b.center, b.length_m / 2, b.width_m / 2, b.yaw_rad), color="0.5", alpha=0.8)
-        )
+    for _, element in world.obstacles:
+        ax.add_patch(Polygon(element.outline(), closed=True, color="0.35", alpha=0.9))
+    for element in world.ground:
+        style = GROUND_STYLE.get(element.KEY, {"color": "0.5", "alpha": 0.8})
+        ax.add_patch(Polygon(element.outline(), closed=True, **style))
     if world.heightfield is not None:
         (cx, cy), (sx, sy) = world.heightfield.center, world.heightfield.size
-        ax.add_patch(Polygon(_rectangle(cx, cy, sx / 2, sy / 2, 0.0), fill=False, linestyle=":", color="0.4"))
+        ax.add_patch(
+            Polygon(rectangle_outline(cx, cy, sx / 2, sy / 2, 0.0), fill=False, linestyle=":", color="0.4")
+        )
     if world.empty or not traces:
         return
     from trailersim.engines import primary_engine
-    from trailersim.kinematics.chain import headings_from_hitch
     from trailersim.world.geometry import rects_into
     from trailersim.world.records import footprint_array
 
@@ -73,25 +61,20 @@ def _draw_world(ax, sc: Scenario, traces: Mapping[str, Trace]) -> None:
     fps = footprint_array(sc.footprints)
     rects = np.empty((n + 1, 5))
     stride = max(1, round(1.0 * sc.controller.rate_hz))
-    cols = [tr.columns.index(c) for c in ("x0", "y0", "theta0", *(f"phi_{i}" for i in range(1, n + 1)))]
-    for row in tr.data[::stride]:
-        x0, y0, th0, *phi = row[cols]
-        thetas = np.array(headings_from_hitch(th0, phi))
-        rects_into(sc.vehicle.rear, sc.vehicle.front, fps, x0, y0, thetas, rects)
+    for q in tr.configurations()[::stride]:
+        rects_into(sc.vehicle.rear, sc.vehicle.front, fps, q[0], q[1], q[2:].copy(), rects)
         for rect in rects:
-            ax.add_patch(Polygon(_rectangle(*rect), closed=True, color="tab:orange", alpha=0.06, linewidth=0))
+            ax.add_patch(
+                Polygon(rectangle_outline(*rect), closed=True, color="tab:orange", alpha=0.06, linewidth=0)
+            )
 
 
 def _axle_tracks(sc: Scenario, trace: Trace, stride: int) -> np.ndarray:
     """Axle midpoints of bodies 0..n every ``stride`` rows, shape ``(m, n + 1, 2)``."""
-    x0, y0, th0 = (trace.column(c)[::stride] for c in ("x0", "y0", "theta0"))
-    phi = trace.columns_like("phi_")[::stride]
-    return np.array(
-        [
-            axle_positions(sc.vehicle, x, y, headings_from_hitch(th, p))
-            for x, y, th, p in zip(x0.tolist(), y0.tolist(), th0.tolist(), phi.tolist(), strict=True)
-        ]
-    ).reshape(len(x0), sc.vehicle.trailers + 1, 2)
+    states = trace.configurations()[::stride]
+    return np.array([axle_positions(sc.vehicle, q[0], q[1], q[2:].tolist()) for q in states]).reshape(
+        len(states), sc.vehicle.trailers + 1, 2
+    )
 
 
 def _save(fig, path: Path) -> Path:

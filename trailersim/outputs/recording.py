@@ -3,7 +3,7 @@
 What the recording holds, on one timeline ``sim_time`` (the simulation clock):
 
 - ``/world/path``: the reference path (static, a green line on the floor);
-- ``/world/obstacles``: the walls and boxes, ``/world/elevation`` the ramps and sills (static boxes);
+- ``/world/obstacles``: the walls, boxes and cylinders, ``/world/elevation`` the ramps and sills (static);
 - ``/ENGINE/bodies``: the robot's and each trailer's footprint as a box at every control step. With
   both engines the physics train is solid and the kinematic one a translucent ghost, as in the video;
 - ``/ENGINE/hinge``: the tracked hinge point at every step, and ``/ENGINE/hinge_trace`` its whole path
@@ -68,11 +68,8 @@ def body_poses(sc: Scenario, trace: Trace) -> tuple[np.ndarray, np.ndarray, np.n
     from trailersim.world.records import footprint_array
 
     n = sc.vehicle.trailers
-    names = ["x0", "y0", "theta0", *(f"phi_{i}" for i in range(1, n + 1))]
-    cols = trace.data[:, [trace.columns.index(c) for c in names]]
-    thetas = np.empty((len(cols), n + 1))
-    thetas[:, 0] = cols[:, 2]
-    thetas[:, 1:] = cols[:, 2:3] - np.cumsum(cols[:, 3:], axis=1)  # θ_i = θ_0 − Σ φ
+    cols = trace.configurations()
+    thetas = cols[:, 2:]
     footprints = footprint_array(sc.footprints)
     rect = np.empty((n + 1, 5))
     centres = np.empty((len(cols), n + 1, 3))
@@ -105,34 +102,43 @@ def _log_world(rr: Any, rec: Any, sc: Scenario) -> None:
     xy = sc.path.sample(s)[:, :2]
     strip = np.column_stack([xy, np.full(len(xy), 0.002)])
     rec.log("world/path", rr.LineStrips3D([strip], colors=[PATH_RGBA], radii=[0.008]), static=True)
-    obstacles = sc.world.obstacles
-    if obstacles:
-        heights = [w.height_m for w in sc.world.walls] + [b.size[2] for b in sc.world.boxes]
-        rects = np.array([r for _, r in obstacles])
+    named = [(name, e.solid()) for name, e in sc.world.obstacles]
+    _log_solids(rr, rec, "world/obstacles", named, OBSTACLE_RGBA)
+    _log_solids(rr, rec, "world/elevation", [(None, e.solid()) for e in sc.world.ground], ELEVATION_RGBA)
+
+
+def _log_solids(rr: Any, rec: Any, entity: str, named: list, rgba: tuple) -> None:
+    """The elements' solids (:class:`~trailersim.world.elements.Solid`) under ``entity``: the boxes as
+    ``Boxes3D``, the cylinders as ``Cylinders3D`` under ``entity/cylinders`` (static)."""
+    boxes = [(name, s) for name, s in named if s.kind == "box"]
+    if boxes:
+        solids = [s for _, s in boxes]
+        labels = {"labels": [name for name, _ in boxes]} if boxes[0][0] is not None else {}
         rec.log(
-            "world/obstacles",
+            entity,
             rr.Boxes3D(
-                centers=np.column_stack([rects[:, :2], 0.5 * np.array(heights)]),
-                half_sizes=np.column_stack([rects[:, 2:4], 0.5 * np.array(heights)]),
-                quaternions=_yaw_quaternions(rects[:, 4]),
-                colors=[OBSTACLE_RGBA],
-                labels=[name for name, _ in obstacles],
+                centers=[s.center for s in solids],
+                half_sizes=[s.half_size for s in solids],
+                quaternions=_yaw_quaternions(np.array([s.yaw_rad for s in solids])),
+                colors=[rgba],
                 fill_mode="solid",
+                **labels,
             ),
             static=True,
         )
-    lifts = [(r.center, (r.size[0], r.size[1]), r.yaw_rad, r.rise_m) for r in sc.world.ramps] + [
-        (b.center, (b.length_m, b.width_m), b.yaw_rad, b.height_m) for b in sc.world.bumps
-    ]
-    if lifts:
+    cylinders = [(name, s) for name, s in named if s.kind == "cylinder"]
+    if cylinders:
+        solids = [s for _, s in cylinders]
+        labels = {"labels": [name for name, _ in cylinders]} if cylinders[0][0] is not None else {}
         rec.log(
-            "world/elevation",
-            rr.Boxes3D(
-                centers=[(c[0], c[1], 0.5 * h) for c, _, _, h in lifts],
-                half_sizes=[(0.5 * size[0], 0.5 * size[1], 0.5 * h) for _, size, _, h in lifts],
-                quaternions=_yaw_quaternions(np.array([yaw for _, _, yaw, _ in lifts])),
-                colors=[ELEVATION_RGBA],
+            f"{entity}/cylinders",
+            rr.Cylinders3D(
+                lengths=[2 * s.half_size[2] for s in solids],
+                radii=[s.half_size[0] for s in solids],
+                centers=[s.center for s in solids],
+                colors=[rgba],
                 fill_mode="solid",
+                **labels,
             ),
             static=True,
         )

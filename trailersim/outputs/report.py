@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from trailersim.outputs.files import OutputError, write_text_atomic
+from trailersim.outputs.tables import flatten
 
 REPORT_FILE = "report.html"
 KINDS = ("run", "batch", "league")
@@ -228,8 +229,6 @@ def _versions(versions: Mapping[str, Any]) -> str:
 
 
 def _flat(value: Any, prefix: str = "") -> dict[str, Any]:
-    from trailersim.runs.execute import flatten
-
     out: dict[str, Any] = {}
     flatten(prefix, value, out)
     return out

@@ -16,6 +16,19 @@ def json_text(v: Any) -> str:
     return json.dumps(v, separators=(",", ":")) if isinstance(v, list | dict) else str(v)
 
 
+def flatten(prefix: str, value: Any, out: dict[str, Any]) -> None:
+    """``value`` as table columns into ``out``: tables by dotted key (``"tracking.settled_rms_m"``), a list
+    of numbers one column per element (``"offtracking_m.1"``), anything else as it is."""
+    if isinstance(value, Mapping):
+        for k, v in value.items():
+            flatten(f"{prefix}.{k}" if prefix else str(k), v, out)
+    elif isinstance(value, list | tuple) and all(isinstance(v, int | float) or v is None for v in value):
+        for i, v in enumerate(value, start=1):
+            out[f"{prefix}.{i}"] = v
+    else:
+        out[prefix] = value
+
+
 def table_columns(rows: Iterable[Mapping[str, Any]]) -> list[str]:
     """Column order: identity first, then everything else in order of first appearance."""
     first = ["run_id", "scenario", "scenario_file", "seed", "engine", "status", "reason"]

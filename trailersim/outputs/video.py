@@ -150,7 +150,7 @@ def _add_line(scene: mujoco.MjvScene, points: np.ndarray, rgba: np.ndarray, z: f
 def _highest_ground(sc: Scenario) -> float:
     """The highest point of the world's ground [m] (0 on a flat floor)."""
     w = sc.world
-    heights = [r.rise_m for r in w.ramps] + [b.height_m for b in w.bumps]
+    heights = [e.height_m for e in w.ground]
     if w.heightfield is not None:
         heights.append(float(w.heightfield.heights.max()))
     return max(heights, default=0.0)

@@ -41,7 +41,7 @@ def _die_with_parent(parent: int) -> None:  # pragma: no cover - runs in the wor
 
 def _names_user_code(spec: RunSpec) -> bool:
     """Whether a run's controller or estimators are user code (which may end its process, ``os._exit``)."""
-    from trailersim import registry
+    from trailersim.control import catalogue
     from trailersim.scenario import ScenarioError, load_scenario
 
     try:
@@ -50,7 +50,7 @@ def _names_user_code(spec: RunSpec) -> bool:
         return False  # execute_run reports it
     kinds = {"controller.kind": sc.controller.kind, "estimator.hitch": sc.estimator.hitch}
     kinds["estimator.pose"] = sc.estimator.pose
-    return any(not registry.is_builtin(kind, choice) for choice, kind in kinds.items())
+    return any(not catalogue.is_builtin(kind, choice) for choice, kind in kinds.items())
 
 
 def compile_kernels_once() -> None:

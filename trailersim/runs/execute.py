@@ -12,25 +12,14 @@ from __future__ import annotations
 
 import signal
 import traceback
-from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 from trailersim.engines import Status
+from trailersim.outputs.tables import flatten
 from trailersim.runs.sweep import RunSpec
 
 TABLE_BAND = "swept_band"  # the summary's `swept` block (the footprints' band) in a batch's tables
-
-
-def flatten(prefix: str, value: Any, out: dict[str, Any]) -> None:
-    if isinstance(value, Mapping):
-        for k, v in value.items():
-            flatten(f"{prefix}.{k}" if prefix else str(k), v, out)
-    elif isinstance(value, list | tuple) and all(isinstance(v, int | float) or v is None for v in value):
-        for i, v in enumerate(value, start=1):
-            out[f"{prefix}.{i}"] = v
-    else:
-        out[prefix] = value
 
 
 def _identity(spec: RunSpec) -> dict[str, Any]:

@@ -77,8 +77,8 @@ def world_summary(sc: Scenario, engine: Engine, trace: Trace) -> dict[str, Any]:
     if not sc.path.closed:
         ref_s = np.minimum(ref_s, sc.path.length)
     out = world_figures(
-        trace.columns,
-        trace.data,
+        trace.configurations(),
+        trace.column("t"),
         rear=sc.vehicle.rear,
         front=sc.vehicle.front,
         footprints=sc.footprints,

@@ -21,16 +21,18 @@ import numpy as np
 
 import trailersim
 from trailersim.control.params import ControllerParams, EstimatorParams
+from trailersim.control.user_code import source_digest
 from trailersim.kinematics import paths
 from trailersim.kinematics.chain import Vehicle, axle_positions
 from trailersim.kinematics.limits import Limits
+from trailersim.kinematics.start import start_configuration
 from trailersim.mjcf.params import GROUND_EXTENT_M, PSR2_ROBOT, PSR2_TRAILER, BodyParams, ModelParams, Patch
-from trailersim.registry import source_digest
 from trailersim.scenario.reader import ScenarioError, apply_overrides, read_toml_file
 from trailersim.scenario.schema import Values, read_values
 from trailersim.sensors.params import SensorParams
 from trailersim.world import terrain
-from trailersim.world.records import Box, Bump, Footprint, Ramp, Wall, World, footprint_array
+from trailersim.world.elements import ELEMENT_TYPES, OBSTACLE_TYPES
+from trailersim.world.records import Footprint, World, footprint_array
 
 DEG = math.pi / 180.0  # [rad/deg]
 
@@ -294,27 +296,22 @@ def _world(v: Values, folder: FsPath) -> World:
         field = terrain.heightfield(
             heights, v["world.heightfield.center"], v["world.heightfield.resolution_m"], path.name
         )
-    return World(
-        walls=tuple(
-            Wall(start=w["from"], end=w["to"], thickness_m=w["thickness_m"], height_m=w["height_m"])
-            for w in v["world.walls"]
-        ),
-        boxes=tuple(Box(center=b["center"], size=b["size"], yaw_rad=b["yaw_rad"]) for b in v["world.boxes"]),
-        ramps=tuple(
-            Ramp(center=r["center"], size=r["size"], yaw_rad=r["yaw_rad"], rise_m=r["rise_m"])
-            for r in v["world.ramps"]
-        ),
-        bumps=tuple(
-            Bump(
-                center=b["center"],
-                length_m=b["length_m"],
-                width_m=b["width_m"],
-                height_m=b["height_m"],
-                yaw_rad=b["yaw_rad"],
-            )
-            for b in v["world.bumps"]
-        ),
-        heightfield=field,
+    elements = tuple(kind.from_table(t) for kind in ELEMENT_TYPES for t in v[f"world.{kind.KEY}"])
+    return World(elements=elements, heightfield=field)
+
+
+def scenario_start(sc: Scenario) -> list[float]:
+    """``q0 = (x0, y0, θ0..θn)``: where the engines start ``sc`` (see
+    :func:`~trailersim.kinematics.start.start_configuration`)."""
+    ini, c = sc.initial, sc.controller
+    return start_configuration(
+        sc.path,
+        sc.vehicle,
+        lateral_offset_m=ini.lateral_offset_m,
+        heading_offset_rad=ini.heading_offset_rad,
+        hitch_rad=ini.hitch_rad,
+        link_m=c.virtual_link_m,
+        backward=c.backward,
     )
 
 
@@ -323,18 +320,16 @@ def _check_world(source: str, sc: Scenario) -> None:
     world = sc.world
     if world.empty:
         return
-    from trailersim.build import initial_configuration  # the start the engines will use
-    from trailersim.world.geometry import rect_distance, rects_into
+    from trailersim.world.geometry import rects_into, shape_distance
 
-    q0 = np.array(initial_configuration(sc))
+    q0 = np.array(scenario_start(sc))
     rects = np.empty((sc.vehicle.trailers + 1, 5))
     fps = footprint_array(sc.footprints)
     rects_into(sc.vehicle.rear, sc.vehicle.front, fps, q0[0], q0[1], q0[2:], rects)
-    named = [(f"world.walls[{i}]", w.rectangle) for i, w in enumerate(world.walls)]
-    named += [(f"world.boxes[{i}]", b.rectangle) for i, b in enumerate(world.boxes)]
-    for key, rect in named:
+    named = [(f"world.{kind.KEY}[{i}]", e) for kind in OBSTACLE_TYPES for i, e in enumerate(world.of(kind))]
+    for key, element in named:
         for body in range(len(rects)):
-            if rect_distance(rects[body], np.array(rect)) == 0.0:
+            if shape_distance(rects[body], np.array(element.shape, dtype=float)) == 0.0:
                 who = "the robot" if body == 0 else f"trailer {body}"
                 raise ScenarioError(
                     f"{source}: {key}: expected an obstacle clear of the train's start, it overlaps {who}"

@@ -14,7 +14,7 @@ from collections.abc import Mapping
 from pathlib import Path as FsPath
 from typing import Any
 
-MISSING = object()  # no default: the key is required
+from trailersim.keys import MISSING
 
 
 class ScenarioError(ValueError):

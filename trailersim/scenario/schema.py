@@ -22,8 +22,10 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
-from trailersim import registry
+from trailersim.control import catalogue, user_code
+from trailersim.control.catalogue import controller_keys, estimator_keys
 from trailersim.engines.trace import physics_columns, trace_layout
+from trailersim.keys import OPTIONAL, REQUIRED, Derived, Key, Unmet, Values
 from trailersim.mjcf.params import (
     GROUND_EXTENT_M,
     HITCH_STOP_RAD,
@@ -32,15 +34,13 @@ from trailersim.mjcf.params import (
     BodyParams,
     ModelParams,
 )
-from trailersim.registry import controller_keys, estimator_keys
-from trailersim.scenario.keys import OPTIONAL, REQUIRED, Derived, Key, Unmet, Values
 from trailersim.scenario.reader import ScenarioError, Table
+from trailersim.world.elements import ELEMENT_TYPES, GROUND_TYPES, OBSTACLE_TYPES
 from trailersim.world.terrain import MAX_CELLS, grid_shape
 
 PATH_KINDS = ("line", "circle", "polyline", "segments")
-MAX_OBSTACLES = 200  # walls and boxes: each is checked against every footprint every control step
+MAX_OBSTACLES = 200  # walls, boxes and cylinders: each is checked against every footprint every control step
 MAX_TERRAIN = 100  # ramps and bumps
-MAX_RAMP_GRADE = 0.25  # rise over length: 1:4 (14°), steeper than any wheelchair or service ramp
 MAX_PATCHES = 20  # friction patches: the tiled floor has (2k + 1)² boxes
 MAX_LOG_VALUES = 5e7  # floats in one run's log (about 2 GB while it is logged as Python tuples)
 TWO_PI = 2 * math.pi
@@ -135,87 +135,6 @@ def _footprint_length(body: str) -> Callable[[Any, Values], str | None]:
     return check
 
 
-_WALL = (
-    Key(name="world.walls[].from", type="point", doc="start of the wall's centre line", unit="m"),
-    Key(name="world.walls[].to", type="point", doc="end of the wall's centre line", unit="m"),
-    Key(
-        name="world.walls[].thickness_m",
-        type="number",
-        doc="thickness",
-        default=0.1,
-        unit="m",
-        gt=0.005,
-        le=10.0,
-    ),
-    Key(name="world.walls[].height_m", type="number", doc="height", default=1.0, unit="m", gt=0.01, le=20.0),
-)
-_BOX = (
-    Key(name="world.boxes[].center", type="point", doc="centre on the floor", unit="m"),
-    Key(
-        name="world.boxes[].size",
-        type="numbers",
-        count="3",
-        doc="full size (x, y, z)",
-        unit="m",
-        gt=0.005,
-        le=100.0,
-    ),
-    Key(
-        name="world.boxes[].yaw_rad",
-        type="number",
-        doc="turn about z",
-        default=0.0,
-        unit="rad",
-        ge=-TWO_PI,
-        le=TWO_PI,
-    ),
-)
-_RAMP = (
-    Key(name="world.ramps[].center", type="point", doc="centre on the floor", unit="m"),
-    Key(
-        name="world.ramps[].size",
-        type="numbers",
-        count="2",
-        doc="full length (along its climb) and width",
-        unit="m",
-        gt=0.05,
-        le=100.0,
-    ),
-    Key(
-        name="world.ramps[].yaw_rad",
-        type="number",
-        doc="heading of its climb",
-        default=0.0,
-        unit="rad",
-        ge=-TWO_PI,
-        le=TWO_PI,
-    ),
-    Key(name="world.ramps[].rise_m", type="number", doc="height of its high edge", unit="m", gt=0.0, le=5.0),
-)
-_BUMP = (
-    Key(name="world.bumps[].center", type="point", doc="centre on the floor", unit="m"),
-    Key(
-        name="world.bumps[].length_m",
-        type="number",
-        doc="length (along its own x)",
-        unit="m",
-        gt=0.01,
-        le=100.0,
-    ),
-    Key(name="world.bumps[].width_m", type="number", doc="width across it", unit="m", gt=0.005, le=10.0),
-    Key(name="world.bumps[].height_m", type="number", doc="height", unit="m", gt=0.001, le=0.3),
-    Key(
-        name="world.bumps[].yaw_rad",
-        type="number",
-        doc="turn about z",
-        default=0.0,
-        unit="rad",
-        ge=-TWO_PI,
-        le=TWO_PI,
-    ),
-)
-
-
 def _on_floor(points: list, what: str) -> str | None:
     for i, (x, y) in points:
         if max(abs(x), abs(y)) > GROUND_EXTENT_M:
@@ -223,36 +142,46 @@ def _on_floor(points: list, what: str) -> str | None:
     return None
 
 
-def _walls_ok(walls: list, values: Values) -> str | None:
-    for i, w in enumerate(walls):
-        if w["from"] == w["to"]:
-            return f"walls of non-zero length: wall {i} goes from {list(w['from'])} to the same point"
-    return _on_floor([(i, p) for i, w in enumerate(walls) for p in (w["from"], w["to"])], "walls")
+def _listed(types: tuple) -> str:
+    names = [t.KEY for t in types]
+    return ", ".join(names[:-1]) + f" and {names[-1]}" if len(names) > 1 else names[0]
 
 
-def _boxes_ok(boxes: list, values: Values) -> str | None:
-    count = len(values["world.walls"]) + len(boxes)
-    if count > MAX_OBSTACLES:
-        return f"at most {MAX_OBSTACLES} walls and boxes (each is checked every control step), got {count}"
-    return _on_floor([(i, b["center"]) for i, b in enumerate(boxes)], "boxes")
+def _element_check(kind: type, cap: int, group: tuple):
+    """The check of ``world.KIND``: the type's own, its anchors on the floor, and at most ``cap`` elements
+    of the ``group`` (obstacles or ground) in the lists read so far."""
+
+    def check(tables: list, values: Values) -> str | None:
+        own = kind.check(tables, values) if kind.check is not None else None
+        if own is not None:
+            return own
+        earlier = group[: group.index(kind)]
+        count = len(tables) + sum(len(values[f"world.{t.KEY}"]) for t in earlier)
+        if count > cap:
+            return f"at most {cap} {_listed(group)} in all, got {count}"
+        anchors = [(i, p) for i, t in enumerate(tables) for p in kind.from_table(t).anchors()]
+        return _on_floor(anchors, kind.KEY)
+
+    return check
 
 
-def _ramps_ok(ramps: list, values: Values) -> str | None:
-    for i, r in enumerate(ramps):
-        grade = r["rise_m"] / r["size"][0]
-        if grade > MAX_RAMP_GRADE:
-            return (
-                f"ramps of grade rise_m / size[0] <= {MAX_RAMP_GRADE:g} (1:{1 / MAX_RAMP_GRADE:g}): "
-                f"ramp {i} climbs {grade:.3g}"
+def _element_keys() -> list[Key]:
+    """A ``[world]`` list of tables per element type, in :data:`~trailersim.world.elements.ELEMENT_TYPES`
+    order."""
+    out = []
+    for kind in ELEMENT_TYPES:
+        group, cap = (OBSTACLE_TYPES, MAX_OBSTACLES) if kind.OBSTACLE else (GROUND_TYPES, MAX_TERRAIN)
+        out.append(
+            Key(
+                name=f"world.{kind.KEY}",
+                type="tables",
+                doc=f"{kind.DOC} (at most {cap} {_listed(group)} in all)",
+                default=[],
+                items=kind.KEYS,
+                check=_element_check(kind, cap, group),
             )
-    return _on_floor([(i, r["center"]) for i, r in enumerate(ramps)], "ramps")
-
-
-def _bumps_ok(bumps: list, values: Values) -> str | None:
-    count = len(values["world.ramps"]) + len(bumps)
-    if count > MAX_TERRAIN:
-        return f"at most {MAX_TERRAIN} ramps and bumps, got {count}"
-    return _on_floor([(i, b["center"]) for i, b in enumerate(bumps)], "bumps")
+        )
+    return out
 
 
 def _heightfield_file(file: str | None, values: Values) -> str | None:
@@ -318,11 +247,11 @@ def _importable(choice: str) -> Callable[[str, Values], str | None]:
     """The check of a choice's key: a built-in's name, or user code that imports."""
 
     def check(kind: str, values: Values) -> str | None:
-        if registry.is_builtin(kind, choice):
+        if catalogue.is_builtin(kind, choice):
             return None
         try:
-            registry.import_factory(kind, values.folder, choice)
-        except registry.PluginImportError as err:
+            user_code.import_factory(kind, values.folder, choice)
+        except user_code.PluginImportError as err:
             return str(err)
         return None
 
@@ -332,7 +261,7 @@ def _importable(choice: str) -> Callable[[str, Values], str | None]:
 def _controller_params(table: Table, values: Values) -> dict[str, Any]:
     """The kind's own keys: the schema's for a built-in, every other key of the table for a user's."""
     kind = values["controller.kind"]
-    if registry.is_builtin(kind):
+    if catalogue.is_builtin(kind):
         return {k.leaf: values[k.name] for k in keys_of("controller") if k.kinds and k.applies(values)}
     return {key: table.value(key) for key in table.unused()}
 
@@ -360,7 +289,7 @@ def _hitch_bound(sign: float) -> Derived:
     )
 
 
-REVERSING_ONLY = tuple(e.name for e in registry.CONTROLLERS.values() if e.backward_only)
+REVERSING_ONLY = tuple(e.name for e in catalogue.CONTROLLERS.values() if e.backward_only)
 
 
 def _reversing_controller(values: Values) -> tuple[str, Any] | None:
@@ -828,7 +757,7 @@ KEYS: tuple[Key, ...] = (
         name="estimator.hitch",
         type="string",
         doc="how the potentiometer readings become the hitch angles the controller sees: a built-in "
-        f"({', '.join(registry.HITCH_ESTIMATORS)}), or package.module:factory or file.py:factory",
+        f"({', '.join(catalogue.HITCH_ESTIMATORS)}), or package.module:factory or file.py:factory",
         default=Derived(
             '"kalman" when [sensors] declares pot error, else "observer"', _default_hitch_estimator
         ),
@@ -838,7 +767,7 @@ KEYS: tuple[Key, ...] = (
         name="estimator.pose",
         type="string",
         doc="how the localisation fixes (and odometry) become the pose the controller sees: a built-in "
-        f"({', '.join(registry.POSE_ESTIMATORS)}), or package.module:factory or file.py:factory",
+        f"({', '.join(catalogue.POSE_ESTIMATORS)}), or package.module:factory or file.py:factory",
         default=Derived(
             '"ekf" when [sensors] declares fix noise, else "dead_reckoning"', _default_pose_estimator
         ),
@@ -953,39 +882,7 @@ KEYS: tuple[Key, ...] = (
         choices=("ball", "swivel"),
     ),
     # [world]
-    Key(
-        name="world.walls",
-        type="tables",
-        doc=f"walls, each from its centre line's start to its end (at most {MAX_OBSTACLES} walls and boxes)",
-        default=[],
-        items=_WALL,
-        check=_walls_ok,
-    ),
-    Key(
-        name="world.boxes",
-        type="tables",
-        doc="fixed boxes standing on the floor",
-        default=[],
-        items=_BOX,
-        check=_boxes_ok,
-    ),
-    Key(
-        name="world.ramps",
-        type="tables",
-        doc=f"inclined planes climbing along their own +x, at most 1:{1 / MAX_RAMP_GRADE:g} "
-        f"(at most {MAX_TERRAIN} ramps and bumps)",
-        default=[],
-        items=_RAMP,
-        check=_ramps_ok,
-    ),
-    Key(
-        name="world.bumps",
-        type="tables",
-        doc="sills (door thresholds) lying across the way: boxes on the floor",
-        default=[],
-        items=_BUMP,
-        check=_bumps_ok,
-    ),
+    *_element_keys(),
     Key(
         name="world.heightfield.roughness",
         type="choice",

@@ -1,10 +1,12 @@
-"""The flat geometry both engines share: footprints, their contact with walls and boxes, clearance, sweep.
+"""The flat geometry both engines share: footprints, their contact with the obstacles, clearance, sweep.
 
-A body's footprint is a rectangle on its axle (:class:`~trailersim.world.records.Footprint`); walls and
-boxes are rectangles too, ``(cx, cy, half_length, half_width, yaw)``. Two rectangles touch when no axis
-of either separates them (the separating axis theorem); apart, their distance is the least distance
-from a corner of one to an edge of the other. The kinematic engine checks the footprints against the
-walls and boxes, and the footprints of bodies that are not neighbours in the chain against each other
+A body's footprint is a rectangle on its axle (:class:`~trailersim.world.records.Footprint`),
+``(cx, cy, half_length, half_width, yaw)``; an obstacle's is a rectangle (walls, boxes) or a disc
+(cylinders), a shape row ``(kind, cx, cy, a, b, yaw)`` (:mod:`trailersim.world.elements`). Two
+rectangles touch when no axis of either separates them (the separating axis theorem); apart, their
+distance is the least distance from a corner of one to an edge of the other. A disc's distance is its
+centre's distance to the rectangle less its radius. The kinematic engine checks the footprints against
+the obstacles, and the footprints of bodies that are not neighbours in the chain against each other
 (a fold), after every control period (:func:`check_kernel`). The summary's figures come from a run's
 trace (:func:`world_figures`).
 """
@@ -19,9 +21,11 @@ from numba import njit
 
 from trailersim.kinematics.chain import axle_kernel
 from trailersim.kinematics.paths import Path, foot_kernel
+from trailersim.outcomes import COLLISION, FOLD
+from trailersim.outcomes import CONTINUE as CLEAR  # what check_kernel finds: nothing, an obstacle, a fold
+from trailersim.world.elements import DISC
 from trailersim.world.records import Footprint, World, footprint_array, obstacle_array
 
-CLEAR, COLLISION, FOLD = 0, 1, 2  # what check_kernel finds
 EDGE_SAMPLES = 8  # points per footprint edge for the swept band: 0.5 mm of sag on a 0.6 m edge at 1.5 m
 FOOT_STEPS = 8  # Newton steps to a point's foot on the path (from the axle's, or a train's length away)
 SWEPT_STRIDE = 10  # rows between the swept band's samples (0.1 s at 100 Hz: 5 mm at 0.05 m/s)
@@ -32,7 +36,7 @@ class WorldFace(NamedTuple):
 
     Attributes:
         footprints: rows ``(width, front, rear)`` [m] per body 0..n, shape ``(n + 1, 3)``.
-        obstacles: rows ``(cx, cy, half_length, half_width, yaw)`` per wall and box, shape ``(m, 5)``.
+        obstacles: shape rows ``(kind, cx, cy, a, b, yaw)`` per obstacle, shape ``(m, 6)``.
         found: what the last check found: ``(what, body, other)`` (other: the obstacle's index, or the
             other body's), int64 shape ``(3,)``.
     """
@@ -113,6 +117,27 @@ def rect_distance(a, b):
 
 
 @njit(cache=True)
+def disc_distance(rect, cx, cy, radius):
+    """The distance [m] between a rectangle and a disc of ``radius`` [m] centred at ``(cx, cy)`` (0 when
+    they touch or overlap)."""
+    rx, ry, hl, hw, yaw = rect
+    c, s = math.cos(yaw), math.sin(yaw)
+    dx, dy = cx - rx, cy - ry
+    u, v = abs(c * dx + s * dy) - hl, abs(-s * dx + c * dy) - hw  # the centre beyond each half side
+    outside = math.hypot(max(u, 0.0), max(v, 0.0))
+    return max(outside - radius, 0.0)
+
+
+@njit(cache=True)
+def shape_distance(rect, shape):
+    """The distance [m] between a footprint rectangle and an obstacle's shape row ``(kind, cx, cy, a, b,
+    yaw)`` (0 when they touch or overlap)."""
+    if shape[0] == DISC:
+        return disc_distance(rect, shape[1], shape[2], shape[3])
+    return rect_distance(rect, shape[1:])
+
+
+@njit(cache=True)
 def rects_into(rear, front, footprints, x0, y0, thetas, out):
     """Every body's footprint rectangle into ``out``, shape ``(n + 1, 5)``."""
     for i in range(thetas.shape[0]):
@@ -126,7 +151,7 @@ def rects_into(rear, front, footprints, x0, y0, thetas, out):
 @njit(cache=True)
 def check_kernel(face, rear, front, q):
     """The kinematic state ``q = (x0, y0, θ0..θn)`` against the world: :data:`CLEAR`, :data:`COLLISION`
-    (a footprint touches a wall or box) or :data:`FOLD` (two bodies that are not neighbours touch); what
+    (a footprint touches an obstacle) or :data:`FOLD` (two bodies that are not neighbours touch); what
     was found is in ``face.found``."""
     m = face.obstacles.shape[0]
     n1 = q.shape[0] - 2
@@ -136,7 +161,7 @@ def check_kernel(face, rear, front, q):
     rects_into(rear, front, face.footprints, q[0], q[1], q[2:], rects)
     for i in range(n1):
         for j in range(m):
-            if rect_distance(rects[i], face.obstacles[j]) == 0.0:
+            if shape_distance(rects[i], face.obstacles[j]) == 0.0:
                 face.found[0], face.found[1], face.found[2] = COLLISION, i, j
                 return COLLISION
     for i in range(n1):
@@ -164,7 +189,7 @@ def check_reason(face: WorldFace, world: World) -> str:
 
 @njit(cache=True)
 def figures_kernel(rear, front, footprints, obstacles, path, states, ref_s, settled, backward, stride):
-    """Per run: the clearance to the walls and boxes and, over the settled rows, the swept band and each
+    """Per run: the clearance to the obstacles and, over the settled rows, the swept band and each
     axle's off-tracking from the path.
 
     ``states`` (shape ``(rows, n + 3)``) are ``(x0, y0, θ0..θn)``; ``ref_s`` the reference's arc length of
@@ -191,7 +216,7 @@ def figures_kernel(rear, front, footprints, obstacles, path, states, ref_s, sett
         rects_into(rear, front, footprints, q[0], q[1], thetas, rects)
         for i in range(n1):
             for j in range(obstacles.shape[0]):
-                d = rect_distance(rects[i], obstacles[j])
+                d = shape_distance(rects[i], obstacles[j])
                 if d < best:
                     best, best_row, best_body, best_obstacle = d, r, i, j
         if not settled[r] or r % stride:
@@ -214,8 +239,8 @@ def figures_kernel(rear, front, footprints, obstacles, path, states, ref_s, sett
 
 
 def world_figures(
-    columns: tuple[str, ...],
-    data: np.ndarray,
+    states: np.ndarray,
+    t: np.ndarray,
     *,
     rear: np.ndarray,
     front: np.ndarray,
@@ -226,25 +251,20 @@ def world_figures(
     settle_after_s: float,
     backward: bool,
 ) -> dict[str, Any]:
-    """``clearance``, ``swept`` and ``offtracking_m`` of a run's rows (``columns``, ``data``: its trace).
+    """``clearance``, ``swept`` and ``offtracking_m`` of a run's rows: ``states`` their configurations
+    ``(x0, y0, θ0..θn)``, shape ``(rows, n + 3)`` (:meth:`~trailersim.engines.trace.Trace.configurations`),
+    ``t`` their times [s].
 
-    The clearance's figures are None without walls and boxes; the swept band and the off-tracking are
+    The clearance's figures are None without obstacles; the swept band and the off-tracking are
     None without settled rows.
     """
-    n = len(front)
-    index = {c: i for i, c in enumerate(columns)}
-    names = ["x0", "y0", "theta0", *(f"phi_{i}" for i in range(1, n + 1))]
-    if not len(data):
+    if not len(states):
         return {
             "clearance": {"min_m": None, "t_s": None, "body": None, "obstacle": None},
             "swept": {"width_m": None, "band_m": None},
             "offtracking_m": None,
         }
-    cols = data[:, [index[c] for c in names]]
-    states = np.empty((len(data), n + 3))
-    states[:, :3] = cols[:, :3]
-    states[:, 3:] = cols[:, 2:3] - np.cumsum(cols[:, 3:], axis=1)  # θ_i = θ_0 − Σ φ
-    settled = data[:, index["t"]] >= settle_after_s
+    settled = t >= settle_after_s
     best, row, body, obstacle, lo, hi, off = figures_kernel(
         rear,
         front,
@@ -261,7 +281,7 @@ def world_figures(
     if world.obstacles:
         clearance = {
             "min_m": float(best),
-            "t_s": float(data[row, index["t"]]),
+            "t_s": float(t[row]),
             "body": body_name(int(body)),
             "obstacle": world.obstacles[obstacle][0],
         }

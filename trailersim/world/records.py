@@ -1,82 +1,20 @@
-"""The world's elements and the bodies' footprints as small declarative records.
+"""The world and the bodies' footprints as small declarative records.
 
-Every element is a type, a pose in the floor plane and its sizes, in metres and radians; the
-scenario loader builds them once from ``[world]`` (validated there), and both engines read the same
-records: the physics engine builds MuJoCo geometry from them, the kinematic engine checks the walls and
-boxes against the footprints.
+A :class:`World` holds the elements (each a type, a pose in the floor plane and its sizes, in metres and
+radians: :mod:`trailersim.world.elements`, one module per type) and the height field; the scenario
+loader builds it once from ``[world]`` (validated there), and both engines read the same records: the
+physics engine builds MuJoCo geometry from them, the kinematic engine checks the obstacles against the
+footprints.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-
-@dataclass(frozen=True, kw_only=True)
-class Wall:
-    """A wall from ``start`` to ``end`` [m] (its centre line), ``thickness_m`` wide, ``height_m`` high."""
-
-    start: tuple[float, float]
-    end: tuple[float, float]
-    thickness_m: float
-    height_m: float
-
-    @property
-    def rectangle(self) -> tuple[float, float, float, float, float]:
-        """``(cx, cy, half_length, half_width, yaw)`` of its footprint [m, m, m, m, rad]."""
-        (x0, y0), (x1, y1) = self.start, self.end
-        length = math.hypot(x1 - x0, y1 - y0)
-        return (
-            0.5 * (x0 + x1),
-            0.5 * (y0 + y1),
-            0.5 * length,
-            0.5 * self.thickness_m,
-            math.atan2(y1 - y0, x1 - x0),
-        )
-
-
-@dataclass(frozen=True, kw_only=True)
-class Box:
-    """A fixed box: centre ``(x, y)`` [m], full ``size`` ``(sx, sy, sz)`` [m], ``yaw_rad`` about z."""
-
-    center: tuple[float, float]
-    size: tuple[float, float, float]
-    yaw_rad: float
-
-    @property
-    def rectangle(self) -> tuple[float, float, float, float, float]:
-        """``(cx, cy, half_length, half_width, yaw)`` of its footprint."""
-        return self.center[0], self.center[1], 0.5 * self.size[0], 0.5 * self.size[1], self.yaw_rad
-
-
-@dataclass(frozen=True, kw_only=True)
-class Ramp:
-    """An inclined plane: centre ``(x, y)``, full ``size`` ``(length, width)`` [m], rising by ``rise_m`` along
-    its own +x (turned by ``yaw_rad``): its low edge is flush with the floor, its high edge a step down."""
-
-    center: tuple[float, float]
-    size: tuple[float, float]
-    yaw_rad: float
-    rise_m: float
-
-    @property
-    def angle_rad(self) -> float:
-        """Its slope [rad]."""
-        return math.atan2(self.rise_m, self.size[0])
-
-
-@dataclass(frozen=True, kw_only=True)
-class Bump:
-    """A sill lying across the way: a box ``length_m`` long (along its own x, turned by ``yaw_rad``),
-    ``width_m`` wide and ``height_m`` high on the floor, centred at ``(x, y)``."""
-
-    center: tuple[float, float]
-    length_m: float
-    width_m: float
-    height_m: float
-    yaw_rad: float
+from trailersim.world.elements import OBSTACLE_TYPES, ElementType
+from trailersim.world.elements.base import SHAPE_WIDTH
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -106,29 +44,40 @@ class HeightField:
 
 @dataclass(frozen=True, kw_only=True)
 class World:
-    """Everything on the floor (all empty: the flat, empty floor of version 0.2)."""
+    """Everything on the floor (all empty: the flat, empty floor of version 0.2).
 
-    walls: tuple[Wall, ...] = ()
-    boxes: tuple[Box, ...] = ()
-    ramps: tuple[Ramp, ...] = ()
-    bumps: tuple[Bump, ...] = ()
+    Attributes:
+        elements: the walls, boxes, cylinders, ramps and sills, in the order of
+            :data:`~trailersim.world.elements.ELEMENT_TYPES` (each type's in its list's order).
+        heightfield: uneven ground, or None.
+    """
+
+    elements: tuple[ElementType, ...] = ()
     heightfield: HeightField | None = None
 
+    def of(self, kind: type) -> tuple:
+        """The elements of one type (``world.of(Wall)``), in their list's order."""
+        return tuple(e for e in self.elements if type(e) is kind)
+
     @property
-    def obstacles(self) -> list[tuple[str, tuple[float, float, float, float, float]]]:
-        """The walls and boxes, each with its name (``"wall 1"``, ``"box 2"``) and footprint rectangle."""
-        return [(f"wall {i}", w.rectangle) for i, w in enumerate(self.walls, 1)] + [
-            (f"box {i}", b.rectangle) for i, b in enumerate(self.boxes, 1)
-        ]
+    def obstacles(self) -> list[tuple[str, ElementType]]:
+        """The obstacles, each with its name (``"wall 1"``, ``"box 2"``): the walls, then the boxes, then the
+        cylinders (the order of the kinematic engine's obstacle rows and the model's contact sensors)."""
+        return [(f"{kind.LABEL} {i}", e) for kind in OBSTACLE_TYPES for i, e in enumerate(self.of(kind), 1)]
+
+    @property
+    def ground(self) -> tuple[ElementType, ...]:
+        """The ramps and sills: what lifts the wheels, besides the height field."""
+        return tuple(e for e in self.elements if not e.OBSTACLE)
 
     @property
     def has_elevation(self) -> bool:
         """Whether anything lifts the wheels: ramps, bumps or a height field."""
-        return bool(self.ramps or self.bumps or self.heightfield is not None)
+        return bool(self.ground or self.heightfield is not None)
 
     @property
     def empty(self) -> bool:
-        return not (self.walls or self.boxes or self.has_elevation)
+        return not (self.elements or self.heightfield is not None)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -147,5 +96,7 @@ def footprint_array(footprints: tuple[Footprint, ...]) -> np.ndarray:
 
 
 def obstacle_array(world: World) -> np.ndarray:
-    """The walls' and boxes' rectangles, shape ``(m, 5)``: ``(cx, cy, half_length, half_width, yaw)``."""
-    return np.array([r for _, r in world.obstacles], dtype=float).reshape(-1, 5)
+    """The obstacles' footprints as the kernels take them, shape ``(m, 6)``: rows ``(kind, cx, cy, a, b,
+    yaw)`` (:data:`~trailersim.world.elements.RECT`: ``a, b`` the half length and width; ``DISC``: ``a``
+    the radius)."""
+    return np.array([e.shape for _, e in world.obstacles], dtype=float).reshape(-1, SHAPE_WIDTH)

@@ -12,7 +12,7 @@ the odometry times the scales the pose EKF learns, or the applied command)
 and ``update(readings) -> estimate``; the first reading initialises. Their
 compiled settings are one NamedTuple each (:class:`ObserverFace`,
 :class:`KalmanFace`), their state one :class:`HitchState`; the loop reaches
-them through :mod:`trailersim.registry`.
+them through :mod:`trailersim.control.catalogue`.
 """
 
 from __future__ import annotations
@@ -25,6 +25,7 @@ import numpy as np
 from numba import njit
 
 from trailersim.control.estimators.small import congruence, gain, mat_mul_t, mat_vec
+from trailersim.keys import Derived, Key, Values
 from trailersim.kinematics.chain import Vehicle, velocities_into
 
 FD_STEP_RAD = 1e-7  # finite-difference step of the Kalman filter's Jacobian
@@ -88,6 +89,11 @@ class ObserverFace(NamedTuple):
     alpha: float
 
 
+def idle_observer() -> ObserverFace:
+    """The observer's face while another hitch estimator is chosen (never read)."""
+    return ObserverFace(0.0)
+
+
 class KalmanFace(NamedTuple):
     """:class:`HitchKalman`'s compiled settings.
 
@@ -106,6 +112,11 @@ class KalmanFace(NamedTuple):
     bias_walk_var: float
     bias_prior_var: float
     half_play: float
+
+
+def idle_kalman() -> KalmanFace:
+    """The EKF's face while another hitch estimator is chosen (never read)."""
+    return KalmanFace(1.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 @njit(cache=True, inline="always")
@@ -372,3 +383,95 @@ class HitchKalman(HitchEstimatorBase):
     def bias(self) -> list[float] | None:
         """The offset estimate ``b̂`` [rad]."""
         return self.state.x[2 * self.n : 3 * self.n].tolist() if self.state.started[0] else None
+
+
+# -- the scenario keys it owns (the catalogue, trailersim.choices.catalogue, lists them) ----------------
+
+
+def _pot_noise_deg(values: Values) -> float:
+    """The reading error the sensors declare: white noise, the ADC step, and the backlash.
+
+    The backlash error is not white (it sticks, then flips when the turn does); counting the whole
+    band as one standard deviation keeps the filter from chasing it.
+    """
+    quantum = (
+        values["sensors.pot_range_deg"] / 2 ** values["sensors.adc_bits"]
+        if values["sensors.adc_bits"]
+        else 0.0
+    )
+    var = values["sensors.pot_noise_deg"] ** 2 + quantum**2 / 12 + values["sensors.pot_backlash_deg"] ** 2
+    return min(max(math.sqrt(var), 0.05), 90.0)  # within the key's own bound
+
+
+def _bias_prior_deg(values: Values) -> float:
+    """The offset a potentiometer may read with: its declared bias, or where the coupler sits in its band."""
+    bias = max((abs(b) for b in values["sensors.pot_bias_deg"]), default=0.0)
+    return max(bias, values["sensors.pot_backlash_deg"] / 2, 0.01)
+
+
+HITCH_FILTER_S = Key(
+    name="estimator.hitch_filter_s",
+    type="number",
+    doc="time constant of the observer's pull towards the readings (0: raw readings)",
+    default=0.3,
+    unit="s",
+    ge=0.0,
+    le=100.0,
+)
+HITCH_NOISE_DEG = Key(
+    name="estimator.hitch_noise_deg",
+    type="number",
+    doc="the filter's std of a reading's error",
+    default=Derived("from [sensors]: √(noise² + backlash² + ADC step²/12), at least 0.05°", _pot_noise_deg),
+    unit="deg",
+    gt=0.0,
+    le=90.0,
+)
+HITCH_COMPLIANCE_S = Key(
+    name="estimator.hitch_compliance_s",
+    type="number",
+    doc="the filter's lag of the potentiometer shafts behind the kingpins",
+    default=Derived("sensors.pot_compliance_s", lambda v: v["sensors.pot_compliance_s"]),
+    unit="s",
+    ge=0.0,
+    le=100.0,
+)
+HITCH_BACKLASH_DEG = Key(
+    name="estimator.hitch_backlash_deg",
+    type="number",
+    doc="the filter's dead band of the potentiometer couplers "
+    "(how far the kingpin turns back before the shaft follows)",
+    default=Derived("sensors.pot_backlash_deg", lambda v: v["sensors.pot_backlash_deg"]),
+    unit="deg",
+    ge=0.0,
+    le=90.0,
+)
+HITCH_PROCESS_DEGPS = Key(
+    name="estimator.hitch_process_degps",
+    type="number",
+    doc="the filter's process noise of each angle (model error, slip) per √s: worse readings, more model",
+    default=Derived(
+        "0.15 deg²/√s ÷ estimator.hitch_noise_deg", lambda v: 0.15 / v["estimator.hitch_noise_deg"]
+    ),
+    unit="deg/√s",
+    gt=0.0,
+    le=100.0,
+)
+BIAS_PRIOR_DEG = Key(
+    name="estimator.bias_prior_deg",
+    type="number",
+    doc="the filter's initial std of each potentiometer's bias",
+    default=Derived("the declared bias or half the backlash, at least 0.01°", _bias_prior_deg),
+    unit="deg",
+    gt=0.0,
+    le=90.0,
+)
+BIAS_WALK_DEGPS = Key(
+    name="estimator.bias_walk_degps",
+    type="number",
+    doc="the filter's random walk of each bias (a backlash offset drifts), std per √s",
+    default=0.0,
+    unit="deg/√s",
+    ge=0.0,
+    le=100.0,
+)

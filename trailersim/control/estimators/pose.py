@@ -6,7 +6,7 @@ commanded wheel speeds in the kinematic engine, which has no wheels). Each
 estimator has ``predict(odometry, dt)`` and ``update(fix) -> estimate``; the
 first fix (at ``t = 0``) initialises. Their state is one :class:`PoseState`,
 the EKF's settings one :class:`EKFFace`; the loop reaches them through
-:mod:`trailersim.registry`.
+:mod:`trailersim.engines.dispatch`.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ import numpy as np
 from numba import njit
 
 from trailersim.control.estimators.small import congruence, gain, mat_vec
+from trailersim.keys import Derived, Key
 from trailersim.kinematics.angles import wrap_pi
 from trailersim.kinematics.drive import unicycle_kernel
 
@@ -62,6 +63,11 @@ class EKFFace(NamedTuple):
     odometry_var: np.ndarray
     scale_var: float
     scale_walk_var: float
+
+
+def idle_ekf() -> EKFFace:
+    """The EKF's face while another pose estimator is chosen (never read)."""
+    return EKFFace(np.zeros(3), np.zeros(2), 0.0, 0.0)
 
 
 @njit(cache=True, inline="always")
@@ -248,3 +254,68 @@ class PoseEKF(PoseEstimatorBase):
     def scales(self) -> list[float] | None:
         """The odometry's scale estimates ``(k̂_v, k̂_ω)``, None before the first fix."""
         return self.state.x[3:].tolist() if self.state.started[0] else None
+
+
+# -- the scenario keys it owns (the catalogue, trailersim.choices.catalogue, lists them) ----------------
+
+
+FIX_NOISE_M = Key(
+    name="estimator.fix_noise_m",
+    type="number",
+    doc="the filter's std of a fix's position error, per axis",
+    default=Derived("sensors.loc_noise_m (at least 1 mm)", lambda v: max(v["sensors.loc_noise_m"], 1e-3)),
+    unit="m",
+    gt=0.0,
+    le=10.0,
+)
+FIX_HEADING_NOISE_DEG = Key(
+    name="estimator.fix_heading_noise_deg",
+    type="number",
+    doc="the filter's std of a fix's heading error",
+    default=Derived(
+        "sensors.loc_heading_noise_deg (at least 0.05°)",
+        lambda v: max(v["sensors.loc_heading_noise_deg"], 0.05),
+    ),
+    unit="deg",
+    gt=0.0,
+    le=90.0,
+)
+ODOMETRY_V_MPS = Key(
+    name="estimator.odometry_v_mps",
+    type="number",
+    doc="the filter's std of the odometry's speed error (wheel slip, encoder)",
+    default=0.002,
+    unit="m/s",
+    gt=0.0,
+    le=10.0,
+)
+ODOMETRY_W_RADPS = Key(
+    name="estimator.odometry_w_radps",
+    type="number",
+    doc="the filter's std of the odometry's yaw-rate error (wheel slip, encoder)",
+    default=0.005,
+    unit="rad/s",
+    gt=0.0,
+    le=10.0,
+)
+ODOMETRY_SCALE_STD = Key(
+    name="estimator.odometry_scale_std",
+    type="number",
+    doc="the filter's initial std of the odometry's speed and yaw-rate scales (slip, rolling radius): "
+    "it learns them from the fixes (0: the odometry's scale is exact)",
+    default=Derived(
+        "0.02, or 3 × sensors.encoder_scale_std if larger",
+        lambda v: max(0.02, 3.0 * v["sensors.encoder_scale_std"]),
+    ),
+    ge=0.0,
+    le=1.0,
+)
+ODOMETRY_SCALE_WALK = Key(
+    name="estimator.odometry_scale_walk",
+    type="number",
+    doc="the filter's random walk of the odometry's scales (slip that changes with the floor), per √s",
+    default=0.0002,
+    unit="1/√s",
+    ge=0.0,
+    le=1.0,
+)

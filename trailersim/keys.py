@@ -1,8 +1,11 @@
-"""The scenario schema's vocabulary: a :class:`Key`, a :class:`Derived` default or bound, the values read.
+"""The scenario keys' vocabulary: a :class:`Key`, a :class:`Derived` default or bound, the values read.
 
-The schema (:mod:`trailersim.scenario.schema`) is a table of keys; the
-registry (:mod:`trailersim.registry`) holds the keys each built-in controller
-and estimator owns. Both describe them with these types.
+The ground floor of the package: it imports nothing of trailersim. The
+schema (:mod:`trailersim.scenario.schema`) is a table of keys; each built-in
+controller and estimator declares the keys it owns beside its code
+(:mod:`trailersim.control.vltm`...), and the catalogue
+(:mod:`trailersim.choices.catalogue`) lists them. All describe them with
+these types.
 """
 
 from __future__ import annotations
@@ -11,8 +14,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from trailersim.scenario.reader import MISSING
-
+MISSING = object()  # no default: the key is required
 REQUIRED = MISSING  # the key has no default
 OPTIONAL = None  # the key may be absent (its value is then None)
 

@@ -1,0 +1,36 @@
+"""What both environments share: drawing the episode now off-screen (``render_mode="rgb_array"``) and closing.
+
+A subclass sets ``render_mode``, ``_size = (width, height)`` [px], ``scenario`` and ``_renderer = None``,
+and says which loop is running now (:meth:`TrailerEnvBase._live_loop`, None before the first reset).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+
+
+class TrailerEnvBase(gym.Env):
+    """``render`` and ``close`` of ``TrailerTracking-v0`` and ``-v1``: a frame of the loop now, rendered as
+    ``trailersim run --video`` renders it (the renderer made on the first call and kept)."""
+
+    def _live_loop(self) -> Any:
+        """The closed loop of the episode now (None before the first reset)."""
+        raise NotImplementedError
+
+    def render(self):
+        loop = self._live_loop()
+        if self.render_mode != "rgb_array" or loop is None:
+            return None
+        from trailersim.outputs.video import FrameRenderer, VideoOptions
+
+        if self._renderer is None:
+            width, height = self._size
+            self._renderer = FrameRenderer(self.scenario, VideoOptions(width=width, height=height))
+        return self._renderer.frame_of_loop(loop)
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
