@@ -12,6 +12,20 @@ ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
 
 
+def pytest_sessionstart(session):
+    """Compile the kernels once, before the workers start (pytest-xdist): both engines side by side, then
+    the environment's agent step; each worker then loads them instead of compiling its own."""
+    if hasattr(session.config, "workerinput"):  # a worker: the controller has done it
+        return
+    from trailersim.runs.warmup import ENGINES, uncompiled, warm_up
+
+    engines = uncompiled(ENGINES)
+    if engines:
+        warm_up(engines)
+    if uncompiled(["env"]):
+        warm_up(["env"])
+
+
 def scenario_ids(paths):
     return [p.stem for p in paths]
 

@@ -46,9 +46,7 @@ def test_every_part_of_the_package_is_in_a_layer():
     placed = {m.strip() for layer in layers["layers"] for m in layer.split("|")}
     package = ROOT / "trailersim"
     parts = {f"trailersim.{p.name}" for p in package.iterdir() if p.is_dir() and (p / "__init__.py").exists()}
-    parts |= {
-        f"trailersim.{p.stem}" for p in package.glob("*.py") if p.stem not in ("__init__", "__main__")
-    }
+    parts |= {f"trailersim.{p.stem}" for p in package.glob("*.py") if p.stem not in ("__init__", "__main__")}
     assert parts - placed == set(), "a part of the package in no layer"
     assert placed - parts == set(), "a layer names no part of the package"
 

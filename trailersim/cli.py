@@ -11,6 +11,7 @@ import argparse
 import logging
 import os
 import sys
+import time
 import traceback
 from collections.abc import Sequence
 from pathlib import Path
@@ -171,6 +172,22 @@ def _parser() -> argparse.ArgumentParser:
         description="List the built-in controllers ([controller] kind), then the estimators ([estimator]).",
     )
 
+    warmup = sub.add_parser(
+        "warmup",
+        help="compile the simulation kernels ahead of time (once per install)",
+        description=(
+            "Compile the numba kernels the engines (and, with --env, the Gymnasium environment) run, into "
+            "the on-disk cache beside the package, so that no later run waits for them. The engines "
+            "compile side by side in their own processes. With the cache warm it only loads them."
+        ),
+    )
+    warmup.add_argument(
+        "--engine", choices=ENGINE_CHOICES, default="both", help="which engines' kernels (default: both)"
+    )
+    warmup.add_argument("--env", action="store_true", help="also the environment's agent step (v1)")
+    warmup.add_argument("--workers", type=int, metavar="N", help="processes (default: one per task)")
+    warmup.add_argument("--quiet", action="store_true", help="no progress bar")
+
     report = sub.add_parser(
         "report",
         help="write DIR/report.html for a run, batch or league folder",
@@ -281,7 +298,10 @@ def _announce_compiling(args: argparse.Namespace) -> None:
     from trailersim.jit_cache import cold
 
     if not args.quiet and cold(Path(__file__).parent):
-        print("trailersim: compiling the simulation kernels (once, about a minute; later runs load them)")
+        print(
+            "trailersim: compiling the simulation kernels (once per install, under a minute with both "
+            "engines side by side; later runs load them; `trailersim warmup` does it ahead)"
+        )
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -312,6 +332,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
             raise BadInput(f"--rerun: {err}") from None
     prepare_run_folder(out, keep=args.scenario, plots=args.plots)  # checked, and cleared, before the run
     _announce_compiling(args)
+    from trailersim.runs.warmup import uncompiled, warm_up
+
+    missing = uncompiled([e.value for e in engines])
+    if len(missing) > 1:  # both engines' kernels side by side, in two processes; one compiles in the run
+        warm_up(missing)
     result = run_scenario(
         sc,
         engines,
@@ -521,6 +546,34 @@ def _cmd_controllers(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_warmup(args: argparse.Namespace) -> int:
+    from trailersim.engines import engines_of
+    from trailersim.runs.warmup import cache_is_cold, warm_up
+
+    if args.workers is not None and not 1 <= args.workers <= 64:
+        raise BadInput(f"--workers: expected an integer from 1 to 64, got {args.workers}")
+    tasks = [e.value for e in engines_of(args.engine)] + (["env"] if args.env else [])
+    cold = cache_is_cold()
+    start = time.perf_counter()
+    if args.quiet:
+        warm_up(tasks, workers=args.workers)
+        return EXIT_OK
+    from tqdm import tqdm
+
+    what = "compiling" if cold else "loading"
+    with tqdm(total=len(tasks), desc=f"trailersim: {what} the kernels", unit="part") as bar:
+
+        def done(name: str, seconds: float) -> None:
+            bar.set_postfix_str(f"{name} {seconds:.0f} s")
+            bar.update()
+
+        seconds = warm_up(tasks, workers=args.workers, on_done=done)
+    parts = ", ".join(f"{name} {s:.1f} s" for name, s in seconds.items())
+    took = time.perf_counter() - start
+    print(f"trailersim: kernels {'compiled' if cold else 'loaded'} in {took:.1f} s ({parts})")
+    return EXIT_OK
+
+
 def _cmd_model(args: argparse.Namespace) -> int:
     if args.trailers is not None and not 0 <= args.trailers <= 20:
         raise BadInput(f"--trailers: expected an integer from 0 to 20, got {args.trailers}")
@@ -575,6 +628,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "controllers": _cmd_controllers,
         "compare": _cmd_compare,
         "report": _cmd_report,
+        "warmup": _cmd_warmup,
     }[args.command]
     try:
         return handler(args)

@@ -23,7 +23,9 @@ STOP = pickle.STOP  # the last byte of every pickle
 STAMP = "numba-sources.txt"  # in the package's __pycache__: the sources the cached kernels were built from
 
 
-KERNEL_MARKS = (b"njit", b"NamedTuple")  # a file with either may change what a compiled kernel does
+# a file with any of these may change what a compiled kernel does: it defines kernels, the NamedTuples they
+# read, or constants they compile in (the kernel codes, the outcome codes), marked so in a comment
+KERNEL_MARKS = (b"njit", b"NamedTuple", b"compiled into the kernels")
 
 
 def kernel_sources(package: Path) -> list[Path]:

@@ -7,6 +7,8 @@ run's status and reason. It imports nothing: every layer can use it.
 
 from __future__ import annotations
 
+# These constants are compiled into the kernels (trailersim.jit_cache watches this file).
+
 CONTINUE = 0  # nothing ends the run: hold the command for a period
 DONE = 1  # every step applied
 JACKKNIFE = 2  # a hitch angle beyond hitch_max_rad, or at its stop

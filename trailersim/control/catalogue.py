@@ -28,6 +28,7 @@ from trailersim.control.estimators import hitch, pose
 from trailersim.keys import Key
 
 DEG = math.pi / 180.0  # [rad/deg]
+# The kernel codes are compiled into the kernels (trailersim.jit_cache watches this file).
 PYTHON = 0  # the kernel code of user code: called from Python between the compiled halves of a step
 VLTM, LQ_PATH, PURSUIT_LQ = 1, 2, 3  # the built-in controllers' kernel codes
 RAW_HITCH, OBSERVER, KALMAN = 1, 2, 3  # the built-in hitch estimators'

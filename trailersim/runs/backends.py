@@ -56,23 +56,15 @@ def _names_user_code(spec: RunSpec) -> bool:
 def compile_kernels_once() -> None:
     """With the kernel cache cold, compile the kernels here before workers start, so that they load them.
 
-    Otherwise every worker compiles the same kernels at once (about a minute of CPU each). A tiny
-    kinematic and physics run of the default scenario compiles every kernel a batch uses (their types
-    do not depend on the scenario). With a warm cache this does nothing.
+    Otherwise every worker compiles the same kernels at once (about a minute of CPU each). The two
+    engines compile side by side (:func:`trailersim.runs.warmup.warm_up`). With a warm cache this does
+    nothing.
     """
-    from pathlib import Path
+    from trailersim.runs.warmup import ENGINES, uncompiled, warm_up
 
-    import trailersim
-    from trailersim.jit_cache import cold
-
-    if not cold(Path(trailersim.__file__).parent):
-        return
-    from trailersim.runs.single import run_engine
-    from trailersim.scenario import scenario_from_dict
-
-    sc = scenario_from_dict({}, overrides={"duration_s": 0.05})
-    for engine in ("kinematic", "physics"):
-        run_engine(sc, engine)
+    missing = uncompiled(ENGINES)
+    if missing:
+        warm_up(missing)
 
 
 WATCH_S = 1.0  # [s] how often a pool with a time limit looks for runs that overran it
