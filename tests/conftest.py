@@ -23,7 +23,9 @@ def pytest_sessionstart(session):
     if engines:
         warm_up(engines)
     if uncompiled(["env"]):
-        warm_up(["env"])
+        from trailersim.envs.warmup import compile_env
+
+        compile_env()
 
 
 def scenario_ids(paths):

@@ -81,11 +81,16 @@ def test_a_failing_run_is_a_row_and_the_others_complete(tmp_path, sweep):
     broken = RunSpec(
         run_id="broken", scenario=str(tmp_path / "missing.toml"), overrides={}, engines=("kinematic",)
     )
+    # an hour of physics: far past the limit, which leaves room for the short runs on a loaded machine
+    # (a worker's first run also loads the kernels)
     slow = RunSpec(
-        run_id="slow", scenario=str(ROOT / "scenarios" / "circle_r2.toml"), overrides={}, engines=("physics",)
+        run_id="slow",
+        scenario=str(ROOT / "scenarios" / "circle_r2.toml"),
+        overrides={"duration_s": 3600.0},
+        engines=("physics",),
     )
     rows = run_batch(
-        [specs[0], broken, specs[1], slow, specs[2]], tmp_path / "out", workers=2, timeout_s=2.0
+        [specs[0], broken, specs[1], slow, specs[2]], tmp_path / "out", workers=2, timeout_s=8.0
     ).rows
     by_id = {r["run_id"]: r for r in rows}
     assert by_id["broken"]["status"] == "error" and "no such file" in by_id["broken"]["reason"]

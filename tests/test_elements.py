@@ -90,7 +90,7 @@ def test_the_clearance_to_a_cylinder_beside_the_path_is_the_closed_form():
     side, radius = 0.8, 0.15
     overrides = {
         **_cylinder_on_the_path(1.0, radius),
-        "duration_s": 40.0,
+        "duration_s": 80.0,  # the robot, 2.6 m behind the hinge, passes the cylinder too
         "world.cylinders": [{"center": [1.0, side], "radius_m": radius}],
         "world.walls": [],
     }
@@ -108,7 +108,7 @@ def test_a_cylinder_on_the_trains_start_is_refused_by_its_key():
     with pytest.raises(
         ScenarioError, match=r"world\.cylinders\[0\]: expected an obstacle clear of the train"
     ):
-        load_scenario("scenarios/line_offset.toml", _cylinder_on_the_path(-1.0, 0.2))
+        load_scenario("scenarios/line_offset.toml", _cylinder_on_the_path(-1.56, 0.1))  # on trailer 1
 
 
 def test_the_obstacle_rows_put_walls_then_boxes_then_cylinders():

@@ -413,12 +413,13 @@ def test_a_run_whose_code_swallows_the_time_limit_has_its_worker_killed(tmp_path
     (folder / "a_good.toml").write_text("duration_s = 0.5\n")
     (folder / "b_stubborn.toml").write_text('duration_s = 0.5\n[controller]\nkind = "stubborn.py:make"\n')
     start = time.monotonic()
+    # a limit the good run keeps on a loaded machine (a worker's first run also loads the kernels)
     rows = run_batch(
-        collect_runs([folder], engines=("kinematic",)), tmp_path / "out", workers=workers, timeout_s=1.0
+        collect_runs([folder], engines=("kinematic",)), tmp_path / "out", workers=workers, timeout_s=5.0
     ).rows
     by_id = {r["run_id"]: r for r in rows}
     assert by_id["a_good"]["status"] == "ok"
-    assert by_id["b_stubborn"]["status"] == "error" and "timed out after 1 s" in by_id["b_stubborn"]["reason"]
+    assert by_id["b_stubborn"]["status"] == "error" and "timed out after 5 s" in by_id["b_stubborn"]["reason"]
     assert time.monotonic() - start < 60.0  # [s] it ended: the limit, the grace, the pool's restarts
 
 

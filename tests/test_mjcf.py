@@ -326,3 +326,24 @@ def test_each_trailer_has_its_declared_body():
     assert second.mass[0] - first.mass[0] == pytest.approx(15.0)
     assert m.geom("trailer_1/wheel_left_tyre").size[0] == pytest.approx(0.05)
     assert m.geom("trailer_1/trailer_2/wheel_left_tyre").size[0] == pytest.approx(0.09)
+
+
+def test_every_physics_column_names_sensors_the_model_has_of_the_kind_it_says():
+    """``PHYSICS_COLUMNS`` says which VehicleModel sensors each column is read from and their MuJoCo kind:
+    the generated model has them, of that kind, and the columns' names are those of ``physics_columns``."""
+    from trailersim.engines.trace import PHYSICS_COLUMNS, physics_columns, physics_layout
+    from trailersim.mjcf.scene import build_model
+    from trailersim.scenario import scenario_from_dict
+
+    for n in (0, 3):
+        vm = build_model(scenario_from_dict({"vehicle": {"trailers": n}}).physics)
+        for column in PHYSICS_COLUMNS:
+            for field, kind in column.sensors:
+                sensors = getattr(vm, field)
+                sensors = sensors if isinstance(sensors, list | tuple) else [sensors]
+                assert sensors, (column.slot, field)
+                assert {s.tag for s in sensors} == {kind}, (column.slot, field)
+        names, layout = physics_layout(n)
+        assert names == physics_columns(n) and layout.width == len(names)
+        assert names[layout.lat_vel : layout.wheel_slip] == tuple(f"lat_vel_{i}" for i in range(n + 1))
+        assert names[layout.torque_saturated] == "torque_saturated"

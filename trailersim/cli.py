@@ -548,15 +548,20 @@ def _cmd_controllers(args: argparse.Namespace) -> int:
 
 def _cmd_warmup(args: argparse.Namespace) -> int:
     from trailersim.engines import engines_of
-    from trailersim.runs.warmup import cache_is_cold, warm_up
+    from trailersim.runs.warmup import cache_is_cold, engine_tasks, warm_up
 
     if args.workers is not None and not 1 <= args.workers <= 64:
         raise BadInput(f"--workers: expected an integer from 1 to 64, got {args.workers}")
-    tasks = [e.value for e in engines_of(args.engine)] + (["env"] if args.env else [])
+    tasks = engine_tasks([e.value for e in engines_of(args.engine)])
+    if args.env:
+        from trailersim.envs.warmup import compile_env
+
+        tasks["env"] = compile_env
+    after = {"env": "kinematic"}  # the agent step calls the kinematic loop's kernels: it loads them
     cold = cache_is_cold()
     start = time.perf_counter()
     if args.quiet:
-        warm_up(tasks, workers=args.workers)
+        warm_up(tasks, after=after, workers=args.workers)
         return EXIT_OK
     from tqdm import tqdm
 
@@ -567,7 +572,7 @@ def _cmd_warmup(args: argparse.Namespace) -> int:
             bar.set_postfix_str(f"{name} {seconds:.0f} s")
             bar.update()
 
-        seconds = warm_up(tasks, workers=args.workers, on_done=done)
+        seconds = warm_up(tasks, after=after, workers=args.workers, on_done=done)
     parts = ", ".join(f"{name} {s:.1f} s" for name, s in seconds.items())
     took = time.perf_counter() - start
     print(f"trailersim: kernels {'compiled' if cold else 'loaded'} in {took:.1f} s ({parts})")

@@ -140,7 +140,7 @@ def observation_kernel(args, lookahead, scales, lay, out):
     """
     geo, obs, true = args.geometry, args.obs, args.buffers.true
     n = geo.front.shape[0]
-    if out.shape[0] != lay.width or lay.ahead - lay.hitch != n or lay.speed - lay.ahead != 2 * lookahead.size:
+    if out.shape[0] != lay.width or lay.error - lay.hitch != n or lay.speed - lay.ahead != 2 * lookahead.size:
         raise ValueError("the observation buffer does not fit the train")
     pose, phi = args.pose.state.pose, args.hitch.state.phi
     thetas = np.empty(n + 1)
