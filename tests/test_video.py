@@ -122,3 +122,18 @@ def test_the_overlay_writes_its_text_in_a_band_at_the_top_of_the_frame_and_nowhe
         frame, "t =  99.00 s   physics   hinge error     3.1 mm   collision: robot touched wall 1"
     )
     assert np.any(other[: rows.max() + 1] != band)  # the text is the text: another text, other pixels
+
+
+def test_the_render_qualities_differ_where_they_say_and_both_draw_the_path(short_run):
+    """``best`` draws shadows and the floor's reflection, ``fast`` neither: the frames differ; both draw the
+    green path, and an unknown quality is refused."""
+    sc, traces = short_run
+    frames = {}
+    for quality in ("fast", "best"):
+        options = VideoOptions(width=160, height=120, camera="top", overlay=False, quality=quality)
+        frames[quality] = next(render_frames(sc, traces, options, rows=[600])).astype(int)
+    green = [np.sum((f[..., 1] > 120) & (f[..., 0] < 90) & (f[..., 2] < 110)) for f in frames.values()]
+    assert min(green) > 20  # the path's pixels, in both
+    assert np.abs(frames["fast"] - frames["best"]).mean() > 0.5  # shadows and reflection: not the same
+    with pytest.raises(ValueError, match="quality must be one of fast, best"):
+        VideoOptions(quality="ultra")

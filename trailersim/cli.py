@@ -97,6 +97,13 @@ def _parser() -> argparse.ArgumentParser:
         "--speedup", type=float, default=20.0, help="simulated seconds per video second (default: 20)"
     )
     media.add_argument(
+        "--quality",
+        choices=("fast", "best"),
+        default="fast",
+        help="video render quality: fast (no shadows or floor reflection, 2x multisampling; the default) "
+        "or best (shadows, reflection, 4x multisampling: about half the frames per second)",
+    )
+    media.add_argument(
         "--no-overlay",
         action="store_true",
         help="no band of text (time, engine, hinge error, status) on the video's frames",
@@ -368,6 +375,7 @@ def _video_options(args: argparse.Namespace):
             speedup=args.speedup,
             camera=args.camera,
             overlay=not args.no_overlay,
+            quality=args.quality,
         )
     except ValueError as err:
         raise BadInput(f"--size/--fps/--speedup: {err}") from None

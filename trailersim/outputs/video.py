@@ -41,8 +41,31 @@ GHOST_ALPHA = 0.35  # opacity of the kinematic train over the physics one
 LINE_WIDTH_PX = 3.0
 PATH_SAMPLES = 400  # line segments of the drawn reference path
 TRACE_STEP_S = 0.5  # [s] between points of the drawn hinge trace
+FAST_SAMPLES = 2  # multisampling of the "fast" quality (chosen by measurement, see RenderQuality)
 
 mediapy.set_ffmpeg(imageio_ffmpeg.get_ffmpeg_exe())
+
+
+@dataclass(frozen=True, kw_only=True)
+class RenderQuality:
+    """What the off-screen renderer does per frame (measured: ``benchmarks/render_speed.py --quality``).
+
+    Attributes:
+        samples: multisampling of the off-screen buffer (0: none; the model's own is 4).
+        shadows: the light casts shadows (a 2048² shadow map, rendered every frame).
+        reflection: the floor reflects the train (the scene drawn a second time, mirrored).
+    """
+
+    samples: int
+    shadows: bool
+    reflection: bool
+
+
+QUALITIES = {
+    "fast": RenderQuality(samples=FAST_SAMPLES, shadows=False, reflection=False),
+    "best": RenderQuality(samples=4, shadows=True, reflection=True),  # the model's own settings
+}
+DEFAULT_QUALITY = "fast"
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -57,6 +80,8 @@ class VideoOptions:
         camera: "track" (follows the train) or "top" (the whole path from above).
         overlay: draw a band of text on each frame: simulated time, engine, hinge error and, on the
             last frame, how the run ended.
+        quality: ``"fast"`` (no shadows, no floor reflection, light multisampling: the default) or
+            ``"best"`` (the model's own: shadows, reflection, 4× multisampling), see :data:`QUALITIES`.
     """
 
     width: int = 640
@@ -65,6 +90,7 @@ class VideoOptions:
     speedup: float = 20.0
     camera: str = "track"
     overlay: bool = True  # a band of text on each frame: time, engine, hinge error, status
+    quality: str = DEFAULT_QUALITY
 
     def __post_init__(self) -> None:
         max_w, max_h = OFFSCREEN_SIZE_PX
@@ -74,6 +100,8 @@ class VideoOptions:
             raise ValueError("H.264 needs an even video width and height")
         if self.camera not in ("track", "top"):
             raise ValueError('camera must be "track" or "top"')
+        if self.quality not in QUALITIES:
+            raise ValueError(f"quality must be one of {', '.join(QUALITIES)}")
         if not 1 <= self.fps <= MAX_FPS:
             raise ValueError(f"fps must be within 1 and {MAX_FPS}")
         if not (MIN_SPEEDUP <= self.speedup <= MAX_SPEEDUP):  # NaN fails too
@@ -178,7 +206,12 @@ class FrameRenderer:
         self.poser = poser = TracePoser(sc)
         self.model = poser.model
         self.data, self.ghost_data = poser.new_data(), poser.new_data()
+        quality = QUALITIES[options.quality]
+        self.model.vis.quality.offsamples = quality.samples  # read when the renderer's buffer is made
         self.renderer = mujoco.Renderer(self.model, options.height, options.width, max_geom=4000)
+        flags = self.renderer.scene.flags
+        flags[mujoco.mjtRndFlag.mjRND_SHADOW] = quality.shadows
+        flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = quality.reflection
         self.path_xy = sc.path.sample(np.linspace(0.0, sc.path.length, PATH_SAMPLES + 1))[:, :2]
         if options.camera == "top":
             seen = self.path_xy if extent is None else np.vstack([self.path_xy, extent])
