@@ -13,19 +13,19 @@ SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
 
 
 def pytest_sessionstart(session):
-    """Compile the kernels once, before the workers start (pytest-xdist): both engines side by side, then
-    the environment's agent step; each worker then loads them instead of compiling its own."""
+    """Compile the kernels once, before the workers start (pytest-xdist): both engines side by side, the
+    environment's agent step after the kinematic loop; each worker then loads them instead of compiling
+    its own."""
     if hasattr(session.config, "workerinput"):  # a worker: the controller has done it
         return
-    from trailersim.runs.warmup import ENGINES, uncompiled, warm_up
+    from trailersim.envs.warmup import compile_env
+    from trailersim.runs.warmup import ENGINES, engine_tasks, uncompiled, warm_up
 
-    engines = uncompiled(ENGINES)
-    if engines:
-        warm_up(engines)
+    tasks = engine_tasks(uncompiled(ENGINES))
     if uncompiled(["env"]):
-        from trailersim.envs.warmup import compile_env
-
-        compile_env()
+        tasks["env"] = compile_env  # beside the physics engine, once the kinematic loop is cached
+    if tasks:
+        warm_up(tasks, after={"env": "kinematic"})
 
 
 def scenario_ids(paths):
