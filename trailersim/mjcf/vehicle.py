@@ -79,7 +79,7 @@ class VehicleModel:
     body_quats: list  # framequat of the axle sites of bodies 0..n (the robot's is pose_quat)
     robot_gyro: object = None  # gyro at the robot's axle site: its yaw rate (z) is what ω0 achieves
     motor_forces: tuple = ()  # actuatorfrc of the driven wheels' servos (left, right) [N·m]
-    obstacle_sensors: list = ()  # contact (found) of each wall and box (the scene's: see add_world)
+    obstacle_sensors: list = ()  # contact (found) of each obstacle (the scene's: see add_world)
 
 
 def _wheel(

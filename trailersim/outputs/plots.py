@@ -35,7 +35,7 @@ GROUND_STYLE = {"ramps": {"fill": False, "hatch": "//", "color": "0.5"}}  # by l
 
 
 def _draw_world(ax, sc: Scenario, traces: Mapping[str, Trace]) -> None:
-    """The walls and boxes (filled), the ramps, sills and height field (outlined), and the footprints' swept
+    """The obstacles (filled), the ramps, sills and height field (outlined), and the footprints' swept
     band of the primary engine (the footprints every second, shaded)."""
     from matplotlib.patches import Polygon
 
