@@ -2,7 +2,8 @@
 
 The contracts are import-linter's (``[tool.importlinter]``); these tests run them, check that every
 subpackage and top-level module of ``trailersim`` sits in a layer (a new one cannot slip past the
-contracts), and that a contract does fail on a planted upward import (so the check is not vacuous).
+contracts), and that the contracts do fail on a planted upward import and a planted cycle (so the checks
+are not vacuous).
 """
 
 from __future__ import annotations
@@ -61,3 +62,16 @@ def test_an_upward_import_breaks_the_layers(tmp_path):
     result = _lint(copy)
     assert result.returncode == 1, result.stdout[-3000:] + result.stderr[-3000:]
     assert "trailersim.kinematics.chain -> trailersim.scenario.loader" in result.stdout
+
+
+def test_a_cycle_inside_a_layer_breaks_the_acyclic_contract(tmp_path):
+    copy = tmp_path / "copy"
+    shutil.copytree(ROOT / "trailersim", copy / "trailersim", ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copy(ROOT / "pyproject.toml", copy / "pyproject.toml")
+    paths = copy / "trailersim" / "kinematics" / "paths.py"
+    # paths ← reference already; paths → reference closes a circle within one layer
+    paths.write_text(paths.read_text() + "\nfrom trailersim.kinematics import reference as _circle  # noqa\n")
+    result = _lint(copy)
+    assert result.returncode == 1, result.stdout[-3000:] + result.stderr[-3000:]
+    assert "No cycles" in result.stdout and "BROKEN" in result.stdout
+    assert "trailersim.kinematics" in result.stdout and ".paths" in result.stdout
