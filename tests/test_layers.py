@@ -52,25 +52,30 @@ def test_every_part_of_the_package_is_in_a_layer():
     assert placed - parts == set(), "a layer names no part of the package"
 
 
-def test_an_upward_import_breaks_the_layers(tmp_path):
+def _copy_with(tmp_path: Path, module: str, line: str) -> Path:
+    """A copy of the package (and its contracts) whose ``module`` (a path under ``trailersim/``) ends with
+    ``line``."""
     copy = tmp_path / "copy"
     shutil.copytree(ROOT / "trailersim", copy / "trailersim", ignore=shutil.ignore_patterns("__pycache__"))
     shutil.copy(ROOT / "pyproject.toml", copy / "pyproject.toml")
-    chain = copy / "trailersim" / "kinematics" / "chain.py"
+    path = copy / "trailersim" / module
+    path.write_text(path.read_text() + f"\n{line}  # noqa\n")
+    return copy
+
+
+def test_an_upward_import_breaks_the_layers(tmp_path):
     # the kinematics (a low layer) reaching up to the scenario loader
-    chain.write_text(chain.read_text() + "\nfrom trailersim.scenario import loader as _up  # noqa\n")
+    copy = _copy_with(tmp_path, "kinematics/chain.py", "from trailersim.scenario import loader as _up")
     result = _lint(copy)
     assert result.returncode == 1, result.stdout[-3000:] + result.stderr[-3000:]
     assert "trailersim.kinematics.chain -> trailersim.scenario.loader" in result.stdout
 
 
 def test_a_cycle_inside_a_layer_breaks_the_acyclic_contract(tmp_path):
-    copy = tmp_path / "copy"
-    shutil.copytree(ROOT / "trailersim", copy / "trailersim", ignore=shutil.ignore_patterns("__pycache__"))
-    shutil.copy(ROOT / "pyproject.toml", copy / "pyproject.toml")
-    paths = copy / "trailersim" / "kinematics" / "paths.py"
     # paths ← reference already; paths → reference closes a circle within one layer
-    paths.write_text(paths.read_text() + "\nfrom trailersim.kinematics import reference as _circle  # noqa\n")
+    copy = _copy_with(
+        tmp_path, "kinematics/paths.py", "from trailersim.kinematics import reference as _circle"
+    )
     result = _lint(copy)
     assert result.returncode == 1, result.stdout[-3000:] + result.stderr[-3000:]
     assert "No cycles" in result.stdout and "BROKEN" in result.stdout

@@ -306,8 +306,8 @@ def _announce_compiling(args: argparse.Namespace) -> None:
 
     if not args.quiet and cold(Path(__file__).parent):
         print(
-            "trailersim: compiling the simulation kernels (once per install, under a minute with both "
-            "engines side by side; later runs load them; `trailersim warmup` does it ahead)"
+            "trailersim: compiling the simulation kernels (once per install, about two minutes with both "
+            "engines side by side on two cores; later runs load them; `trailersim warmup` does it ahead)"
         )
 
 
@@ -556,7 +556,7 @@ def _cmd_controllers(args: argparse.Namespace) -> int:
 
 def _cmd_warmup(args: argparse.Namespace) -> int:
     from trailersim.engines import engines_of
-    from trailersim.runs.warmup import cache_is_cold, engine_tasks, warm_up
+    from trailersim.runs.warmup import engine_tasks, uncompiled, warm_up
 
     if args.workers is not None and not 1 <= args.workers <= 64:
         raise BadInput(f"--workers: expected an integer from 1 to 64, got {args.workers}")
@@ -566,7 +566,7 @@ def _cmd_warmup(args: argparse.Namespace) -> int:
 
         tasks["env"] = compile_env
     after = {"env": "kinematic"}  # the agent step calls the kinematic loop's kernels: it loads them
-    cold = cache_is_cold()
+    cold = bool(uncompiled(list(tasks)))
     start = time.perf_counter()
     if args.quiet:
         warm_up(tasks, after=after, workers=args.workers)

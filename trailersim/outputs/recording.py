@@ -102,46 +102,36 @@ def _log_world(rr: Any, rec: Any, sc: Scenario) -> None:
     xy = sc.path.sample(s)[:, :2]
     strip = np.column_stack([xy, np.full(len(xy), 0.002)])
     rec.log("world/path", rr.LineStrips3D([strip], colors=[PATH_RGBA], radii=[0.008]), static=True)
-    named = [(name, e.solid()) for name, e in sc.world.obstacles]
-    _log_solids(rr, rec, "world/obstacles", named, OBSTACLE_RGBA)
-    _log_solids(rr, rec, "world/elevation", [(None, e.solid()) for e in sc.world.ground], ELEVATION_RGBA)
+    obstacles = sc.world.obstacles
+    solids = [e.solid() for _, e in obstacles]
+    _log_solids(rr, rec, "world/obstacles", solids, OBSTACLE_RGBA, labels=[name for name, _ in obstacles])
+    _log_solids(rr, rec, "world/elevation", [e.solid() for e in sc.world.ground], ELEVATION_RGBA)
 
 
-def _log_solids(rr: Any, rec: Any, entity: str, named: list, rgba: tuple) -> None:
-    """The elements' solids (:class:`~trailersim.world.elements.Solid`) under ``entity``: the boxes as
-    ``Boxes3D``, the cylinders as ``Cylinders3D`` under ``entity/cylinders`` (static)."""
-    boxes = [(name, s) for name, s in named if s.kind == "box"]
-    if boxes:
-        solids = [s for _, s in boxes]
-        labels = {"labels": [name for name, _ in boxes]} if boxes[0][0] is not None else {}
-        rec.log(
-            entity,
-            rr.Boxes3D(
-                centers=[s.center for s in solids],
-                half_sizes=[s.half_size for s in solids],
-                quaternions=_yaw_quaternions(np.array([s.yaw_rad for s in solids])),
-                colors=[rgba],
-                fill_mode="solid",
-                **labels,
-            ),
-            static=True,
-        )
-    cylinders = [(name, s) for name, s in named if s.kind == "cylinder"]
-    if cylinders:
-        solids = [s for _, s in cylinders]
-        labels = {"labels": [name for name, _ in cylinders]} if cylinders[0][0] is not None else {}
-        rec.log(
-            f"{entity}/cylinders",
-            rr.Cylinders3D(
-                lengths=[2 * s.half_size[2] for s in solids],
-                radii=[s.half_size[0] for s in solids],
-                centers=[s.center for s in solids],
-                colors=[rgba],
-                fill_mode="solid",
-                **labels,
-            ),
-            static=True,
-        )
+def _log_solids(
+    rr: Any, rec: Any, entity: str, solids: list, rgba: tuple, labels: list[str] | None = None
+) -> None:
+    """The elements' solids (:class:`~trailersim.world.elements.Solid`) under ``entity``, static: the boxes
+    as ``Boxes3D`` there, the cylinders as ``Cylinders3D`` under ``entity/cylinders``, each with its label
+    when ``labels`` (one per solid) are given."""
+    for kind, path in (("box", entity), ("cylinder", f"{entity}/cylinders")):
+        picked = [i for i, s in enumerate(solids) if s.kind == kind]
+        if not picked:
+            continue
+        chosen = [solids[i] for i in picked]
+        named = {"labels": [labels[i] for i in picked]} if labels is not None else {}
+        common = {"centers": [s.center for s in chosen], "colors": [rgba], "fill_mode": "solid", **named}
+        if kind == "box":
+            archetype = rr.Boxes3D(
+                half_sizes=[s.half_size for s in chosen],
+                quaternions=_yaw_quaternions(np.array([s.yaw_rad for s in chosen])),
+                **common,
+            )
+        else:
+            archetype = rr.Cylinders3D(
+                lengths=[2 * s.half_size[2] for s in chosen], radii=[s.half_size[0] for s in chosen], **common
+            )
+        rec.log(path, archetype, static=True)
 
 
 def _log_engine(rr: Any, rec: Any, sc: Scenario, engine: Engine, trace: Trace, ghost: bool) -> None:

@@ -30,14 +30,6 @@ OUTERMOST = {
 }
 
 
-def cache_is_cold() -> bool:
-    """Whether the package's kernel cache holds nothing yet (where numba can write it)."""
-    import trailersim
-    from trailersim.jit_cache import cold
-
-    return cold(Path(trailersim.__file__).parent)
-
-
 def uncompiled(tasks: Sequence[str] = tuple(OUTERMOST)) -> list[str]:
     """The tasks whose kernels are not in the package's cache yet (none where the package is read-only:
     numba caches elsewhere then, and says nothing here)."""
