@@ -35,12 +35,14 @@ examples:
   trailersim run scenarios/rectangle.toml --video --camera top --speedup 20
   trailersim run scenarios/line_offset.toml --engine kinematic --duration 60
   trailersim run scenarios/corridor.toml --rerun --out out/corridor && rerun out/corridor/run.rrd
+  trailersim run scenarios/corridor.toml --mcap --out out/corridor   (then open out/corridor/run.mcap in Foxglove)
   trailersim batch scenarios/ --workers 2 --out out/all
   trailersim batch sweeps/noise_vs_trailers.toml --out out/noise
   trailersim compare scenarios/ --controllers vltm,lq_path,pursuit_lq --out out/league
   trailersim report out/league
   trailersim model --trailers 3 --out psr2_3.xml
   trailersim model --scenario scenarios/corridor.toml --out corridor.xml --scene
+  trailersim model --scenario scenarios/corridor.toml --urdf --out corridor.urdf
 """
 
 
@@ -113,6 +115,12 @@ def _parser() -> argparse.ArgumentParser:
         action="store_true",
         help="write DIR/run.rrd, a rerun recording of both engines (open it with `rerun DIR/run.rrd`; "
         'needs pip install "trailersim[view]")',
+    )
+    media.add_argument(
+        "--mcap",
+        action="store_true",
+        help="write DIR/run.mcap: ROS 2 messages (tf, joint states, odometry, commands, path, world) of both "
+        'engines on the simulation clock, for Foxglove, rerun or rosbag2 (needs pip install "trailersim[ros]")',
     )
     media.add_argument(
         "--report", action="store_true", help="write DIR/report.html at the end (see `report`)"
@@ -231,6 +239,12 @@ def _parser() -> argparse.ArgumentParser:
     )
     model.add_argument("--out", metavar="FILE", help="output file (default: standard output)")
     model.add_argument("--scene", action="store_true", help="also write scene_FILE beside --out FILE")
+    model.add_argument(
+        "--urdf",
+        action="store_true",
+        help="write a URDF of the chain instead (the same parameters, frames and joint names; the hitch "
+        "joints' positions are the hitch angles phi_i), for robot_state_publisher, RViz and Foxglove",
+    )
     return parser
 
 
@@ -263,6 +277,12 @@ def _add_batch_arguments(parser: argparse.ArgumentParser, default_out: str) -> N
         metavar="N",
         help="with --video: at most N videos, the first failures in run order "
         f"(default {DEFAULT_FAILURE_VIDEOS})",
+    )
+    parser.add_argument(
+        "--mcap",
+        action="store_true",
+        help="write DIR/mcap/RUN.mcap (ROS 2 messages, see `run --mcap`) for the runs that failed, run "
+        "again as for --video (the same first N failures with --videos N)",
     )
 
 
@@ -337,6 +357,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             require_rerun()
         except RerunMissing as err:
             raise BadInput(f"--rerun: {err}") from None
+    _check_mcap(args)
     prepare_run_folder(out, keep=args.scenario, plots=args.plots)  # checked, and cleared, before the run
     _announce_compiling(args)
     from trailersim.runs.warmup import uncompiled, warm_up
@@ -352,6 +373,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         video=video,
         plots=args.plots,
         recording=args.rerun,
+        mcap=args.mcap,
     )
     if args.report:
         from trailersim.outputs.report import write_report
@@ -361,6 +383,17 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(format_table(result))
         print(f"wrote {out}/")
     return EXIT_OK
+
+
+def _check_mcap(args: argparse.Namespace) -> None:
+    """``--mcap`` needs the ``ros`` extra: refused before any run when it is missing."""
+    if args.mcap:
+        from trailersim.outputs.ros import RosMissing, require_ros
+
+        try:
+            require_ros()
+        except RosMissing as err:
+            raise BadInput(f"--mcap: {err}") from None
 
 
 def _video_options(args: argparse.Namespace):
@@ -442,19 +475,26 @@ def _extra_files(args: argparse.Namespace) -> tuple[str, ...]:
 
 
 def _extra_folders(args: argparse.Namespace) -> tuple[str, ...]:
-    return ("runs", "videos") if args.video else ("runs",)
+    return ("runs", *(("videos",) if args.video else ()), *(("mcap",) if args.mcap else ()))
 
 
 def _batch_extras(args: argparse.Namespace, out: Path, specs, rows: list[dict]) -> None:
-    """The failures' videos (``--video``), then the report (``--report``)."""
-    if args.video:
-        from trailersim.runs.failures import write_failure_videos
+    """The failures' videos (``--video``) and MCAP files (``--mcap``), then the report (``--report``)."""
+    if args.video or args.mcap:
+        from trailersim.runs.failures import write_failure_outputs
 
-        written = write_failure_videos(
-            specs, rows, out / "videos", limit=args.videos, progress=not args.quiet
+        written = write_failure_outputs(
+            specs,
+            rows,
+            out,
+            video=args.video,
+            mcap=args.mcap,
+            limit=args.videos,
+            progress=not args.quiet,
         )
         if not args.quiet and written:
-            print(f"wrote {len(written)} failure video(s) to {out}/videos/")
+            kinds = " and ".join(k for k, on in (("video(s)", args.video), ("MCAP file(s)", args.mcap)) if on)
+            print(f"wrote the {kinds} of {len(written)} failed run(s) to {out}/")
     if args.report:
         from trailersim.outputs.report import write_report
 
@@ -470,8 +510,9 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 
 def _check_pool_arguments(args: argparse.Namespace) -> None:
-    if args.video and not 1 <= args.videos <= 1000:
+    if (args.video or args.mcap) and not 1 <= args.videos <= 1000:
         raise BadInput(f"--videos: expected an integer from 1 to 1000, got {args.videos}")
+    _check_mcap(args)
     if args.workers is not None and args.workers < 1:
         raise BadInput(f"--workers: expected an integer >= 1, got {args.workers}")
     cores = os.cpu_count() or 1
@@ -596,6 +637,8 @@ def _cmd_model(args: argparse.Namespace) -> int:
         raise BadInput(f"--trailers: expected an integer from 0 to 20, got {args.trailers}")
     if args.scene and not args.out:
         raise BadInput("--scene: needs --out FILE (the scene includes that file)")
+    if args.scene and args.urdf:
+        raise BadInput("--scene: is MuJoCo's scene around the MJCF; a URDF has none (leave out --urdf or --scene)")
     from trailersim.mjcf.scene import scene_xml
     from trailersim.mjcf.vehicle import build_vehicle, portable_xml
     from trailersim.scenario import scenario_from_dict
@@ -606,7 +649,12 @@ def _cmd_model(args: argparse.Namespace) -> int:
         sc = scenario_from_dict({"vehicle": {"trailers": args.trailers}, "physics": {"caster": args.caster}})
     params, lim = sc.physics, sc.limits
     wheel_max = (lim.v_max_mps + 0.5 * params.robot.track_m * lim.w_max_radps) / params.robot.wheel_radius_m
-    xml = portable_xml(build_vehicle(params).root, wheel_max)
+    if args.urdf:
+        from trailersim.mjcf.urdf import urdf_xml
+
+        xml = urdf_xml(params, name=sc.name if args.scenario else f"psr2_{args.trailers}")
+    else:
+        xml = portable_xml(build_vehicle(params).root, wheel_max)
     if not args.out:
         sys.stdout.write(xml)
         return EXIT_OK

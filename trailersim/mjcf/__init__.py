@@ -4,4 +4,6 @@
 - :mod:`~trailersim.mjcf.vehicle`: the robot and its trailers, actuators, sensors.
 - :mod:`~trailersim.mjcf.scene`: floor, patches, light, world camera; a run's whole model.
 - :mod:`~trailersim.mjcf.pose`: setting a configuration into a compiled model.
+- :mod:`~trailersim.mjcf.links`: the vehicle's frames as links and joints, named as in the MJCF (no
+  MuJoCo), and :mod:`~trailersim.mjcf.urdf`: the URDF made of them (``xml.etree``: a URDF is no MJCF).
 """

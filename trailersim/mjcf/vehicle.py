@@ -43,16 +43,12 @@ from dataclasses import dataclass
 import numpy as np
 from dm_control import mjcf
 
+from trailersim.mjcf.links import portable_name, trailer_prefix
 from trailersim.mjcf.params import BodyParams, ModelParams
 from trailersim.world.records import Footprint
 
 XML_PRECISION = 8  # significant digits written to MJCF files
 CHASSIS_BIT = 2  # collision bit of the chassis (the ground, wheels and casters have bit 1)
-
-
-def trailer_prefix(i: int) -> str:
-    """Name prefix of trailer ``i`` (1-based): ``trailer_1/.../trailer_i/``; ``""`` for the robot."""
-    return "".join(f"trailer_{k}/" for k in range(1, i + 1))
 
 
 @dataclass(frozen=True)
@@ -497,13 +493,6 @@ def build_vehicle(p: ModelParams) -> VehicleModel:
 def to_xml(root: mjcf.RootElement) -> str:
     """The MJCF text of a generated model, as PyMJCF writes it (its scoped names: ``trailer_1/hitch``)."""
     return root.to_xml_string(precision=XML_PRECISION)
-
-
-def portable_name(value: str, model: str) -> str:
-    """A PyMJCF scoped identifier as one that PyMJCF reads back: ``trailer_1/trailer_2/hitch`` →
-    ``trailer_1-trailer_2-hitch``, the class ``trailer_1/`` → ``trailer_1``, the root class ``/`` →
-    ``model``."""
-    return value.rstrip("/").replace("/", "-") or model
 
 
 def portable_xml(root: mjcf.RootElement, wheel_speed_max_radps: float) -> str:

@@ -38,6 +38,7 @@ RUN_FILES = (
     "physics.csv",
     "video.mp4",
     "run.rrd",
+    "run.mcap",
     "report.html",
 )  # what a run may leave
 PLOT_FILES = ("inputs.png", "hitch.png", "xy.png", "error.png")

@@ -280,6 +280,12 @@ def _run_sections(folder: Path) -> tuple[str, list[str]]:
             '<p><a href="run.rrd">run.rrd</a>: open it with <code>rerun run.rrd</code> in this folder '
             '(<code>pip install "trailersim[view]"</code>).</p>',
         ]
+    if (folder / "run.mcap").is_file():
+        parts += [
+            "<h2>ROS 2 messages</h2>",
+            '<p><a href="run.mcap">run.mcap</a>: open it in Foxglove (<i>Open local file</i>), with '
+            "<code>rerun run.mcap</code>, or with <code>ros2 bag play run.mcap</code>.</p>",
+        ]
     if summary.get("scenario_file"):
         parts += ["<h2>Scenario</h2>", _scenario_texts([summary["scenario_file"]], folder)]
     parts += ["<h2>Versions</h2>", f"<p>{_versions(summary.get('versions', {}))}</p>"]

@@ -115,6 +115,7 @@ def run_scenario(
     video: Any = None,
     plots: bool = False,
     recording: bool = False,
+    mcap: bool = False,
 ) -> ScenarioResult:
     """Run ``engines`` on one scenario; compare them when both ran; write the outputs.
 
@@ -127,6 +128,7 @@ def run_scenario(
         plots: write the paper-style figures into ``out_dir/plots``.
         recording: write the rerun recording ``out_dir/run.rrd``
             (:mod:`trailersim.outputs.recording`).
+        mcap: write the ROS 2 messages ``out_dir/run.mcap`` (:mod:`trailersim.outputs.ros`).
     """
     from tqdm import tqdm
 
@@ -159,6 +161,10 @@ def run_scenario(
             from trailersim.outputs.recording import write_recording
 
             write_recording(Path(out_dir) / "run.rrd", sc, traces)
+        if mcap:
+            from trailersim.outputs.ros import write_mcap
+
+            write_mcap(Path(out_dir) / "run.mcap", sc, traces)
         if video is not None:
             from trailersim.outputs.video import frame_rows, write_video
 
