@@ -12,10 +12,11 @@ from dm_control import mjcf
 from trailersim.engines.kinematic import KinematicPlant
 from trailersim.kinematics.chain import Vehicle, axle_positions, headings_from_hitch
 from trailersim.kinematics.drive import wheel_speeds
+from trailersim.mjcf.links import trailer_prefix
 from trailersim.mjcf.params import ModelParams
 from trailersim.mjcf.pose import HITCH_SIGN
 from trailersim.mjcf.scene import build_model, scene_xml
-from trailersim.mjcf.vehicle import to_xml, trailer_prefix
+from trailersim.mjcf.vehicle import to_xml
 
 from .conftest import defaults
 

@@ -35,7 +35,7 @@ examples:
   trailersim run scenarios/rectangle.toml --video --camera top --speedup 20
   trailersim run scenarios/line_offset.toml --engine kinematic --duration 60
   trailersim run scenarios/corridor.toml --rerun --out out/corridor && rerun out/corridor/run.rrd
-  trailersim run scenarios/corridor.toml --mcap --out out/corridor   (then open out/corridor/run.mcap in Foxglove)
+  trailersim run scenarios/corridor.toml --mcap --out out/corridor   (open run.mcap in Foxglove)
   trailersim batch scenarios/ --workers 2 --out out/all
   trailersim batch sweeps/noise_vs_trailers.toml --out out/noise
   trailersim compare scenarios/ --controllers vltm,lq_path,pursuit_lq --out out/league
@@ -119,8 +119,9 @@ def _parser() -> argparse.ArgumentParser:
     media.add_argument(
         "--mcap",
         action="store_true",
-        help="write DIR/run.mcap: ROS 2 messages (tf, joint states, odometry, commands, path, world) of both "
-        'engines on the simulation clock, for Foxglove, rerun or rosbag2 (needs pip install "trailersim[ros]")',
+        help="write DIR/run.mcap: ROS 2 messages (tf, joint states, odometry, commands, path, world) of "
+        "both engines on the simulation clock, for Foxglove, rerun or rosbag2 "
+        '(needs pip install "trailersim[ros]")',
     )
     media.add_argument(
         "--report", action="store_true", help="write DIR/report.html at the end (see `report`)"
@@ -638,7 +639,9 @@ def _cmd_model(args: argparse.Namespace) -> int:
     if args.scene and not args.out:
         raise BadInput("--scene: needs --out FILE (the scene includes that file)")
     if args.scene and args.urdf:
-        raise BadInput("--scene: is MuJoCo's scene around the MJCF; a URDF has none (leave out --urdf or --scene)")
+        raise BadInput(
+            "--scene: is MuJoCo's scene around the MJCF; a URDF has none (leave out --urdf or --scene)"
+        )
     from trailersim.mjcf.scene import scene_xml
     from trailersim.mjcf.vehicle import build_vehicle, portable_xml
     from trailersim.scenario import scenario_from_dict

@@ -43,7 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 from dm_control import mjcf
 
-from trailersim.mjcf.links import portable_name, trailer_prefix
+from trailersim.mjcf.links import portable_name
 from trailersim.mjcf.params import BodyParams, ModelParams
 from trailersim.world.records import Footprint
 

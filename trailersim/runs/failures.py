@@ -1,7 +1,8 @@
 """The failures of a batch on video and in MCAP: each failed run is run again in this process and written.
 
 Runs are deterministic (the same scenario, seed and machine give the same numbers), so the run made
-again is the run of the table: the video (or the MCAP file) shows the jackknife or the collision that its row reports.
+again is the run of the table: the video (or the MCAP file) shows the jackknife or the collision that its
+row reports.
 Only physical failures are rendered (``jackknife``, ``collision``, ``diverged``, ``lost_track``); a run
 that ended in ``error`` has nothing to show, an ``unsupported`` cell was never run.
 """
