@@ -6,6 +6,8 @@ from __future__ import annotations
 import builtins
 import csv
 import math
+import shutil
+import subprocess
 from pathlib import Path
 
 import mujoco
@@ -365,3 +367,60 @@ def test_urdf_with_scene_is_refused(tmp_path, capsys):
     assert main(["model", "--trailers", "2", "--urdf", "--scene", "--out", str(tmp_path / "x.urdf")]) == 2
     assert "--scene" in capsys.readouterr().err
     assert not list(tmp_path.iterdir())
+
+
+def test_rerun_reads_the_file_too(corridor_run, tmp_path):
+    """A third reader: rerun's own MCAP importer turns the joint states into the CSV's hitch angles."""
+    rerun = shutil.which("rerun")
+    if rerun is None:
+        pytest.skip("the rerun viewer is not installed (the view extra)")
+    from rerun.chunk import RrdReader
+
+    rrd = tmp_path / "run.rrd"
+    done = subprocess.run(
+        [rerun, "mcap", "convert", str(corridor_run / "run.mcap"), "-o", str(rrd)],
+        capture_output=True,
+        timeout=120,
+    )
+    assert done.returncode == 0, done.stderr.decode()[-2000:]
+    csv_ = read_csv(corridor_run / "physics.csv")
+    want = np.column_stack([csv_[f"phi_{i}"] for i in range(1, 4)])
+    rows = {}
+    for chunk in RrdReader(str(rrd)).stream():
+        if str(chunk.entity_path) == "/physics/joint_states/position":
+            batch = chunk.to_record_batch()
+            times = batch.column("message_log_time").cast("int64").to_numpy()
+            for t, values in zip(times, batch.column("Scalars:scalars").to_pylist(), strict=True):
+                rows[int(t)] = values
+    assert sorted(rows) == list(ns_of(csv_["t"]))
+    np.testing.assert_allclose([rows[t] for t in sorted(rows)], want, atol=1e-12)
+
+
+def test_the_prefixed_urdfs_links_are_the_frames_of_the_runs_transforms(
+    corridor_run, corridor_mcap, tmp_path
+):
+    """With --frame-prefix ENGINE/ the URDF's links are exactly the frames of /ENGINE/tf and tf_static."""
+    import xml.etree.ElementTree as ET
+
+    _, messages = corridor_mcap
+    for engine in ENGINES:
+        out = tmp_path / f"{engine}.urdf"
+        args = [
+            "model",
+            "--scenario",
+            str(CORRIDOR),
+            "--urdf",
+            "--frame-prefix",
+            f"{engine}/",
+            "--out",
+            str(out),
+        ]
+        assert main(args) == 0
+        links = {link.get("name") for link in ET.parse(out).getroot().iter("link")}
+        frames = set(_frames(messages, engine, 0))
+        assert links == frames
+
+
+def test_frame_prefix_needs_a_urdf(capsys):
+    assert main(["model", "--trailers", "1", "--frame-prefix", "physics/"]) == 2
+    assert "--frame-prefix" in capsys.readouterr().err

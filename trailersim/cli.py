@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import logging
 import os
+import re
 import sys
 import time
 import traceback
@@ -245,6 +246,13 @@ def _parser() -> argparse.ArgumentParser:
         action="store_true",
         help="write a URDF of the chain instead (the same parameters, frames and joint names; the hitch "
         "joints' positions are the hitch angles phi_i), for robot_state_publisher, RViz and Foxglove",
+    )
+    model.add_argument(
+        "--frame-prefix",
+        metavar="PREFIX",
+        default="",
+        help="with --urdf: prefix every link's name (physics/ makes the links the frames of a run's "
+        "/physics/tf in its MCAP file, for Foxglove's URDF layer)",
     )
     return parser
 
@@ -638,6 +646,13 @@ def _cmd_model(args: argparse.Namespace) -> int:
         raise BadInput(f"--trailers: expected an integer from 0 to 20, got {args.trailers}")
     if args.scene and not args.out:
         raise BadInput("--scene: needs --out FILE (the scene includes that file)")
+    if args.frame_prefix and not args.urdf:
+        raise BadInput("--frame-prefix: names a URDF's links: it needs --urdf")
+    if not re.fullmatch(r"[A-Za-z0-9_/.-]*", args.frame_prefix):
+        raise BadInput(
+            "--frame-prefix: expected letters, digits and _ / . - (a ROS frame's name), "
+            f"got {args.frame_prefix!r}"
+        )
     if args.scene and args.urdf:
         raise BadInput(
             "--scene: is MuJoCo's scene around the MJCF; a URDF has none (leave out --urdf or --scene)"
@@ -655,7 +670,8 @@ def _cmd_model(args: argparse.Namespace) -> int:
     if args.urdf:
         from trailersim.mjcf.urdf import urdf_xml
 
-        xml = urdf_xml(params, name=sc.name if args.scenario else f"psr2_{args.trailers}")
+        name = sc.name if args.scenario else f"psr2_{args.trailers}"
+        xml = urdf_xml(params, name=name, frame_prefix=args.frame_prefix)
     else:
         xml = portable_xml(build_vehicle(params).root, wheel_max)
     if not args.out:

@@ -97,11 +97,11 @@ def _link(robot: ET.Element, name: str, shapes: list[_Shape]) -> None:
                 ET.SubElement(part, "material", name=s.material)
 
 
-def _joint(robot: ET.Element, j: Link) -> None:
+def _joint(robot: ET.Element, j: Link, prefix: str) -> None:
     joint = ET.SubElement(robot, "joint", name=j.name, type=j.kind)
     _origin(joint, j.xyz, (0.0, 0.0, j.yaw))
-    ET.SubElement(joint, "parent", link=j.parent)
-    ET.SubElement(joint, "child", link=j.child)
+    ET.SubElement(joint, "parent", link=prefix + j.parent)
+    ET.SubElement(joint, "child", link=prefix + j.child)
     if j.kind != "fixed":
         ET.SubElement(joint, "axis", xyz=_num(*j.axis))
     if j.kind == "revolute":  # effort and velocity are required by the format; no drive acts on a hitch
@@ -152,16 +152,18 @@ def _shapes(p: ModelParams, chain: Chain) -> dict[str, list[_Shape]]:
     return out
 
 
-def urdf_xml(p: ModelParams, name: str = "trailersim") -> str:
-    """The URDF text of the vehicle that ``p`` describes (see the module's text)."""
+def urdf_xml(p: ModelParams, name: str = "trailersim", frame_prefix: str = "") -> str:
+    """The URDF text of the vehicle that ``p`` describes (see the module's text), every link's name
+    prefixed with ``frame_prefix`` (``"physics/"``: the links are then the frames of that engine's
+    transforms in a run's MCAP file, for viewers that place a URDF's links by their frames)."""
     chain = chain_of(p)
     robot = ET.Element("robot", name=name)
     for material, rgba in MATERIALS.items():
         ET.SubElement(ET.SubElement(robot, "material", name=material), "color", rgba=_num(*rgba))
     shapes = _shapes(p, chain)
-    _link(robot, chain.root, shapes.get(chain.root, []))
+    _link(robot, frame_prefix + chain.root, shapes.get(chain.root, []))
     for j in chain.links:
-        _link(robot, j.child, shapes.get(j.child, []))
-        _joint(robot, j)
+        _link(robot, frame_prefix + j.child, shapes.get(j.child, []))
+        _joint(robot, j, frame_prefix)
     ET.indent(robot)
     return '<?xml version="1.0"?>\n' + ET.tostring(robot, encoding="unicode") + "\n"

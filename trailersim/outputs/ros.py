@@ -104,35 +104,38 @@ class _Messages:
 
     def __init__(self, store: Any) -> None:
         self.store = store
-        self.T = store.types
+        self.T = T = store.types
+        self._time, self._header = T["builtin_interfaces/msg/Time"], T["std_msgs/msg/Header"]
+        self._vector, self._quaternion = T["geometry_msgs/msg/Vector3"], T["geometry_msgs/msg/Quaternion"]
+        self._transform, self._stamped = (
+            T["geometry_msgs/msg/Transform"],
+            T["geometry_msgs/msg/TransformStamped"],
+        )
+        self._stamp: tuple[int, Any] = (-1, None)  # the last time made: a row's messages share it
 
     def time(self, ns: int) -> Any:
-        return self.T["builtin_interfaces/msg/Time"](
-            sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000)
-        )
+        if self._stamp[0] != ns:
+            self._stamp = (ns, self._time(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000)))
+        return self._stamp[1]
 
     def header(self, ns: int, frame: str) -> Any:
-        return self.T["std_msgs/msg/Header"](stamp=self.time(ns), frame_id=frame)
+        return self._header(stamp=self.time(ns), frame_id=frame)
 
     def vector(self, x: float, y: float, z: float) -> Any:
-        return self.T["geometry_msgs/msg/Vector3"](x=float(x), y=float(y), z=float(z))
+        return self._vector(x=float(x), y=float(y), z=float(z))
 
     def yaw(self, yaw: float) -> Any:
-        return self.T["geometry_msgs/msg/Quaternion"](
-            x=0.0, y=0.0, z=math.sin(0.5 * yaw), w=math.cos(0.5 * yaw)
-        )
+        return self._quaternion(x=0.0, y=0.0, z=math.sin(0.5 * yaw), w=math.cos(0.5 * yaw))
 
     def pose(self, x: float, y: float, z: float, yaw: float) -> Any:
         point = self.T["geometry_msgs/msg/Point"](x=float(x), y=float(y), z=float(z))
         return self.T["geometry_msgs/msg/Pose"](position=point, orientation=self.yaw(yaw))
 
     def transform(self, ns: int, parent: str, child: str, xyz, yaw: float) -> Any:
-        return self.T["geometry_msgs/msg/TransformStamped"](
+        return self._stamped(
             header=self.header(ns, parent),
             child_frame_id=child,
-            transform=self.T["geometry_msgs/msg/Transform"](
-                translation=self.vector(*xyz), rotation=self.yaw(yaw)
-            ),
+            transform=self._transform(translation=self.vector(*xyz), rotation=self.yaw(yaw)),
         )
 
     def joints(self, ns: int, names: list[str], position: np.ndarray) -> Any:
@@ -153,8 +156,8 @@ class _Messages:
     def color(self, rgba) -> Any:
         return self.T["std_msgs/msg/ColorRGBA"](r=rgba[0], g=rgba[1], b=rgba[2], a=rgba[3])
 
-    def serialize(self, msg: Any) -> bytes:
-        return bytes(self.store.serialize_cdr(msg, msg.__msgtype__))
+    def serialize(self, msg: Any) -> memoryview:
+        return self.store.serialize_cdr(msg, msg.__msgtype__)
 
 
 def _markers(m: _Messages, sc: Scenario) -> Any:
