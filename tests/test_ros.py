@@ -424,3 +424,9 @@ def test_the_prefixed_urdfs_links_are_the_frames_of_the_runs_transforms(
 def test_frame_prefix_needs_a_urdf(capsys):
     assert main(["model", "--trailers", "1", "--frame-prefix", "physics/"]) == 2
     assert "--frame-prefix" in capsys.readouterr().err
+
+
+def test_the_report_page_links_the_mcap_file(corridor_run):
+    assert main(["report", str(corridor_run)]) == 0
+    page = (corridor_run / "report.html").read_text()
+    assert 'href="run.mcap"' in page
