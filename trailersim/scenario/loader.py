@@ -244,7 +244,7 @@ def _build(source: str, v: Values, folder: FsPath) -> Scenario:
         ),
         footprints=footprints,
         world=world,
-        fingerprint=fingerprint(v, _user_sources(v, folder)),
+        fingerprint=fingerprint(v, _user_sources(v, folder), _data_digest(v, world)),
     )
     _check_world(source, sc)
     return sc
@@ -387,9 +387,12 @@ def _check_world(source: str, sc: Scenario) -> None:
             )
 
 
-def fingerprint(values: Values, controller_source: str = "") -> str:
-    """SHA-256 of the resolved values (canonical JSON), the user code's sources and the version."""
+def fingerprint(values: Values, controller_source: str = "", data: str = "") -> str:
+    """SHA-256 of the resolved values (canonical JSON), the user code's sources, the digest of the data
+    files the scenario reads (a height field's heights: an edited file is a new run) and the version."""
     content = {"values": dict(values), "controller": controller_source, "trailersim": trailersim.__version__}
+    if data:  # absent from the scenarios that read no file: their fingerprints stay what they were
+        content["data"] = data
     text = json.dumps(content, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()
 
@@ -398,6 +401,11 @@ def _estimator(v: Values, folder: FsPath) -> EstimatorParams:
     return EstimatorParams(
         hitch=v["estimator.hitch"], pose=v["estimator.pose"], folder=str(folder), params=v["estimator.params"]
     )
+
+
+def _data_digest(v: Values, world: World) -> str:
+    """The digest of the data files the scenario reads: a height field's file, by its heights."""
+    return world.heightfield.digest if v["world.heightfield.file"] is not None else ""
 
 
 def _user_sources(v: Values, folder: FsPath) -> str:

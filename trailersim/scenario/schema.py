@@ -191,23 +191,13 @@ def _heightfield_file(file: str | None, values: Values) -> str | None:
         return "either world.heightfield.roughness or a file, not both"
     from pathlib import Path
 
-    import numpy as np
+    from trailersim.world.terrain import HeightsError, load_heights
 
     path = (Path(values.folder) / file).resolve()
-    if not path.is_file():
-        return f"a .npy file of heights [m] (no such file {path})"
     try:
-        heights = np.load(path, allow_pickle=False)
-    except (OSError, ValueError) as err:
-        return f"a .npy file of heights [m] ({type(err).__name__}: {err})"
-    if heights.ndim != 2 or min(heights.shape) < 2 or heights.dtype.kind not in "fiu":
-        return f"a 2-D array of heights [m], at least 2 x 2, got shape {heights.shape} of {heights.dtype}"
-    if heights.size > MAX_CELLS:
-        return f"at most {MAX_CELLS:.0e} heights, got {heights.shape[0]} x {heights.shape[1]}"
-    if not np.all(np.isfinite(heights)):
-        return "finite heights (the file holds NaN or infinity)"
-    if np.ptp(heights) > 5.0:
-        return f"heights within 5 m of each other (the file's span {np.ptp(heights):.3g} m)"
+        load_heights(path)
+    except HeightsError as err:
+        return str(err)
     return None
 
 

@@ -16,6 +16,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+from numpy.lib import format as npy_format
 
 from trailersim.world.records import HeightField
 
@@ -60,9 +61,75 @@ def iso8608_heights(
     return field - field.min()
 
 
+MAX_SPAN_M = 5.0  # [m] between a height field's lowest and highest point
+NPY_MAGIC = b"\x93NUMPY"
+
+
+class HeightsError(ValueError):
+    """A heights file that cannot be used: the message says what was expected of it."""
+
+
+def _kind_of(path: Path) -> str:
+    """What a path that is no regular file is, in words."""
+    import stat
+
+    try:
+        mode = path.stat().st_mode
+    except OSError:
+        return f"a .npy file of heights [m] (no such file {path})"
+    for test, what in ((stat.S_ISDIR, "a folder"), (stat.S_ISFIFO, "a pipe"), (stat.S_ISCHR, "a device")):
+        if test(mode):
+            return f"a .npy file of heights [m] ({path} is {what})"
+    return f"a .npy file of heights [m] ({path} is no regular file)"
+
+
 def load_heights(path: Path) -> np.ndarray:
-    """A file's heights [m], shape ``(rows, cols)``, as float64 (the loader checks shape and values)."""
-    return np.load(path, allow_pickle=False)
+    """A ``.npy`` file's heights [m], shape ``(rows, cols)``, as float64, checked before and after reading:
+    a regular file (not a folder, pipe or device), a plain ``.npy`` array (not an ``.npz`` archive, no
+    pickles), its declared shape read first (2-D, at least 2 x 2, at most :data:`MAX_CELLS`), a float or
+    integer type, finite values within :data:`MAX_SPAN_M` of each other (measured in float64, so no
+    integer type wraps).
+
+    Raises:
+        HeightsError: the file is not such an array (the message says what it is).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise HeightsError(_kind_of(path))
+    try:
+        with path.open("rb") as fh:
+            if fh.read(len(NPY_MAGIC)) != NPY_MAGIC:
+                raise HeightsError(
+                    f"a .npy file of heights [m] ({path.name} is not one: an .npz archive or another format)"
+                )
+            fh.seek(0)
+            version = npy_format.read_magic(fh)
+            readers = {(1, 0): npy_format.read_array_header_1_0, (2, 0): npy_format.read_array_header_2_0}
+            if version not in readers:
+                raise HeightsError(f"a .npy file of format 1.0 or 2.0, got {version[0]}.{version[1]}")
+            shape, _fortran, dtype = readers[version](fh)
+            if len(shape) != 2 or min(shape) < 2:
+                raise HeightsError(
+                    f"a 2-D array of heights [m], at least 2 x 2, got shape {shape} of {dtype}"
+                )
+            if shape[0] * shape[1] > MAX_CELLS:
+                raise HeightsError(f"at most {MAX_CELLS:.0e} heights, got {shape[0]} x {shape[1]}")
+            if dtype.kind not in "fiu" or dtype.hasobject:
+                raise HeightsError(f"heights of a float or integer type, got {dtype}")
+            fh.seek(0)
+            raw = np.load(fh, allow_pickle=False)
+    except HeightsError:
+        raise
+    except (OSError, ValueError, EOFError) as err:
+        raise HeightsError(f"a .npy file of heights [m] ({type(err).__name__}: {err})") from None
+    with np.errstate(all="ignore"):
+        heights = raw.astype(np.float64)
+    if not np.all(np.isfinite(heights)):
+        raise HeightsError("finite heights (the file holds NaN or infinity)")
+    span = float(heights.max() - heights.min())
+    if span > MAX_SPAN_M:
+        raise HeightsError(f"heights within {MAX_SPAN_M:g} m of each other (the file's span {span:.3g} m)")
+    return heights
 
 
 def heightfield(

@@ -1,0 +1,101 @@
+"""Hostile input, round four: the world's files, user estimators, the report, the vector env (issue
+items are numbered as in the round's list)."""
+
+from __future__ import annotations
+
+import os
+import warnings
+
+import numpy as np
+import pytest
+
+from trailersim.cli import main
+
+LINE = '[path]\nkind = "line"\nstart = [0.0, 0.0]\nheading_rad = 0.0\nlength_m = 5.0\n'
+FIELD = '[world.heightfield]\nfile = "floor.npy"\nresolution_m = 0.5\ncenter = [1.0, 0.0]\n'
+
+
+def _field_scenario(tmp_path, heights, duration=2.0):
+    np.save(tmp_path / "floor.npy", heights)
+    scenario = tmp_path / "s.toml"
+    scenario.write_text(f"duration_s = {duration}\n" + LINE + FIELD)
+    return scenario
+
+
+def _check(scenario, capsys) -> tuple[int, str]:
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no numpy warning on stderr before the one line
+        code = main(["check", str(scenario)])
+    return code, capsys.readouterr().err
+
+
+def test_01_an_edited_height_field_file_is_a_new_run_on_resume(tmp_path, capsys):
+    heights = np.zeros((30, 30))
+    scenario = _field_scenario(tmp_path, heights)
+    out = tmp_path / "batch"
+    args = ["batch", str(scenario), "--engine", "kinematic", "--workers", "1", "--out", str(out)]
+    assert main(args) == 0
+    assert main(args) == 0
+    assert "1 reused" in capsys.readouterr().out
+    heights[10:20, 10:20] = 0.05  # the same file name, other heights
+    np.save(tmp_path / "floor.npy", heights)
+    assert main(args) == 0
+    text = capsys.readouterr().out
+    assert "(0 reused, 1 recomputed" in text
+
+
+@pytest.mark.parametrize("dtype", ["int8", "int64", "uint8"])
+def test_05_an_integer_height_fields_span_is_measured_in_metres_without_wrapping(tmp_path, capsys, dtype):
+    info = np.iinfo(dtype)
+    heights = np.zeros((8, 8), dtype=dtype)
+    heights[0, 0], heights[-1, -1] = info.min, info.max  # a span of 255 m (or far more)
+    code, err = _check(_field_scenario(tmp_path, heights), capsys)
+    assert code == 2 and "world.heightfield.file" in err and "within 5 m" in err and "Traceback" not in err
+
+
+def test_05_a_small_integer_height_field_is_accepted_as_metres(tmp_path, capsys):
+    heights = np.zeros((30, 30), dtype=np.int8)
+    heights[5, 5] = 1
+    code, err = _check(_field_scenario(tmp_path, heights), capsys)
+    assert code == 0, err
+
+
+def test_18_an_npz_named_npy_is_refused(tmp_path, capsys):
+    scenario = _field_scenario(tmp_path, np.zeros((4, 4)))
+    with open(tmp_path / "floor.npy", "wb") as fh:
+        np.savez(fh, heights=np.zeros((4, 4)))
+    code, err = _check(scenario, capsys)
+    assert code == 2 and "an .npz archive" in err and "Traceback" not in err
+
+
+def test_19_a_header_claiming_a_huge_array_is_refused_before_reading(tmp_path, capsys):
+    scenario = _field_scenario(tmp_path, np.zeros((4, 4)))
+    with open(tmp_path / "floor.npy", "wb") as fh:  # a header only: 2^22 x 2^22 doubles (128 TiB)
+        np.lib.format.write_array_header_1_0(
+            fh, {"descr": "<f8", "fortran_order": False, "shape": (2**22, 2**22)}
+        )
+    code, err = _check(scenario, capsys)
+    assert code == 2 and "at most 1e+06 heights, got 4194304 x 4194304" in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("kind", ["folder", "fifo", "device"])
+def test_20_a_heights_path_that_is_no_file_says_what_it_is(tmp_path, capsys, kind):
+    scenario = _field_scenario(tmp_path, np.zeros((4, 4)))
+    target = tmp_path / "floor.npy"
+    target.unlink()
+    if kind == "folder":
+        target.mkdir()
+    elif kind == "fifo":
+        os.mkfifo(target)
+    else:
+        target.symlink_to("/dev/zero")
+    code, err = _check(scenario, capsys)
+    what = {"folder": "is a folder", "fifo": "is a pipe", "device": "is a device"}[kind]
+    assert code == 2 and what in err and "no such file" not in err and "Traceback" not in err
+
+
+def test_20_a_float16_field_gives_no_numpy_warning(tmp_path, capsys):
+    heights = np.zeros((8, 8), dtype=np.float16)
+    heights[0, 0] = np.float16(60000.0)
+    code, err = _check(_field_scenario(tmp_path, heights), capsys)
+    assert code == 2 and "within 5 m" in err and "Warning" not in err
