@@ -99,3 +99,42 @@ def test_20_a_float16_field_gives_no_numpy_warning(tmp_path, capsys):
     heights[0, 0] = np.float16(60000.0)
     code, err = _check(_field_scenario(tmp_path, heights), capsys)
     assert code == 2 and "within 5 m" in err and "Warning" not in err
+
+
+@pytest.mark.parametrize(
+    "wall",
+    [
+        "{ from = [5.0, 1e-200], to = [5.0, 2e-200] }",
+        "{ from = [0.0, 1e-200], to = [1e-200, 1e-200] }",
+        "{ from = [4.0, 2.0], to = [4.001, 2.0] }",
+    ],
+)
+def test_17_a_wall_too_short_to_have_a_direction_is_exit_2(tmp_path, capsys, wall):
+    scenario = tmp_path / "s.toml"
+    scenario.write_text(f"duration_s = 1.0\n[world]\nwalls = [{wall}]\n")
+    for command in (
+        ["check", str(scenario)],
+        ["run", str(scenario), "--out", str(tmp_path / "o"), "--quiet"],
+    ):
+        assert main(command) == 2
+        err = capsys.readouterr().err
+        assert "world.walls: expected walls of non-zero length, at least 0.005 m: wall 0" in err
+        assert "Traceback" not in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_23_too_many_elements_names_the_list_that_goes_over_and_says_it_once(tmp_path, capsys):
+    walls = ",".join(f"{{ from = [{0.1 * i:.1f}, 3.0], to = [{0.1 * i:.1f}, 3.5] }}" for i in range(201))
+    scenario = tmp_path / "s.toml"
+    scenario.write_text(f"duration_s = 1.0\n[world]\nwalls = [{walls}]\n")
+    assert main(["check", str(scenario)]) == 2
+    err = capsys.readouterr().err
+    assert "world.walls: expected at most 200 walls, boxes and cylinders in all (201 with this list)" in err
+    assert "world.boxes" not in err and err.count("got") == 1
+
+
+def test_24_model_checks_the_scenes_path_before_writing_the_model(tmp_path, capsys):
+    (tmp_path / "scene_m.xml").mkdir()
+    assert main(["model", "--trailers", "1", "--out", str(tmp_path / "m.xml"), "--scene"]) == 2
+    assert "scene_m.xml: is not a regular file" in capsys.readouterr().err
+    assert not (tmp_path / "m.xml").exists()

@@ -686,9 +686,15 @@ def _cmd_model(args: argparse.Namespace) -> int:
         )
     if not out.parent.is_dir():
         raise OutputError(f"{out}: no such folder {out.parent}")
+    scene = out.with_name(f"scene_{out.name}")
+    for path in (out, scene) if args.scene else (out,):  # every output checked before any is written
+        if path.exists() and not path.is_file():
+            raise OutputError(
+                f"{path}: is not a regular file (the model's {'scene' if path == scene else 'file'})"
+            )
     write_text_atomic(out, xml)
     if args.scene:
-        write_text_atomic(out.with_name(f"scene_{out.name}"), scene_xml(out.name, params))
+        write_text_atomic(scene, scene_xml(out.name, params))
     return EXIT_OK
 
 

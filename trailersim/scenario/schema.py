@@ -158,7 +158,7 @@ def _element_check(kind: type, cap: int, group: tuple):
         earlier = group[: group.index(kind)]
         count = len(tables) + sum(len(values[f"world.{t.KEY}"]) for t in earlier)
         if count > cap:
-            return f"at most {cap} {_listed(group)} in all, got {count}"
+            return f"at most {cap} {_listed(group)} in all ({count} with this list)"
         anchors = [(i, p) for i, t in enumerate(tables) for p in kind.from_table(t).anchors()]
         return _on_floor(anchors, kind.KEY)
 

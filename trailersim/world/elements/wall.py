@@ -12,11 +12,19 @@ import numpy as np
 from trailersim.keys import Key, Values
 from trailersim.world.elements.base import RECT, Solid, rectangle_outline
 
+MIN_LENGTH_M = 0.005  # [m] a wall's least length (as its least thickness): shorter, its direction is noise
+
 
 def _nonzero(walls: list, values: Values) -> str | None:
     for i, w in enumerate(walls):
+        length = math.dist(w["from"], w["to"])
         if w["from"] == w["to"]:
             return f"walls of non-zero length: wall {i} goes from {list(w['from'])} to the same point"
+        if not length >= MIN_LENGTH_M:
+            return (
+                f"walls of non-zero length, at least {MIN_LENGTH_M:g} m: wall {i} from {list(w['from'])} to "
+                f"{list(w['to'])} is {length:.3g} m long"
+            )
     return None
 
 
