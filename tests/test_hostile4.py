@@ -138,3 +138,74 @@ def test_24_model_checks_the_scenes_path_before_writing_the_model(tmp_path, caps
     assert main(["model", "--trailers", "1", "--out", str(tmp_path / "m.xml"), "--scene"]) == 2
     assert "scene_m.xml: is not a regular file" in capsys.readouterr().err
     assert not (tmp_path / "m.xml").exists()
+
+
+def _run_summary(folder, **extra):
+    import json
+
+    folder.mkdir(parents=True, exist_ok=True)
+    summary = {"scenario": "s", "seed": 0, "engines": {"kinematic": {"status": "ok", "reason": ""}}, **extra}
+    (folder / "summary.json").write_text(json.dumps(summary))
+    return folder
+
+
+@pytest.mark.parametrize("target", ["/etc/passwd", "/dev/zero", "../elsewhere.toml"])
+def test_11_the_report_shows_no_file_that_is_not_a_scenario(tmp_path, target):
+    (tmp_path / "elsewhere.toml").write_text("secret = 'kept out'\n[x\n")  # not TOML: no scenario
+    folder = _run_summary(tmp_path / "run", scenario_file=target)
+    assert main(["report", str(folder)]) == 0
+    page = (folder / "report.html").read_text()
+    assert "not shown (no scenario file at hand)" in page
+    assert "root:" not in page and "kept out" not in page
+    assert (folder / "report.html").stat().st_size < 100_000
+
+
+def test_11_the_report_embeds_no_picture_from_outside_its_folder(tmp_path):
+    import base64
+
+    outside = tmp_path / "secret.png"
+    outside.write_bytes(b"\x89PNG\r\n\x1a\n" + b"SECRET" * 10)
+    folder = _run_summary(tmp_path / "run")
+    (folder / "plots").mkdir()
+    (folder / "plots" / "xy.png").symlink_to(outside)
+    (folder / "plots" / "fifo.png").unlink(missing_ok=True)
+    os.mkfifo(folder / "plots" / "fifo.png")
+    assert main(["report", str(folder)]) == 0
+    page = (folder / "report.html").read_text()
+    assert base64.b64encode(outside.read_bytes()).decode()[:20] not in page
+    assert page.count("not shown (not a PNG file of this folder") == 2
+
+
+@pytest.mark.parametrize(
+    ("summary", "message"),
+    [
+        ('{"engines": []}', "engines: expected a table, got list"),
+        ('{"engines": null}', "engines: expected a table, got NoneType"),
+        ('{"engines": 3}', "engines: expected a table, got int"),
+        ("[1, 2]", "the summary: expected a table, got list"),
+        ('{"engines": {"kinematic": {}}, "versions": "x"}', "versions: expected a dict, got str"),
+        ('{"engines": {"kinematic": 4}}', "engines: expected a table of each engine's summary"),
+        ('{"engines": ' + "[" * 100000 + "]" * 100000 + "}", "RecursionError"),
+    ],
+    ids=["list", "null", "int", "top-list", "versions", "engine-int", "deep"],
+)
+def test_21_a_wrong_shaped_summary_is_exit_2_naming_the_part(tmp_path, capsys, summary, message):
+    folder = tmp_path / "run"
+    folder.mkdir()
+    (folder / "summary.json").write_text(summary)
+    assert main(["report", str(folder)]) == 2
+    err = capsys.readouterr().err
+    assert "summary.json: not a run's summary" in err and message in err and "Traceback" not in err
+    assert not (folder / "report.html").exists()
+
+
+def test_21_a_table_with_mixed_types_in_the_hitch_columns_still_reports(tmp_path):
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    folder = tmp_path / "batch"
+    folder.mkdir()
+    table = {"run_id": ["a"], "status": ["ok"], "hitch.max_abs_rad.1": [0.5], "hitch.max_abs_rad.2": ["x"]}
+    pq.write_table(pa.table(table), folder / "results.parquet")
+    assert main(["report", str(folder)]) == 0
+    assert "0.5" in (folder / "report.html").read_text()

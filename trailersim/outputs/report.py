@@ -181,13 +181,33 @@ def table_html(rows: Sequence[Mapping[str, Any]], columns: Sequence[str], table_
     )
 
 
-def _image(path: Path, folder: Path) -> str:
-    """A figure with the PNG embedded (a file that cannot be read is an error naming it)."""
+MAX_IMAGE_BYTES = 32 << 20  # a figure embedded in the page: larger, it is no plot of ours
+MAX_SCENARIO_BYTES = 1 << 20  # as the loader's bound on a scenario file
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+def _inside(path: Path, folder: Path) -> bool:
+    """Whether ``path`` is a regular file inside ``folder`` once links are followed."""
     try:
-        data = base64.b64encode(path.read_bytes()).decode()
-    except OSError as err:
-        raise OutputError(f"{path}: cannot read: {err.strerror or err}") from None
+        real = path.resolve(strict=True)
+        return real.is_file() and real.is_relative_to(folder.resolve(strict=True))
+    except (OSError, RuntimeError):
+        return False
+
+
+def _image(path: Path, folder: Path) -> str:
+    """A figure with the PNG embedded: only a regular PNG file inside the folder, of bounded size (anything
+    else, a link out of the folder included, is named as not shown)."""
     name = path.relative_to(folder).as_posix()
+    data = None
+    if _inside(path, folder) and path.stat().st_size <= MAX_IMAGE_BYTES:
+        try:
+            raw = path.read_bytes()
+        except OSError as err:
+            raise OutputError(f"{path}: cannot read: {err.strerror or err}") from None
+        data = base64.b64encode(raw).decode() if raw.startswith(PNG_MAGIC) else None
+    if data is None:
+        return f"<p>{_esc(name)}: not shown (not a PNG file of this folder, at most 32 MiB)</p>"
     return (
         f'<figure><img alt="{_esc(name)}" src="data:image/png;base64,{data}">'
         f"<figcaption>{_esc(name)}</figcaption></figure>"
@@ -210,15 +230,22 @@ def _video(path: Path, folder: Path) -> str:
 
 def _scenario_texts(files: Sequence[str], folder: Path) -> str:
     """Each scenario file's text, folded (a file no longer at hand says so)."""
+    import tomllib
+
     out = []
     for name in files:
         path = Path(name)
         if not path.is_absolute() and not path.is_file():
             path = folder / name
-        try:
-            text = path.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError):
-            out.append(f"<p>{_esc(name)}: not at hand any more</p>")
+        try:  # only what a scenario file is: a regular .toml file of bounded size that reads as TOML
+            regular = path.suffix == ".toml" and path.is_file() and path.stat().st_size <= MAX_SCENARIO_BYTES
+            text = path.read_text(encoding="utf-8") if regular else None
+            if text is not None:
+                tomllib.loads(text)
+        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError):
+            text = None
+        if text is None:
+            out.append(f"<p>{_esc(name)}: not shown (no scenario file at hand)</p>")
             continue
         out.append(f"<details><summary>{_esc(name)}</summary><pre>{_esc(text)}</pre></details>")
     return "".join(out)
@@ -252,11 +279,31 @@ def _status_line(summary: Mapping[str, Any]) -> str:
 
 
 def _run_sections(folder: Path) -> tuple[str, list[str]]:
+    where = folder / "summary.json"
     try:
-        summary = json.loads((folder / "summary.json").read_text(encoding="utf-8"))
-        engines = summary["engines"]
-    except (OSError, ValueError, KeyError, TypeError) as err:
-        raise OutputError(f"{folder / 'summary.json'}: not a run's summary ({err})") from None
+        summary = json.loads(where.read_text(encoding="utf-8"))
+    except (OSError, ValueError, RecursionError) as err:
+        raise OutputError(f"{where}: not a run's summary ({type(err).__name__}: {err})") from None
+    shapes = (  # what each part of a run's summary is
+        ("the summary", summary, dict),
+        ("engines", summary.get("engines") if isinstance(summary, dict) else None, dict),
+    )
+    for what, value, kind in shapes:
+        if not isinstance(value, kind):
+            raise OutputError(
+                f"{where}: not a run's summary ({what}: expected a table, got {type(value).__name__})"
+            )
+    engines = summary["engines"]
+    for key, expected in (("versions", dict), ("comparison", dict), ("scenario_file", str)):
+        if summary.get(key) is not None and not isinstance(summary[key], expected):
+            got = type(summary[key]).__name__
+            raise OutputError(
+                f"{where}: not a run's summary ({key}: expected a {expected.__name__}, got {got})"
+            )
+    if not engines or not all(isinstance(e, dict) for e in engines.values()):
+        raise OutputError(
+            f"{where}: not a run's summary (engines: expected a table of each engine's summary)"
+        )
     title = f"{summary.get('scenario', folder.name)} — seed {summary.get('seed')}"
     flat = {e: _flat(s) for e, s in engines.items()}
     figures = list(dict.fromkeys(k for f in flat.values() for k in f))
@@ -295,7 +342,11 @@ def _run_sections(folder: Path) -> tuple[str, list[str]]:
 def _batch_sections(folder: Path, rows: list[dict[str, Any]]) -> list[str]:
     swept = sorted({k for r in rows for k in r if k.startswith("swept.")})
     for r in rows:  # the worst hitch angle of any trailer, one column
-        hitch = [v for k, v in r.items() if k.startswith("hitch.max_abs_rad.") and v is not None]
+        hitch = [
+            v
+            for k, v in r.items()
+            if k.startswith("hitch.max_abs_rad.") and isinstance(v, int | float) and not isinstance(v, bool)
+        ]
         r["hitch.max_abs_rad"] = max(hitch) if hitch else None
         r.setdefault("controller", r.get("swept.controller.kind"))
     present = [c for c in BATCH_COLUMNS if any(r.get(c) is not None for r in rows)]
@@ -335,6 +386,14 @@ def report_html(folder: str | Path) -> str:
 
     folder = Path(folder)
     kind = report_kind(folder)
+    try:
+        return _page(folder, kind, __version__)
+    except RecursionError:
+        name = "summary.json" if kind == "run" else "results.parquet"
+        raise OutputError(f"{folder / name}: not a {kind}'s table (nested too deep to show)") from None
+
+
+def _page(folder: Path, kind: str, version: str) -> str:
     if kind == "run":
         title, parts = _run_sections(folder)
     else:
@@ -352,7 +411,7 @@ def report_html(folder: str | Path) -> str:
         '<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
         f"<title>trailersim {kind}: {_esc(title)}</title><style>{STYLE}</style></head>"
         f'<body data-kind="{kind}"><h1>{_esc(title)}</h1>'
-        f'<p class="meta">trailersim {__version__} · {kind} folder <code>{_esc(folder)}</code> · '
+        f'<p class="meta">trailersim {version} · {kind} folder <code>{_esc(folder)}</code> · '
         f"written {stamp}</p>" + "".join(parts) + f"<script>{SCRIPT}</script></body></html>\n"
     )
 
