@@ -64,6 +64,33 @@ def _cell(values: list[float], fmt: str) -> str:
     return f"{fmt.format(med)} [{fmt.format(lo)}–{fmt.format(hi)}]"
 
 
+def read_published(path: Path) -> dict[str, dict[str, float]]:
+    """The published medians of ``path`` (``{"medians": {ROW: {FIGURE: number}}}``), checked.
+
+    Raises:
+        ValueError: the file is missing, not JSON, or not of that shape (the message says which); an empty
+            table is no check either.
+    """
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError, RecursionError) as err:
+        raise ValueError(
+            f"{path}: expected a JSON file of published medians ({type(err).__name__}: {err})"
+        ) from None
+    medians = data.get("medians") if isinstance(data, dict) else None
+    if not isinstance(medians, dict) or not medians:
+        raise ValueError(f'{path}: expected {{"medians": {{ROW: {{FIGURE: number}}}}}} with at least one row')
+    for row, figures in medians.items():
+        if not isinstance(figures, dict) or not figures:
+            raise ValueError(f"{path}: medians[{row!r}]: expected a table of figures, got {figures!r:.60}")
+        for figure, value in figures.items():
+            if figure not in FIGURES or isinstance(value, bool) or not isinstance(value, int | float):
+                raise ValueError(
+                    f"{path}: medians[{row!r}][{figure!r}]: expected a number for one of {', '.join(FIGURES)}"
+                )
+    return medians
+
+
 def main() -> int:
     from trailersim.runs.sweep import derived_seeds
     from trailersim.scenario import load_scenario
@@ -75,6 +102,19 @@ def main() -> int:
     ap.add_argument("--check", type=Path, help="published medians to check against the spread measured now")
     ap.add_argument("--write", type=Path, help="write the medians measured now (the format of --check)")
     args = ap.parse_args()
+    try:  # every argument checked before the table runs (exit 2, as the command line's bad input)
+        if not 1 <= args.seeds <= 1000:
+            raise ValueError(f"--seeds: expected an integer from 1 to 1000, got {args.seeds}")
+        if args.workers < 1:
+            raise ValueError(f"--workers: expected an integer >= 1, got {args.workers}")
+        if args.duration is not None and not 0 < args.duration <= 3600:
+            raise ValueError(f"--duration: expected seconds > 0 and <= 3600, got {args.duration}")
+        published = read_published(args.check) if args.check else None
+        if args.write and not args.write.parent.is_dir():
+            raise ValueError(f"--write: no such folder {args.write.parent}")
+    except ValueError as err:
+        print(f"sensor_error_table: {err}", file=sys.stderr)
+        return 2
     seeds = {sc: derived_seeds(load_scenario(sc).seed, args.seeds) for sc in SCENARIOS}
     jobs = [
         (sc, st, e, seed, args.duration)
@@ -108,8 +148,7 @@ def main() -> int:
     if args.write:
         medians = {k: {f: statistics.median(v) for f, v in row.items() if v} for k, row in measured.items()}
         args.write.write_text(json.dumps({"seeds": args.seeds, "medians": medians}, indent=2) + "\n")
-    if args.check:
-        published = json.loads(args.check.read_text())["medians"]
+    if published is not None:
         off = []
         for key, figures in published.items():
             for figure, median in figures.items():

@@ -4,7 +4,10 @@ items are numbered as in the round's list)."""
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -209,3 +212,39 @@ def test_21_a_table_with_mixed_types_in_the_hitch_columns_still_reports(tmp_path
     pq.write_table(pa.table(table), folder / "results.parquet")
     assert main(["report", str(folder)]) == 0
     assert "0.5" in (folder / "report.html").read_text()
+
+
+BENCH = Path(__file__).resolve().parents[1] / "benchmarks" / "sensor_error_table.py"
+
+
+@pytest.mark.parametrize(
+    ("args", "content", "message"),
+    [
+        (["--check", "missing.json"], None, "FileNotFoundError"),
+        (["--check", "f.json"], "{not json", "expected a JSON file of published medians"),
+        (["--check", "f.json"], "{}", "with at least one row"),
+        (["--check", "f.json"], '{"medians": {}}', "with at least one row"),
+        (["--check", "f.json"], "[1, 2]", "with at least one row"),
+        (["--check", "f.json"], '{"medians": {"a": {"settled_rms_mm": "x"}}}', "expected a number"),
+        (["--seeds", "-1"], None, "--seeds: expected an integer from 1 to 1000"),
+        (["--workers", "0"], None, "--workers: expected an integer >= 1"),
+    ],
+)
+def test_22_the_sensor_error_tables_arguments_are_checked_before_it_runs(tmp_path, args, content, message):
+    if content is not None:
+        (tmp_path / "f.json").write_text(content)
+    done = subprocess.run(
+        [sys.executable, str(BENCH), *args], cwd=tmp_path, capture_output=True, text=True, timeout=60
+    )
+    assert done.returncode == 2 and message in done.stderr and "Traceback" not in done.stderr
+    assert "median [min–max]" not in done.stdout  # refused before the table ran
+
+
+def test_22_the_published_medians_read_as_a_check():
+    sys.path.insert(0, str(BENCH.parent))
+    try:
+        from sensor_error_table import read_published
+    finally:
+        sys.path.remove(str(BENCH.parent))
+    medians = read_published(BENCH.parent / "published_noisy.json")
+    assert len(medians) == 12 and all(len(f) == 6 for f in medians.values())
