@@ -248,3 +248,140 @@ def test_22_the_published_medians_read_as_a_check():
         sys.path.remove(str(BENCH.parent))
     medians = read_published(BENCH.parent / "published_noisy.json")
     assert len(medians) == 12 and all(len(f) == 6 for f in medians.values())
+
+
+ESTIMATOR = """
+import math
+class E:
+    def __init__(self, n):
+        self.n = n
+    def step(self, obs):
+{body}
+def make(context):
+    return E(context.vehicle.trailers)
+"""
+BODIES = {
+    "generator_exit": "        raise GeneratorExit('stop')",
+    "keyboard_interrupt": "        raise KeyboardInterrupt",
+    "base_exception": "        raise BaseException('mine')",
+    "endless": "        import itertools\n        return itertools.repeat(0.0)",
+    "os_exit": "        import os\n        os._exit(0)",
+}
+
+
+def _estimator_scenario(folder, body, name="est.py"):
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / name).write_text(ESTIMATOR.format(body=body))
+    scenario = folder / f"{name[:-3]}.toml"
+    scenario.write_text(f'duration_s = 2.0\n[estimator]\nhitch = "{name}:make"\n')
+    return scenario
+
+
+@pytest.mark.parametrize(
+    "kind", ["generator_exit", "keyboard_interrupt", "base_exception", "endless", "os_exit"]
+)
+def test_06_07_08_whatever_a_user_estimator_does_run_is_exit_2_naming_it(tmp_path, capsys, kind):
+    scenario = _estimator_scenario(tmp_path, BODIES[kind])
+    out = tmp_path / "out"
+    code = main(["run", str(scenario), "--engine", "kinematic", "--out", str(out), "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert "est.py:make" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+    if kind == "endless":
+        assert "more than 3 values" in err
+    if kind == "os_exit":
+        assert "ended the run's process" in err
+    assert not (out / "summary.json").exists()
+
+
+def test_06_a_base_exception_from_user_code_is_its_runs_error_row(tmp_path):
+    import pyarrow.parquet as pq
+
+    folder = tmp_path / "scen"
+    for kind in ("generator_exit", "keyboard_interrupt"):
+        _estimator_scenario(folder, BODIES[kind], name=f"{kind}.py")
+    (folder / "good.toml").write_text("duration_s = 2.0\n")
+    out = tmp_path / "batch"
+    assert (
+        main(["batch", str(folder), "--engine", "kinematic", "--workers", "2", "--out", str(out), "--quiet"])
+        == 0
+    )
+    rows = {r["scenario"]: r for r in pq.read_table(out / "results.parquet").to_pylist()}
+    assert rows["good"]["status"] == "ok"
+    assert rows["generator_exit"]["status"] == "error" and "GeneratorExit" in rows["generator_exit"]["reason"]
+    assert (
+        rows["keyboard_interrupt"]["status"] == "error"
+        and "KeyboardInterrupt" in rows["keyboard_interrupt"]["reason"]
+    )
+
+
+def test_09_a_timeout_in_user_code_says_timed_out(tmp_path):
+    import pyarrow.parquet as pq
+
+    scenario = _estimator_scenario(
+        tmp_path, "        import time\n        time.sleep(10)\n        return [0.0] * self.n"
+    )
+    out = tmp_path / "batch"
+    args = [
+        "batch",
+        str(scenario),
+        "--engine",
+        "kinematic",
+        "--workers",
+        "1",
+        "--timeout",
+        "1",
+        "--out",
+        str(out),
+    ]
+    assert main([*args, "--quiet"]) == 0
+    (row,) = pq.read_table(out / "results.parquet").to_pylist()
+    assert row["status"] == "error" and row["reason"].startswith("timed out after 1 s")
+    assert "estimator" not in row["reason"]
+
+
+COUNTER = """
+CALLS = [0]
+class E:
+    def __init__(self, n):
+        self.n = n
+    def step(self, obs):
+        CALLS[0] += 1
+        return [0.001 * CALLS[0]] * self.n
+def make(context):
+    return E(context.vehicle.trailers)
+"""
+
+
+def test_04_rows_of_stateful_user_code_do_not_depend_on_the_worker_count(tmp_path):
+    import pyarrow.parquet as pq
+
+    folder = tmp_path / "scen"
+    folder.mkdir()
+    (folder / "counter.py").write_text(COUNTER)
+    for i in range(3):
+        (folder / f"s{i}.toml").write_text(
+            f'duration_s = 1.0\nseed = {i}\n[estimator]\nhitch = "counter.py:make"\n'
+        )
+    tables = {}
+    for workers in (1, 2):
+        out = tmp_path / f"w{workers}"
+        assert (
+            main(
+                [
+                    "batch",
+                    str(folder),
+                    "--engine",
+                    "kinematic",
+                    "--workers",
+                    str(workers),
+                    "--out",
+                    str(out),
+                    "--quiet",
+                ]
+            )
+            == 0
+        )
+        rows = pq.read_table(out / "results.parquet").to_pylist()
+        tables[workers] = {r["run_id"]: r["hitch.final_rad.1"] for r in rows}
+    assert tables[1] == tables[2] and len(set(tables[1].values())) == 1  # each run starts its counter afresh

@@ -101,6 +101,36 @@ def corridor_mcap(corridor_run):
     return read_mcap(corridor_run / "run.mcap")
 
 
+TURNING = """
+[initial]
+hitch_rad = [0.25, -0.2, 0.15]
+
+[world]
+cylinders = [{ center = [9.0, 9.0], radius_m = 0.3 }]
+ramps = [{ center = [-9.0, 9.0], size = [2.0, 1.0], rise_m = 0.2, yaw_rad = 0.5 }]
+"""
+
+
+@pytest.fixture(scope="module")
+def turning_run(tmp_path_factory) -> Path:
+    """The 3-trailer circle started with bent hitches (every angle far from zero, both signs), with a
+    cylinder and a ramp far off the path: a wrong sign or frame anywhere moves the train by centimetres."""
+    folder = tmp_path_factory.mktemp("turning")
+    scenario = folder / "turning.toml"
+    scenario.write_text((ROOT / "scenarios" / "circle_r2.toml").read_text() + TURNING)
+    out = folder / "out"
+    assert main(["run", str(scenario), "--duration", "6", "--mcap", "--out", str(out), "--quiet"]) == 0
+    for engine in ENGINES:  # the fixture is what it says
+        phi = np.column_stack([read_csv(out / f"{engine}.csv")[f"phi_{i}"] for i in (1, 2, 3)])
+        assert np.abs(phi).max(axis=1).min() > 0.05 and np.abs(phi).max(axis=0).min() > 0.1  # bent throughout
+    return out
+
+
+@pytest.fixture(scope="module")
+def turning_mcap(turning_run):
+    return read_mcap(turning_run / "run.mcap")
+
+
 def test_every_topic_is_there_under_its_standard_schema(corridor_mcap):
     schemas, messages = corridor_mcap
     wanted = {"/clock": "rosgraph_msgs/msg/Clock", "/path": "nav_msgs/msg/Path"}
@@ -115,10 +145,10 @@ def test_every_topic_is_there_under_its_standard_schema(corridor_mcap):
     assert all(messages[t] for t in wanted)
 
 
-def test_the_times_are_the_csvs_and_the_values_its_columns(corridor_run, corridor_mcap):
-    _, messages = corridor_mcap
+def test_the_times_are_the_csvs_and_the_values_its_columns(turning_run, turning_mcap):
+    _, messages = turning_mcap
     for engine in ENGINES:
-        csv_ = read_csv(corridor_run / f"{engine}.csv")
+        csv_ = read_csv(turning_run / f"{engine}.csv")
         t = ns_of(csv_["t"])
         n = sum(1 for c in csv_ if c.startswith("phi_") and c[4:].isdigit())
 
@@ -150,8 +180,36 @@ def test_the_times_are_the_csvs_and_the_values_its_columns(corridor_run, corrido
         }
         cmd = np.array([[m.linear.x, m.angular.z] for m in topic("cmd_vel")])
         np.testing.assert_allclose(cmd, np.column_stack([csv_["v0_cmd"], csv_["w0_cmd"]]), atol=1e-12)
+        # the odometry's twist is the estimate's rate in the robot's frame: with exact sensors, the command
+        # the robot was moving under (that of the row before), up to the differences' error
+        twist = np.array([[m.twist.twist.linear.x, m.twist.twist.angular.z] for m in odom])
+        moving = np.column_stack([csv_["v0_cmd"], csv_["w0_cmd"]])[:-1]
+        inner = slice(5, -5)
+        assert np.median(np.abs(twist[1:][inner] - moving[inner]), axis=0).max() < 0.05 * np.abs(moving).max()
     clock = messages["/clock"]
-    assert [stamp_ns(m.clock) for _, m in clock] == [lt for lt, _ in clock]
+    t = ns_of(read_csv(turning_run / "physics.csv")["t"])
+    assert [stamp_ns(m.clock) for _, m in clock] == [lt for lt, _ in clock] == list(t)
+
+
+def test_the_messages_are_in_time_order_and_the_static_ones_once(turning_run):
+    with open(turning_run / "run.mcap", "rb") as fh:
+        times = [m.log_time for _, _, m in make_reader(fh).iter_messages(log_time_order=False)]
+    assert times == sorted(times)  # as written: a player reads it front to back
+    _, messages = read_mcap(turning_run / "run.mcap")
+    for topic in ("/path", "/world", "/kinematic/tf_static", "/physics/tf_static"):
+        assert len(messages[topic]) == 1
+
+
+def test_the_channels_offer_rosbag2s_qos_the_static_ones_transient_local(turning_run):
+    from rosbags.interfaces import QosDurability
+    from rosbags.rosbag2.metadata import parse_qos
+
+    with open(turning_run / "run.mcap", "rb") as fh:
+        channels = make_reader(fh).get_summary().channels.values()
+    for channel in channels:
+        (qos,) = parse_qos(channel.metadata["offered_qos_profiles"])
+        latched = channel.topic in ("/path", "/world") or channel.topic.endswith("/tf_static")
+        assert qos.durability == (QosDurability.TRANSIENT_LOCAL if latched else QosDurability.VOLATILE)
 
 
 def _frames(messages, engine: str, row: int) -> dict[str, tuple[str, np.ndarray, Rotation]]:
@@ -183,10 +241,10 @@ def _in_map(frames, frame: str) -> np.ndarray:
     return point
 
 
-def test_the_tf_tree_is_one_tree_from_map_and_puts_the_hinge_where_the_csv_does(corridor_run, corridor_mcap):
-    _, messages = corridor_mcap
+def test_the_tf_tree_is_one_tree_from_map_and_puts_the_hinge_where_the_csv_does(turning_run, turning_mcap):
+    _, messages = turning_mcap
     for engine in ENGINES:
-        csv_ = read_csv(corridor_run / f"{engine}.csv")
+        csv_ = read_csv(turning_run / f"{engine}.csv")
         rows = len(csv_["t"])
         for row in range(0, rows, max(1, rows // 12)):
             frames = _frames(messages, engine, row)
@@ -220,6 +278,17 @@ def test_the_world_and_the_path_are_the_scenarios(corridor_mcap):
     np.testing.assert_allclose(xy[-1], sc.path.sample(np.array([sc.path.length]))[0, :2], atol=1e-12)
 
 
+def test_cylinders_and_ramps_are_markers_too(turning_mcap):
+    _, messages = turning_mcap
+    markers = {(m.ns, m.type): m for m in messages["/world"][0][1].markers}
+    cylinder, ramp = markers[("obstacles", 3)], markers[("elevation", 1)]  # CYLINDER, CUBE
+    assert [cylinder.pose.position.x, cylinder.pose.position.y] == [9.0, 9.0]
+    np.testing.assert_allclose([cylinder.scale.x, cylinder.scale.y], [0.6, 0.6])
+    assert ramp.pose.position.x == -9.0 and ramp.pose.position.y == 9.0
+    np.testing.assert_allclose(2 * math.atan2(ramp.pose.orientation.z, ramp.pose.orientation.w), 0.5)
+    assert [ramp.scale.x, ramp.scale.y] == [2.0, 1.0]
+
+
 def test_a_car_run_logs_its_steering(tmp_path):
     out = tmp_path / "car"
     assert main(["run", str(CAR), "--duration", "3", "--mcap", "--out", str(out), "--quiet"]) == 0
@@ -242,6 +311,11 @@ def test_a_car_run_logs_its_steering(tmp_path):
             rtol=1e-9,
         )
         assert abs(left) > abs(right) if truth > 0 else abs(left) < abs(right)
+        frames = _frames(messages, engine, len(messages[f"/{engine}/tf"]) - 1)
+        for side, angle in (("left", left), ("right", right)):  # the knuckles' frames turned by those angles
+            parent, _, rot = frames[f"{engine}/knuckle_{side}"]
+            assert parent == f"{engine}/robot"
+            np.testing.assert_allclose(rot.as_euler("xyz")[2], angle, atol=1e-12)
 
 
 def test_mcap_without_the_ros_extra_is_refused_before_any_run(tmp_path, monkeypatch, capsys):
@@ -340,14 +414,17 @@ def test_the_urdf_matches_the_mjcf_joints_limits_and_frames(tmp_path, scenario):
     assert len(compared) == 1 + n + 1 + 2 + 3 * n + len(steered)  # robot, chassis, axles, hinge, wheels
 
 
-def test_the_urdf_puts_the_hinge_where_a_run_logged_it(corridor_run, tmp_path):
+def test_the_urdf_puts_the_hinge_where_a_run_logged_it(turning_run, tmp_path):
     """The URDF at logged hitch angles, placed at the logged robot pose: its last rear hitch on the CSV's
     hinge point (the kinematic engine's, exact)."""
-    out = tmp_path / "corridor.urdf"
-    assert main(["model", "--scenario", str(CORRIDOR), "--urdf", "--out", str(out)]) == 0
+    out = tmp_path / "circle.urdf"
+    assert (
+        main(["model", "--scenario", str(ROOT / "scenarios" / "circle_r2.toml"), "--urdf", "--out", str(out)])
+        == 0
+    )
     model = _urdf_model(out.read_text())
     data = mujoco.MjData(model)
-    csv_ = read_csv(corridor_run / "kinematic.csv")
+    csv_ = read_csv(turning_run / "kinematic.csv")
     hinge = next(model.body(i).name for i in range(model.nbody) if model.body(i).name.endswith("-rear_hitch"))
     hitches = [model.joint(i).name for i in range(model.njnt)]
     for row in range(0, len(csv_["t"]), 97):
@@ -369,7 +446,7 @@ def test_urdf_with_scene_is_refused(tmp_path, capsys):
     assert not list(tmp_path.iterdir())
 
 
-def test_rerun_reads_the_file_too(corridor_run, tmp_path):
+def test_rerun_reads_the_file_too(turning_run, tmp_path):
     """A third reader: rerun's own MCAP importer turns the joint states into the CSV's hitch angles."""
     rerun = shutil.which("rerun")
     if rerun is None:
@@ -378,12 +455,12 @@ def test_rerun_reads_the_file_too(corridor_run, tmp_path):
 
     rrd = tmp_path / "run.rrd"
     done = subprocess.run(
-        [rerun, "mcap", "convert", str(corridor_run / "run.mcap"), "-o", str(rrd)],
+        [rerun, "mcap", "convert", str(turning_run / "run.mcap"), "-o", str(rrd)],
         capture_output=True,
         timeout=120,
     )
     assert done.returncode == 0, done.stderr.decode()[-2000:]
-    csv_ = read_csv(corridor_run / "physics.csv")
+    csv_ = read_csv(turning_run / "physics.csv")
     want = np.column_stack([csv_[f"phi_{i}"] for i in range(1, 4)])
     rows = {}
     for chunk in RrdReader(str(rrd)).stream():
@@ -426,7 +503,53 @@ def test_frame_prefix_needs_a_urdf(capsys):
     assert "--frame-prefix" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("prefix", ["/physics/", "physics", "a//b/", ".", "-", "a b/"])
+def test_a_frame_prefix_that_makes_no_tf_frame_is_refused(prefix, capsys):
+    assert main(["model", "--trailers", "1", "--urdf", f"--frame-prefix={prefix}"]) == 2
+    assert "--frame-prefix: expected names" in capsys.readouterr().err
+
+
+def test_the_steering_hinges_reach_full_lock():
+    """At the bicycle's bound the inner wheel turns further: the hinges' range (URDF and MJCF) is its angle."""
+    from trailersim.kinematics.drive import ackermann
+    from trailersim.mjcf.urdf import urdf_xml
+
+    sc = load_scenario(CAR)
+    car = sc.physics.car
+    inner, outer = ackermann(car.steer_max_rad, car.wheelbase_m, sc.physics.robot.track_m)
+    assert inner > car.steer_max_rad > outer
+    urdf = _urdf_model(urdf_xml(sc.physics))
+    mjcf = mujoco.MjModel.from_xml_string(portable_xml(build_vehicle(sc.physics).root, 10.0))
+    for model in (urdf, mjcf):
+        np.testing.assert_allclose(model.joint("steer_left").range, [-inner, inner])
+
+
 def test_the_report_page_links_the_mcap_file(corridor_run):
     assert main(["report", str(corridor_run)]) == 0
     page = (corridor_run / "report.html").read_text()
     assert 'href="run.mcap"' in page
+
+
+def test_a_batch_keeps_no_mcap_of_an_earlier_batchs_failure(tmp_path):
+    sweep = tmp_path / "radii.toml"
+    base = f'base = "{ROOT / "scenarios" / "circle_r2.toml"}"\nengines = ["kinematic"]\n[set]\nduration_s = 80.0\n'
+    out = tmp_path / "batch"
+    for radii in ("[2.0, 0.9]", "[2.0]"):
+        sweep.write_text(base + f'[grid]\n"path.radius_m" = {radii}\n')
+        assert main(["batch", str(sweep), "--out", str(out), "--workers", "1", "--mcap", "--quiet"]) == 0
+        failed = [
+            r["run_id"] for r in pq.read_table(out / "results.parquet").to_pylist() if r["status"] != "ok"
+        ]
+        assert sorted(f.stem for f in (out / "mcap").glob("*.mcap")) == failed
+
+
+def test_an_interrupted_write_leaves_no_temporary_file(tmp_path):
+    from trailersim.outputs.files import write_whole
+
+    def write(tmp):
+        Path(tmp).write_bytes(b"half")
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        write_whole(tmp_path / "run.mcap", write)
+    assert list(tmp_path.iterdir()) == []

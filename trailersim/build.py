@@ -92,7 +92,9 @@ def make_component(choice: str, name: str, folder: str, context: Context, params
     factory = user_code.import_factory(name, folder, choice) if entry is None else None
     try:
         return entry.factory(context, params) if entry is not None else factory(context)
-    except (Exception, SystemExit) as err:  # user code must not end the program, whatever it raises
+    except BaseException as err:  # user code must not end the program, whatever it raises
+        if not user_code.users_error(err):
+            raise
         raise ControllerError(
             f"{catalogue.WHAT[choice]} {name!r}: its factory failed: {type(err).__name__}: {err}"
         ) from err

@@ -11,6 +11,7 @@ import argparse
 import logging
 import os
 import re
+import signal
 import sys
 import time
 import traceback
@@ -121,7 +122,7 @@ def _parser() -> argparse.ArgumentParser:
         "--mcap",
         action="store_true",
         help="write DIR/run.mcap: ROS 2 messages (tf, joint states, odometry, commands, path, world) of "
-        "both engines on the simulation clock, for Foxglove, rerun or rosbag2 "
+        "each engine run, on the simulation clock, for Foxglove, rerun or rosbag2 "
         '(needs pip install "trailersim[ros]")',
     )
     media.add_argument(
@@ -284,7 +285,7 @@ def _add_batch_arguments(parser: argparse.ArgumentParser, default_out: str) -> N
         type=int,
         default=DEFAULT_FAILURE_VIDEOS,
         metavar="N",
-        help="with --video: at most N videos, the first failures in run order "
+        help="with --video or --mcap: the first N failures in run order get them "
         f"(default {DEFAULT_FAILURE_VIDEOS})",
     )
     parser.add_argument(
@@ -374,24 +375,45 @@ def _cmd_run(args: argparse.Namespace) -> int:
     missing = uncompiled([e.value for e in engines])
     if len(missing) > 1:  # both engines' kernels side by side, in two processes; one compiles in the run
         warm_up(missing)
-    result = run_scenario(
-        sc,
-        engines,
-        out_dir=out,
-        progress=not args.quiet,
-        video=video,
-        plots=args.plots,
-        recording=args.rerun,
-        mcap=args.mcap,
-    )
+    outputs = {
+        "out_dir": out,
+        "progress": not args.quiet,
+        "video": video,
+        "plots": args.plots,
+        "recording": args.rerun,
+        "mcap": args.mcap,
+    }
+    user = _user_code(sc)
+    if user:  # user code may end its process: the run goes on in a process of its own
+        from trailersim.runs.single import run_isolated
+
+        table = run_isolated(args.scenario, _overrides(args), engines, " and ".join(user), **outputs)
+    else:
+        table = format_table(run_scenario(sc, engines, **outputs))
     if args.report:
         from trailersim.outputs.report import write_report
 
         write_report(out)
     if not args.quiet:
-        print(format_table(result))
+        print(table)
         print(f"wrote {out}/")
     return EXIT_OK
+
+
+def _user_code(sc) -> list[str]:
+    """The user code a scenario names, in words (``["controller 'ctl.py:make'"]``; empty: only built-ins)."""
+    from trailersim.control import catalogue
+
+    chosen = {
+        "controller.kind": sc.controller.kind,
+        "estimator.hitch": sc.estimator.hitch,
+        "estimator.pose": sc.estimator.pose,
+    }
+    return [
+        f"{catalogue.WHAT[choice]} {kind!r}"
+        for choice, kind in chosen.items()
+        if not catalogue.is_builtin(kind, choice)
+    ]
 
 
 def _check_mcap(args: argparse.Namespace) -> None:
@@ -453,6 +475,7 @@ def _cmd_batch(args: argparse.Namespace) -> int:
     check_outputs(
         out, ("results.parquet", "results.csv", *plot_file, *_extra_files(args)), _extra_folders(args)
     )
+    _clear_failure_files(args, out)
     _announce_compiling(args)
     result = run_batch(
         specs,
@@ -485,6 +508,20 @@ def _extra_files(args: argparse.Namespace) -> tuple[str, ...]:
 
 def _extra_folders(args: argparse.Namespace) -> tuple[str, ...]:
     return ("runs", *(("videos",) if args.video else ()), *(("mcap",) if args.mcap else ()))
+
+
+def _clear_failure_files(args: argparse.Namespace, out: Path) -> None:
+    """Before the runs: an earlier batch's failure videos and MCAP files would sit beside this batch's table
+    as if its own (the failures are written again after the runs)."""
+    from trailersim.outputs.files import OutputError
+
+    for wanted, folder, pattern in ((args.video, "videos", "*.mp4"), (args.mcap, "mcap", "*.mcap")):
+        if not wanted or not (out / folder).is_dir():
+            continue
+        for old in (out / folder).glob(pattern):
+            if not old.is_file() or old.is_symlink():
+                raise OutputError(f"{old}: is not a regular file (where a failure's file goes)")
+            old.unlink()
 
 
 def _batch_extras(args: argparse.Namespace, out: Path, specs, rows: list[dict]) -> None:
@@ -568,6 +605,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     out = writable_folder(args.out)  # checked before any run
     league_files = ("league.parquet", "league.csv", "league.png", "results.parquet", "results.csv")
     check_outputs(out, (*league_files, *_extra_files(args)), _extra_folders(args))
+    _clear_failure_files(args, out)
     _announce_compiling(args)
     result = run_batch(
         league.specs,
@@ -648,10 +686,10 @@ def _cmd_model(args: argparse.Namespace) -> int:
         raise BadInput("--scene: needs --out FILE (the scene includes that file)")
     if args.frame_prefix and not args.urdf:
         raise BadInput("--frame-prefix: names a URDF's links: it needs --urdf")
-    if not re.fullmatch(r"[A-Za-z0-9_/.-]*", args.frame_prefix):
+    if not re.fullmatch(r"([A-Za-z0-9_][A-Za-z0-9_.-]*/)*", args.frame_prefix):
         raise BadInput(
-            "--frame-prefix: expected letters, digits and _ / . - (a ROS frame's name), "
-            f"got {args.frame_prefix!r}"
+            "--frame-prefix: expected names of letters, digits and _ . - each ending in / (physics/: the "
+            f"frames of a run's /physics/tf), got {args.frame_prefix!r}"
         )
     if args.scene and args.urdf:
         raise BadInput(
@@ -682,7 +720,8 @@ def _cmd_model(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.is_dir():
         raise OutputError(
-            f"{out}: is a folder: --out names the model's file (for example {out / 'psr2.xml'})"
+            f"{out}: is a folder: --out names the model's file (for example "
+            f"{out / ('psr2.urdf' if args.urdf else 'psr2.xml')})"
         )
     if not out.parent.is_dir():
         raise OutputError(f"{out}: no such folder {out.parent}")
@@ -703,9 +742,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     from trailersim.control.stack import ControllerError
     from trailersim.outputs.files import OutputError
     from trailersim.runs.backends import BackendError
+    from trailersim.runs.single import UserCodeEnded
     from trailersim.scenario import ScenarioError
 
     args = _parser().parse_args(argv)
+    from trailersim.control.user_code import watch_sigint
+
+    previous_sigint = watch_sigint()  # a Ctrl-C interrupts; a KeyboardInterrupt user code raises is its error
     mujoco_log = logging.getLogger("trailersim.mujoco")  # MuJoCo's own warnings (trailersim.engines.physics)
     level = mujoco_log.level
     if getattr(args, "quiet", False):
@@ -722,7 +765,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     }[args.command]
     try:
         return handler(args)
-    except (ScenarioError, BadInput, BackendError, ControllerError, OutputError) as err:
+    except (ScenarioError, BadInput, BackendError, ControllerError, OutputError, UserCodeEnded) as err:
         print(f"trailersim: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
@@ -734,6 +777,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_INTERNAL
     finally:
         mujoco_log.setLevel(level)
+        if previous_sigint is not None:
+            signal.signal(signal.SIGINT, previous_sigint)
 
 
 if __name__ == "__main__":  # pragma: no cover

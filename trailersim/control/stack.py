@@ -11,12 +11,14 @@ the components and their state.
 
 from __future__ import annotations
 
+import itertools
 import math
 import numbers
 from typing import Any, NamedTuple
 
 from trailersim.control.protocol import Controller, Estimator, EstimatorObservation, Observation, Proposal
 from trailersim.control.safety import SafetyLayer
+from trailersim.control.user_code import users_error
 from trailersim.kinematics.reference import Reference
 
 
@@ -106,7 +108,9 @@ class ControlStack:
                 _real(w, "w0"),
                 None if ref_speed is None else _real(ref_speed, "ref_speed"),
             )
-        except (Exception, SystemExit) as err:  # user code must not end the program, whatever it raises
+        except BaseException as err:  # user code must not end the program, whatever it raises
+            if not users_error(err):
+                raise
             raise ControllerError(_describe(f"controller {self.kind!r}", obs.t, err)) from err
 
     def estimate_hitch(self, obs: EstimatorObservation, trailers: int) -> list[float]:
@@ -135,11 +139,16 @@ def _real(value: object, name: str) -> float:
 
 def _estimate(estimator: Estimator, obs: EstimatorObservation, count: int, what: str) -> list[float]:
     try:
-        out = [_real(x, "an estimate") for x in estimator.step(obs)]
+        values = estimator.step(obs)
+        # at most one more value than wanted: an endless iterable is refused, not followed
+        out = [_real(x, "an estimate") for x in itertools.islice(values, count + 1)]
         if len(out) != count or not all(map(math.isfinite, out)):
-            raise ValueError(f"expected {count} finite numbers, got {out!r}")
+            shown = f"{out!r}" if len(out) <= count else f"more than {count} values"
+            raise ValueError(f"expected {count} finite numbers, got {shown}")
         return out
-    except (Exception, SystemExit) as err:  # user code must not end the program, whatever it raises
+    except BaseException as err:  # user code must not end the program, whatever it raises
+        if not users_error(err):
+            raise
         raise ControllerError(_describe(what, obs.t, err)) from err
 
 

@@ -22,6 +22,39 @@ class PluginImportError(ValueError):
     """A choice that names no built-in and cannot be imported."""
 
 
+class Interrupt(BaseException):
+    """What the program's own signal handlers raise (a batch's per-run time limit): never user code's
+    error, wherever it lands."""
+
+
+_SIGINT_SEEN = [False]  # a real Ctrl-C arrived (see :func:`watch_sigint`)
+
+
+def watch_sigint() -> object:
+    """From now on, tell a real Ctrl-C from a ``KeyboardInterrupt`` that user code raises itself (the main
+    thread's SIGINT handler notes it, then interrupts as Python's own does). Returns the handler it
+    replaced (``None`` off the main thread, where Python's own stays), for ``signal.signal`` to restore."""
+    import signal
+
+    def handler(signum, frame):
+        _SIGINT_SEEN[0] = True
+        raise KeyboardInterrupt
+
+    try:
+        return signal.signal(signal.SIGINT, handler)
+    except ValueError:
+        return None
+
+
+def users_error(err: BaseException) -> bool:
+    """Whether ``err``, raised while user code ran, is that code's error (anything it raises, a
+    ``SystemExit``, a ``GeneratorExit`` or a ``KeyboardInterrupt`` of its own included) rather than a
+    signal to the program (:class:`Interrupt`, or a real Ctrl-C once :func:`watch_sigint` watches)."""
+    if isinstance(err, Interrupt):
+        return False
+    return not (isinstance(err, KeyboardInterrupt) and _SIGINT_SEEN[0])
+
+
 def _load_file(path: Path):
     """The module of a Python file, loaded once per process and content (an edited file loads anew)."""
     name = f"trailersim_user_{hashlib.sha1(str(path).encode() + path.read_bytes()).hexdigest()[:12]}"
@@ -63,7 +96,9 @@ def import_factory(spec: str, base: str | Path = ".", choice: str = "controller.
             module = _load_file(path)
         else:
             module = importlib.import_module(module_name)
-    except (Exception, SystemExit) as err:  # any failure to import is the user's to see, an exit too
+    except BaseException as err:  # any failure to import is the user's to see, an exit too
+        if not users_error(err):
+            raise
         raise PluginImportError(f"an importable module for {spec!r} ({type(err).__name__}: {err})") from None
     factory = getattr(module, attribute, None)
     if not callable(factory):

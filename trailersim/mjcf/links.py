@@ -94,6 +94,12 @@ class Chain:
         return ackermann(steer_rad, self.wheelbase_m, self.track_m)
 
 
+def steer_range(p: ModelParams) -> float:
+    """A steering hinge's range either way [rad]: the inner wheel's Ackermann angle at the bicycle's bound
+    ``steer_max_rad`` (the inner wheel turns further than the bicycle angle; the outer one less)."""
+    return ackermann(p.car.steer_max_rad, p.car.wheelbase_m, p.robot.track_m)[0]
+
+
 def _name(scope: str, name: str) -> str:
     return portable_name(scope + name, "robot")
 
@@ -116,7 +122,7 @@ def chain_of(p: ModelParams) -> Chain:
                     knuckle,
                     (p.car.wheelbase_m, y, 0.0),
                     kind="revolute",
-                    limit_rad=p.car.steer_max_rad,
+                    limit_rad=steer_range(p),
                 )
             )
             fixed.append(Link(f"front_{side}_mount", knuckle, f"front_{side}", (0.0, 0.0, zw)))

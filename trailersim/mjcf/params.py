@@ -84,7 +84,8 @@ class CarBody:
 
     Attributes:
         wheelbase_m: ``L`` [m].
-        steer_max_rad: each steering hinge's range, either way [rad] (the bicycle angle's bound).
+        steer_max_rad: the bicycle angle's bound either way [rad]; each steering hinge's range is the inner
+            wheel's Ackermann angle at it (:func:`trailersim.mjcf.links.steer_range`).
         steer_time_constant_s: the steering servo's first-order lag [s] (0: none).
         steer_kp: the steering servo's stiffness [N·m/rad].
         steer_damping: each steering hinge's damping [N·m·s/rad].

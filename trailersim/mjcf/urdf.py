@@ -22,6 +22,7 @@ TONGUE_RADIUS_M = 0.015
 TONGUE_KG = 0.5
 PAYLOAD_SIZE_M = (0.3, 0.24, 0.12)
 KNUCKLE_KG = 0.2
+JOINT_SPEED_BOUND_RADPS = 100.0  # [rad/s] the URDF's velocity limit of the passive hinges
 MATERIALS = {
     "robot": (0.85, 0.3, 0.25, 1.0),
     "trailer": (0.2, 0.45, 0.8, 1.0),
@@ -53,20 +54,18 @@ def _box(size, xyz, material: str, mass: float) -> _Shape:
     return _Shape("box", {"size": _num(*size)}, xyz, (0.0, 0.0, 0.0), material, mass, inertia)
 
 
-def _cylinder(radius: float, length: float, xyz, rpy, material: str, mass: float) -> _Shape:
+def _cylinder(radius: float, length: float, xyz, axis: int, material: str, mass: float) -> _Shape:
+    """A cylinder along the link's ``axis`` (0 x, 1 y, 2 z), its inertia about the link's axes."""
     across = mass * (3 * radius * radius + length * length) / 12
-    inertia = (across, across, 0.5 * mass * radius * radius)  # about the axis, before rpy (approximate)
+    inertia = tuple(0.5 * mass * radius * radius if k == axis else across for k in range(3))
+    rpy = ((0.0, math.pi / 2, 0.0), (math.pi / 2, 0.0, 0.0), (0.0, 0.0, 0.0))[axis]  # URDF's along z, turned
     return _Shape(
         "cylinder", {"radius": _num(radius), "length": _num(length)}, xyz, rpy, material, mass, inertia
     )
 
 
 def _wheel(bp: BodyParams) -> list[_Shape]:
-    return [
-        _cylinder(
-            bp.wheel_radius_m, bp.wheel_width_m, (0, 0, 0), (math.pi / 2, 0, 0), "wheel", bp.wheel_mass_kg
-        )
-    ]
+    return [_cylinder(bp.wheel_radius_m, bp.wheel_width_m, (0, 0, 0), 1, "wheel", bp.wheel_mass_kg)]
 
 
 def _link(robot: ET.Element, name: str, shapes: list[_Shape]) -> None:
@@ -135,7 +134,7 @@ def _shapes(p: ModelParams, chain: Chain) -> dict[str, list[_Shape]]:
                 "trailer",
                 tb.mass_kg,
             ),
-            _cylinder(TONGUE_RADIUS_M, f, (-f / 2, 0, 0), (0, math.pi / 2, 0), "steel", TONGUE_KG),
+            _cylinder(TONGUE_RADIUS_M, f, (-f / 2, 0, 0), 0, "steel", TONGUE_KG),
         ]
         if p.payload_kg[i - 1] > 0:
             shapes.append(
@@ -147,7 +146,7 @@ def _shapes(p: ModelParams, chain: Chain) -> dict[str, list[_Shape]]:
     for side in ("left", "right"):
         out[f"wheel_{side}"] = _wheel(p.robot)
     for j in chain.steering:
-        out[j.child] = [_cylinder(0.02, 0.04, (0, 0, 0), (0, 0, 0), "steel", KNUCKLE_KG)]
+        out[j.child] = [_cylinder(0.02, 0.04, (0, 0, 0), 2, "steel", KNUCKLE_KG)]
         out[j.child.replace("knuckle", "front")] = _wheel(p.robot)
     return out
 

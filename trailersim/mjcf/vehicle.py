@@ -43,7 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 from dm_control import mjcf
 
-from trailersim.mjcf.links import portable_name
+from trailersim.mjcf.links import portable_name, steer_range
 from trailersim.mjcf.params import BodyParams, ModelParams
 from trailersim.world.records import Footprint
 
@@ -324,8 +324,9 @@ def _drive(root: mjcf.RootElement, p: ModelParams, joint):
 
 def _front_axle(robot, p: ModelParams, zw: float, tyres: list) -> tuple:
     """A car's front axle, ``L`` ahead of the driven one: on each side a steering knuckle on a vertical
-    hinge (its range the steering bound), and on it a free-rolling wheel of the robot's size. Returns the
-    steering hinges (left, right)."""
+    hinge (its range the inner wheel's Ackermann angle at the bicycle's steering bound, so that full lock is
+    reachable), and on it a free-rolling wheel of the robot's size. Returns the steering hinges (left,
+    right)."""
     car, bp = p.car, p.robot
     joints = []
     for side, y in (("left", bp.track_m / 2), ("right", -bp.track_m / 2)):
@@ -337,7 +338,7 @@ def _front_axle(robot, p: ModelParams, zw: float, tyres: list) -> tuple:
                 name=f"steer_{side}",
                 type="hinge",
                 axis=[0, 0, 1],
-                range=[-car.steer_max_rad, car.steer_max_rad],
+                range=[-steer_range(p), steer_range(p)],
                 damping=car.steer_damping,
                 armature=0.01,
             )
@@ -365,7 +366,7 @@ def _steer_servo(root: mjcf.RootElement, p: ModelParams, joint):
         joint=joint,
         kp=car.steer_kp,
         timeconst=car.steer_time_constant_s,
-        ctrlrange=[-car.steer_max_rad, car.steer_max_rad],
+        ctrlrange=[-steer_range(p), steer_range(p)],
     )
 
 

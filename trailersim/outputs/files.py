@@ -81,6 +81,9 @@ def write_whole(path: Path, write: Callable[[str], None]) -> None:
     except OSError as err:
         Path(tmp).unlink(missing_ok=True)
         raise OutputError(f"{path}: cannot write: {err.strerror or err}") from None
+    except BaseException:  # Ctrl-C or an error while writing: no temporary file stays behind
+        Path(tmp).unlink(missing_ok=True)
+        raise
 
 
 def write_text_atomic(path: Path, text: str) -> None:
@@ -139,11 +142,16 @@ def prepare_run_folder(out: str | Path, keep: str | Path | None = None, plots: b
             raise OutputError(
                 f"{out / name}: is the scenario file: a run would overwrite it (choose another --out)"
             )
-    for name in RUN_FILES:  # an earlier run's files would sit beside this run's as if they were its own
+    clear_run_files(out)  # an earlier run's files would sit beside this run's as if they were its own
+    return out
+
+
+def clear_run_files(out: Path) -> None:
+    """Remove the files a run writes (:data:`RUN_FILES`, the plots) from ``out``, if there."""
+    for name in RUN_FILES:
         (out / name).unlink(missing_ok=True)
     for name in PLOT_FILES:
         (out / "plots" / name).unlink(missing_ok=True)
-    return out
 
 
 def write_json_atomic(path: Path, value: Any) -> None:

@@ -369,6 +369,16 @@ def _batch_sections(folder: Path, rows: list[dict[str, Any]]) -> list[str]:
             f"<h2>Failures on video ({len(videos)})</h2>",
             '<div class="figures">' + "".join(_video(v, folder) for v in videos) + "</div>",
         ]
+    bags = sorted((folder / "mcap").glob("*.mcap")) if (folder / "mcap").is_dir() else []
+    if bags:
+        links = "".join(
+            f'<li><a href="{_esc(b.relative_to(folder).as_posix())}">{_esc(b.name)}</a></li>' for b in bags
+        )
+        parts += [
+            f"<h2>Failures as ROS 2 messages ({len(bags)})</h2>",
+            "<p>Open them in Foxglove, with <code>rerun</code> or <code>ros2 bag play</code>.</p>",
+            f"<ul>{links}</ul>",
+        ]
     files = list(dict.fromkeys(str(r["scenario_file"]) for r in rows if r.get("scenario_file")))
     if files:
         parts += [f"<h2>Scenario files ({len(files)})</h2>", _scenario_texts(files, folder)]

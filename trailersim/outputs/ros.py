@@ -46,7 +46,6 @@ PATH_SAMPLES = 400
 CHUNK_BYTES = 1 << 20
 NO_COVARIANCE = np.zeros(36)  # the estimators give no covariance
 MAP = "map"
-ENGINE_RGBA = {Engine.PHYSICS: (0.9, 0.47, 0.12, 1.0), Engine.KINEMATIC: (0.24, 0.43, 0.86, 0.45)}
 OBSTACLE_RGBA = (0.55, 0.55, 0.55, 1.0)
 ELEVATION_RGBA = (0.75, 0.67, 0.47, 1.0)
 # topic → its message type (the file's schemas); ENGINE stands for each engine's name
@@ -63,6 +62,39 @@ TOPICS = {
     "/ENGINE/cmd_vel": "geometry_msgs/msg/Twist",
 }
 CAR_TOPICS = {"/ENGINE/cmd_steer": "std_msgs/msg/Float64"}
+
+
+LATCHED = ("/path", "/world", "tf_static")  # topics written once: offered transient_local, as tf2 expects
+
+
+def qos_profiles(topic: str) -> str:
+    """The ``offered_qos_profiles`` the ``ros2`` profile asks of each channel (rosbag2's YAML, as Jazzy
+    writes it): reliable, keep-last; the topics written once are transient-local (a late subscriber, such as
+    tf2's on ``/tf_static``, still gets them), the rest volatile."""
+    from io import StringIO
+
+    from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+    from rosbags.rosbag2.metadata import dump_qos_v9
+    from ruamel.yaml import YAML
+
+    latched = topic.endswith(LATCHED)
+    never = QosTime(sec=9223372036, nsec=854775807)  # rclcpp's "infinite" duration
+    qos = Qos(
+        history=QosHistory.KEEP_LAST,
+        depth=1 if latched else 10,
+        reliability=QosReliability.RELIABLE,
+        durability=QosDurability.TRANSIENT_LOCAL if latched else QosDurability.VOLATILE,
+        deadline=never,
+        lifespan=never,
+        liveliness=QosLiveliness.AUTOMATIC,
+        liveliness_lease_duration=never,
+        avoid_ros_namespace_conventions=False,
+    )
+    stream = StringIO()
+    yaml = YAML(typ="safe")
+    yaml.default_flow_style = False
+    yaml.dump(dump_qos_v9([qos]), stream)
+    return stream.getvalue().strip()
 
 
 class RosMissing(ImportError):
@@ -238,7 +270,10 @@ class _File:
                 text, _ = m.store.generate_msgdef(kind, ros_version=2)
                 schemas[kind] = self.writer.register_schema(name=kind, encoding="ros2msg", data=text.encode())
             self.channels[topic] = self.writer.register_channel(
-                topic=topic, message_encoding="cdr", schema_id=schemas[kind]
+                topic=topic,
+                message_encoding="cdr",
+                schema_id=schemas[kind],
+                metadata={"offered_qos_profiles": qos_profiles(topic)},
             )
             self.sequence[topic] = 0
 

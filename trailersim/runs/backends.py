@@ -71,11 +71,14 @@ WATCH_S = 1.0  # [s] how often a pool with a time limit looks for runs that over
 GRACE_S = 5.0  # [s] beyond twice the limit, before a worker is killed
 
 
-def _pool_round(specs, workers, timeout_s, per_run_dir, on_done, hung: set[str]) -> list[RunSpec]:
+def _pool_round(
+    specs, workers, timeout_s, per_run_dir, on_done, hung: set[str], fresh: bool = False
+) -> list[RunSpec]:
     """Run ``specs`` on a fresh pool; the specs left unfinished when a worker died, in submission order.
 
     With a time limit, a run that overruns it (its code swallowed the alarm) has its worker killed, and
-    its id goes into ``hung``.
+    its id goes into ``hung``. With ``fresh``, each run has a worker process of its own (user code's
+    module state never carries from one run to the next).
     """
     import multiprocessing
     import os
@@ -86,7 +89,11 @@ def _pool_round(specs, workers, timeout_s, per_run_dir, on_done, hung: set[str])
     ctx = multiprocessing.get_context("spawn")
     broken: list[RunSpec] = []
     pool = ProcessPoolExecutor(
-        max_workers=workers, mp_context=ctx, initializer=_die_with_parent, initargs=(os.getpid(),)
+        max_workers=workers,
+        mp_context=ctx,
+        initializer=_die_with_parent,
+        initargs=(os.getpid(),),
+        max_tasks_per_child=1 if fresh else None,
     )
     try:
         futures = {pool.submit(execute_run, spec, timeout_s, per_run_dir): spec for spec in specs}
@@ -135,8 +142,9 @@ def run_local(
 ) -> None:
     """Run ``todo`` in this process (one worker) or on a pool of ``workers`` spawned processes.
 
-    With one worker, a run that names user code still runs in a worker process of its own: user code
-    may end its process (``os._exit``), and that must cost only its run.
+    A run that names user code runs in a worker process of its own, whatever the number of workers: user
+    code may end its process (``os._exit``), which must cost only its run, and its module state must not
+    carry over from the runs before it (the rows would depend on the worker count).
 
     A worker that dies (killed, out of memory, a crash in native code) breaks the pool. The runs
     that may have been in flight (the first ``workers + 1`` unfinished, as the pool dispatches in
@@ -155,13 +163,17 @@ def run_local(
                 on_done(spec, error_rows(spec, _death(spec, timeout_s, hung)))
         return
     compile_kernels_once()
-    pending: list[RunSpec] = list(todo)
-    while pending:
-        broken = _pool_round(pending, workers, timeout_s, per_run_dir, on_done, hung)
-        suspects, pending = broken[: workers + 1], broken[workers + 1 :]
-        for spec in suspects:
-            if _pool_round([spec], 1, timeout_s, per_run_dir, on_done, hung):
-                on_done(spec, error_rows(spec, _death(spec, timeout_s, hung)))
+    # a run of user code has a process of its own with any number of workers, as with one: its module state
+    # (a counter, a cache) then never depends on which runs a worker ran before
+    user = {s.run_id for s in todo if _names_user_code(s)}
+    for fresh in (False, True):
+        pending: list[RunSpec] = [s for s in todo if (s.run_id in user) == fresh]
+        while pending:
+            broken = _pool_round(pending, workers, timeout_s, per_run_dir, on_done, hung, fresh)
+            suspects, pending = broken[: workers + 1], broken[workers + 1 :]
+            for spec in suspects:
+                if _pool_round([spec], 1, timeout_s, per_run_dir, on_done, hung):
+                    on_done(spec, error_rows(spec, _death(spec, timeout_s, hung)))
 
 
 def run_ray(

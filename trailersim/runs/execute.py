@@ -15,6 +15,7 @@ import traceback
 from pathlib import Path
 from typing import Any
 
+from trailersim.control.user_code import Interrupt
 from trailersim.engines import Status
 from trailersim.outputs.tables import flatten
 from trailersim.runs.sweep import RunSpec
@@ -58,8 +59,9 @@ def error_rows(spec: RunSpec, message: str, status: Status = Status.ERROR) -> li
     ]
 
 
-class RunTimeout(Exception):
-    """A run took longer than the batch's per-run time limit."""
+class RunTimeout(Interrupt):
+    """A run took longer than the batch's per-run time limit (an :class:`Interrupt`: no user code's error,
+    even when it lands in user code)."""
 
 
 def _alarm(signum, frame):  # pragma: no cover - called by the OS

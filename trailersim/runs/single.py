@@ -197,3 +197,79 @@ def format_table(result: ScenarioResult) -> str:
             f"hitch RMS diff {comp['hitch_rms_diff_rad']:.4f} rad"
         )
     return "\n".join(lines)
+
+
+class UserCodeEnded(RuntimeError):
+    """User code ended the process of the run it was in (``os._exit``, a signal): nothing was written."""
+
+
+def _isolated_child(
+    conn, path: str, overrides: dict, engines: tuple, kwargs: dict
+) -> None:  # pragma: no cover
+    """The run in its own process (:func:`run_isolated`): sends back the table, or the error."""
+    import traceback
+
+    from trailersim.control.stack import ControllerError
+    from trailersim.outputs.files import OutputError
+    from trailersim.scenario import ScenarioError, load_scenario
+
+    try:
+        result = run_scenario(load_scenario(path, overrides), engines, **kwargs)
+        conn.send(("ok", format_table(result)))
+    except (ScenarioError, ControllerError, OutputError) as err:
+        conn.send(("bad", str(err)))
+    except BaseException:
+        conn.send(("internal", traceback.format_exc()))
+    finally:
+        conn.close()
+
+
+def run_isolated(
+    path: str | Path, overrides: dict, engines: Sequence[Engine | str], what: str, **kwargs
+) -> str:
+    """:func:`run_scenario` of the scenario file ``path`` in a process of its own, for runs of user code:
+    user code may end its process (``os._exit``), and that must end only the run. Returns the run's
+    :func:`format_table`; the outputs are written as :func:`run_scenario` writes them.
+
+    Args:
+        what: the user code, in words (for the message when it ended the process).
+
+    Raises:
+        ControllerError: the run was bad input there (the user code raised, a scenario or output error).
+        UserCodeEnded: the process ended without a result (the files it may have begun are removed).
+    """
+    import multiprocessing
+
+    from trailersim.control.stack import ControllerError
+
+    ctx = multiprocessing.get_context("spawn")
+    receive, send = ctx.Pipe(duplex=False)
+    child = ctx.Process(
+        target=_isolated_child, args=(send, str(path), dict(overrides), tuple(map(str, engines)), kwargs)
+    )
+    child.start()
+    send.close()
+    try:
+        try:
+            message = receive.recv()
+        except EOFError:
+            message = None
+        child.join()
+    except BaseException:  # Ctrl-C: the run's process goes too
+        child.kill()
+        child.join()
+        raise
+    if message is None:
+        out = kwargs.get("out_dir")
+        if out is not None:
+            files.clear_run_files(Path(out))
+        raise UserCodeEnded(
+            f"{path}: {what} ended the run's process (exit status {child.exitcode}): no result, nothing "
+            "written"
+        )
+    kind, text = message
+    if kind == "bad":
+        raise ControllerError(text)
+    if kind == "internal":
+        raise RuntimeError(f"the run's process failed:\n{text}")
+    return text
