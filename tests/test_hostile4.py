@@ -385,3 +385,25 @@ def test_04_rows_of_stateful_user_code_do_not_depend_on_the_worker_count(tmp_pat
         rows = pq.read_table(out / "results.parquet").to_pylist()
         tables[workers] = {r["run_id"]: r["hitch.final_rad.1"] for r in rows}
     assert tables[1] == tables[2] and len(set(tables[1].values())) == 1  # each run starts its counter afresh
+
+
+def test_30_the_videos_last_frame_is_the_runs_end():
+    from trailersim.engines import Status
+    from trailersim.engines.trace import Trace
+    from trailersim.outputs.video import VideoOptions, frame_rows
+
+    rows = 7425  # a run that ended at t = 74.24 s, at 100 Hz
+    data = np.zeros((rows, 1))
+    data[:, 0] = np.arange(rows) / 100.0
+    trace = Trace(
+        columns=("t",), data=data, status=Status.JACKKNIFE, reason="", control_steps=rows - 1, wall_time_s=0.0
+    )
+    options = VideoOptions(fps=30, speedup=20.0)
+    shown = frame_rows(trace, 100.0, options)
+    assert shown[-1] == rows - 1 and shown == sorted(set(shown))
+    assert len(shown) <= options.frames(74.24)
+    even = Trace(
+        columns=("t",), data=data[:7401], status=Status.OK, reason="", control_steps=7400, wall_time_s=0.0
+    )
+    assert frame_rows(even, 100.0, options)[-1] == 7400  # on a frame already: no frame twice
+    assert len(frame_rows(even, 100.0, options)) == len(set(frame_rows(even, 100.0, options)))

@@ -230,12 +230,15 @@ def _highest_ground(sc: Scenario) -> float:
 
 
 def frame_rows(trace: Trace, rate_hz: float, options: VideoOptions) -> list[int]:
-    """Trace rows shown by each frame: one every ``speedup / fps`` simulated seconds."""
+    """Trace rows shown by each frame: one every ``speedup / fps`` simulated seconds, and the run's last row
+    (its end, where the overlay says how it ended) when that falls between two frames."""
     t_end = trace.data[-1, 0]
     frames = math.floor(t_end * options.fps / options.speedup + 1e-9) + 1
-    return [
-        min(round(i * options.speedup / options.fps * rate_hz), len(trace.data) - 1) for i in range(frames)
-    ]
+    last = len(trace.data) - 1
+    rows = [min(round(i * options.speedup / options.fps * rate_hz), last) for i in range(frames)]
+    if rows[-1] != last:
+        rows.append(last)
+    return rows
 
 
 class FrameRenderer:
