@@ -407,3 +407,17 @@ def test_30_the_videos_last_frame_is_the_runs_end():
     )
     assert frame_rows(even, 100.0, options)[-1] == 7400  # on a frame already: no frame twice
     assert len(frame_rows(even, 100.0, options)) == len(set(frame_rows(even, 100.0, options)))
+
+
+def test_10_a_broken_kernel_cache_in_numba_cache_dir_is_dropped_and_compiled_again(tmp_path):
+    cache = tmp_path / "numba"
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache)}
+    code = "from trailersim.kinematics.angles import hypot; print(hypot(3.0, 4.0))"
+    first = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
+    assert first.returncode == 0 and first.stdout.strip() == "5.0", first.stderr[-2000:]
+    cached = sorted(cache.rglob("*.nb[ic]"))
+    assert cached  # the kernel went to NUMBA_CACHE_DIR
+    for path in cached:  # cut short, as by a full disk or a killed process
+        path.write_bytes(path.read_bytes()[: max(1, path.stat().st_size // 2)])
+    again = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0 and again.stdout.strip() == "5.0", again.stderr[-2000:]

@@ -47,24 +47,48 @@ def sources_digest(package: Path) -> str:
     return h.hexdigest()
 
 
-def intact(package: Path) -> bool:
-    """Whether every cached kernel file under ``package`` is whole: each index and data file (pickles)
-    ends with pickle's STOP opcode, which a file cut short by a killed process or a full disk does not.
-    (Unpickling them would import numba: this costs a few reads, not a third of a second.)"""
+def _whole(cached: Path) -> bool:
+    """Whether a cached kernel file (a pickle) ends with pickle's STOP opcode, as a file cut short by a killed
+    process or a full disk does not."""
     try:
-        for cached in package.rglob("__pycache__/*.nb[ic]"):
-            with cached.open("rb") as f:
-                f.seek(-1, os.SEEK_END)
-                if f.read(1) != STOP:
-                    return False
+        with cached.open("rb") as f:
+            f.seek(-1, os.SEEK_END)
+            return f.read(1) == STOP
     except OSError:
         return False
-    return True
+
+
+def intact(package: Path) -> bool:
+    """Whether every cached kernel file under ``package`` is whole (:func:`_whole`; unpickling them would
+    import numba: this costs a few reads, not a third of a second)."""
+    try:
+        return all(_whole(cached) for cached in package.rglob("__pycache__/*.nb[ic]"))
+    except OSError:
+        return False
+
+
+def drop_broken(cache_dir: Path) -> int:
+    """In a cache folder outside the package (``NUMBA_CACHE_DIR``: a read-only install), delete the cached
+    kernels of every folder that holds a broken file (they are compiled again); returns the files deleted."""
+    dropped = 0
+    try:
+        folders = {cached.parent for cached in cache_dir.rglob("*.nb[ic]") if not _whole(cached)}
+        for folder in folders:
+            for cached in folder.glob("*.nb[ic]"):
+                cached.unlink(missing_ok=True)
+                dropped += 1
+    except OSError:
+        pass
+    return dropped
 
 
 def refresh(package: Path) -> None:
     """Delete the cached kernels under ``package`` if its sources changed since they were cached, or if a
-    cached file is broken (then they are compiled again)."""
+    cached file is broken (then they are compiled again); with ``NUMBA_CACHE_DIR`` set, the broken ones
+    there too."""
+    elsewhere = os.environ.get("NUMBA_CACHE_DIR")
+    if elsewhere:
+        drop_broken(Path(elsewhere))
     try:
         digest = sources_digest(package)
         stamp = package / "__pycache__" / STAMP
