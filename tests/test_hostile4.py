@@ -421,3 +421,34 @@ def test_10_a_broken_kernel_cache_in_numba_cache_dir_is_dropped_and_compiled_aga
         path.write_bytes(path.read_bytes()[: max(1, path.stat().st_size // 2)])
     again = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
     assert again.returncode == 0 and again.stdout.strip() == "5.0", again.stderr[-2000:]
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        (  # 13: 1 cm outside the robot's footprint (0.225 m half width) but on its wheels (to 0.27 m)
+            "[world]\nwalls = [{ from = [-3.8, 0.285], to = [-3.4, 0.285], thickness_m = 0.05 }]\n",
+            "world.walls[0]: expected an obstacle clear of the train's start, it overlaps the wheels of the robot",
+        ),
+        (  # 14: a sill under the robot's wheels
+            "[world]\nbumps = [{ center = [-3.64, 0.0], length_m = 0.1, width_m = 1.0, height_m = 0.3 }]\n",
+            "world.bumps[0]: expected ground clear of the wheels at the train's start",
+        ),
+        (  # 15: a 4 m footprint of the last trailer, over the first
+            "[vehicle.trailer]\nfront_m = [0.25, 0.25, 4.0]\n",
+            "vehicle.trailer: expected footprints (front_m, rear_m, width_m) of bodies that are not neighbours "
+            "that do not overlap at the start, the robot's and trailer 3's do",
+        ),
+        (  # 16: a start past the hitch's stop
+            "[vehicle.trailer]\nhitch_stop_rad = 0.3\n[initial]\nhitch_rad = [0.4, 0.0, 0.0]\n",
+            "initial.hitch_rad: expected start angles within limits.hitch_max_rad",
+        ),
+    ],
+    ids=["13-wheels-on-a-wall", "14-sill-under-wheels", "15-fold", "16-past-the-stop"],
+)
+def test_13_to_16_a_start_the_run_could_not_leave_is_exit_2_at_check(tmp_path, capsys, text, message):
+    scenario = tmp_path / "s.toml"
+    scenario.write_text("duration_s = 2.0\n" + LINE + text)
+    assert main(["check", str(scenario)]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err, err

@@ -40,6 +40,7 @@ from trailersim.scenario.schema import Values, read_values
 from trailersim.sensors.params import SensorParams
 from trailersim.world import terrain
 from trailersim.world.elements import ELEMENT_TYPES, OBSTACLE_TYPES
+from trailersim.world.elements.base import RECT
 from trailersim.world.records import Footprint, World, footprint_array
 
 DEG = math.pi / 180.0  # [rad/deg]
@@ -354,24 +355,95 @@ def scenario_start(sc: Scenario) -> list[float]:
     )
 
 
+def _who(body: int) -> str:
+    return "the robot" if body == 0 else f"trailer {body}"
+
+
+def _wheel_rects(sc: Scenario, q0: np.ndarray) -> list[tuple[int, np.ndarray]]:
+    """Every wheel's rectangle on the floor at the start ``(cx, cy, half length, half width, yaw)``, with its
+    body: the physics body's wheels, which may stand out of the footprints."""
+    p, v = sc.physics, sc.vehicle
+    axles = axle_positions(v, q0[0], q0[1], q0[2:])
+    out = []
+    for body, ((ax, ay), th) in enumerate(zip(axles, q0[2:], strict=True)):
+        bp = p.robot if body == 0 else p.trailer_body(body)
+        ahead = [0.0] if body or p.car is None else [0.0, p.car.wheelbase_m]
+        for forward in ahead:
+            for side in (0.5, -0.5):
+                cx = ax + forward * math.cos(th) - side * bp.track_m * math.sin(th)
+                cy = ay + forward * math.sin(th) + side * bp.track_m * math.cos(th)
+                out.append((body, np.array([cx, cy, bp.wheel_radius_m, 0.5 * bp.wheel_width_m, th])))
+    return out
+
+
+def _check_start(source: str, sc: Scenario, q0: np.ndarray) -> None:
+    """A start the run could not leave: a hitch at or past its stop or the jackknife limit, two bodies that
+    are not neighbours overlapping (a fold)."""
+    from trailersim.engines.loop import STOP_REACHED_RAD
+    from trailersim.world.geometry import rect_distance, rects_into
+
+    phi = q0[2:-1] - q0[3:]
+    stops = sc.physics.hitch_stop_rad or (math.inf,) * len(phi)
+    for i, (angle, stop) in enumerate(zip(phi, stops, strict=True), start=1):
+        if abs(angle) > sc.limits.hitch_max_rad or abs(angle) >= stop - STOP_REACHED_RAD:
+            raise ScenarioError(
+                f"{source}: initial.hitch_rad: expected start angles within limits.hitch_max_rad "
+                f"({sc.limits.hitch_max_rad:g}) and short of each hitch's stop "
+                f"(vehicle.trailer.hitch_stop_rad, {stop:g}): hitch {i} starts at {angle:.3g} rad, "
+                "a jackknife at once"
+            )
+    rects = np.empty((sc.vehicle.trailers + 1, 5))
+    rects_into(sc.vehicle.rear, sc.vehicle.front, footprint_array(sc.footprints), q0[0], q0[1], q0[2:], rects)
+    for i in range(len(rects)):
+        for j in range(i + 2, len(rects)):
+            if rect_distance(rects[i], rects[j]) == 0.0:
+                raise ScenarioError(
+                    f"{source}: vehicle.trailer: expected footprints (front_m, rear_m, width_m) of bodies "
+                    f"that are not neighbours that do not overlap at the start, {_who(i)}'s and "
+                    f"{_who(j)}'s do (a fold at once)"
+                )
+
+
 def _check_world(source: str, sc: Scenario) -> None:
-    """What the schema cannot see alone: an obstacle on the train's start, a path off the height field."""
+    """What the schema cannot see alone: a start the run could not leave, an obstacle on the train's
+    start (its footprints or its wheels), ground (a ramp, a sill) under its wheels, a path off the height
+    field."""
+    q0 = np.array(scenario_start(sc))
+    _check_start(source, sc, q0)
     world = sc.world
     if world.empty:
         return
     from trailersim.world.geometry import rects_into, shape_distance
 
-    q0 = np.array(scenario_start(sc))
     rects = np.empty((sc.vehicle.trailers + 1, 5))
     fps = footprint_array(sc.footprints)
     rects_into(sc.vehicle.rear, sc.vehicle.front, fps, q0[0], q0[1], q0[2:], rects)
+    parts = [(body, rects[body], "") for body in range(len(rects))]
+    parts += [(body, rect, "the wheels of ") for body, rect in _wheel_rects(sc, q0)]
     named = [(f"world.{kind.KEY}[{i}]", e) for kind in OBSTACLE_TYPES for i, e in enumerate(world.of(kind))]
     for key, element in named:
-        for body in range(len(rects)):
-            if shape_distance(rects[body], np.array(element.shape, dtype=float)) == 0.0:
-                who = "the robot" if body == 0 else f"trailer {body}"
+        for body, rect, what in parts:
+            if shape_distance(rect, np.array(element.shape, dtype=float)) == 0.0:
                 raise ScenarioError(
-                    f"{source}: {key}: expected an obstacle clear of the train's start, it overlaps {who}"
+                    f"{source}: {key}: expected an obstacle clear of the train's start, it overlaps "
+                    f"{what}{_who(body)}"
+                )
+    ground = [
+        (f"world.{kind.KEY}[{i}]", e)
+        for kind in ELEMENT_TYPES
+        if not kind.OBSTACLE
+        for i, e in enumerate(world.of(kind))
+    ]
+    for key, element in ground:
+        solid = element.solid()
+        shape = np.array(
+            [RECT, solid.center[0], solid.center[1], solid.half_size[0], solid.half_size[1], solid.yaw_rad]
+        )
+        for body, rect in _wheel_rects(sc, q0):
+            if shape_distance(rect, shape) == 0.0:
+                raise ScenarioError(
+                    f"{source}: {key}: expected ground clear of the wheels at the train's start (the "
+                    f"train starts on the flat floor), it is under the wheels of {_who(body)}"
                 )
     field = world.heightfield
     if field is not None:
