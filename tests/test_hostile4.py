@@ -3,7 +3,9 @@ items are numbered as in the round's list)."""
 
 from __future__ import annotations
 
+import math
 import os
+import re
 import subprocess
 import sys
 import warnings
@@ -452,3 +454,136 @@ def test_13_to_16_a_start_the_run_could_not_leave_is_exit_2_at_check(tmp_path, c
     assert main(["check", str(scenario)]) == 2
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err, err
+
+
+FAST = """duration_s = 3.0
+[path]
+kind = "line"
+start = [0.0, 0.0]
+heading_rad = 0.0
+length_m = 30.0
+speed_mps = {speed}
+[limits]
+v_max_mps = {speed}
+dv_max_mps2 = 1000.0
+[controller]
+rate_hz = {rate}
+[vehicle]
+trailers = 1
+[world]
+walls = [{{ from = [6.0, -2.0], to = [6.0, 2.0], thickness_m = 0.01 }}]
+"""
+
+
+@pytest.mark.parametrize(("speed", "rate"), [(8.0, 10.0), (20.0, 2.0)])
+def test_03_a_fast_kinematic_train_does_not_pass_through_a_thin_wall(tmp_path, speed, rate):
+    import json
+
+    scenario = tmp_path / "fast.toml"
+    scenario.write_text(FAST.format(speed=speed, rate=rate))
+    out = tmp_path / "out"
+    assert main(["run", str(scenario), "--engine", "kinematic", "--out", str(out), "--quiet"]) == 0
+    summary = json.loads((out / "summary.json").read_text())["engines"]["kinematic"]
+    assert summary["status"] == "collision" and "wall" in summary["reason"], summary
+
+
+# --- the environments (items 2, 12, 25-29) ------------------------------------------------------------
+
+
+def _v1():
+    from trailersim.envs.v1 import DEFAULT_SCENARIO, TrailerTrackingV1Env
+
+    return TrailerTrackingV1Env, {**DEFAULT_SCENARIO, "duration_s": 4.0}
+
+
+def test_02_a_vector_env_of_scenarios_with_other_limits_is_refused():
+    from trailersim.envs.vector import TrailerTrackingVectorEnv
+
+    _, short = _v1()
+    slower = {**short, "limits": {"v_max_mps": 0.08}}
+    with pytest.raises(
+        ValueError, match=r"scenarios\[1\]: its limits, lost-track bound or control period differ"
+    ):
+        TrailerTrackingVectorEnv(2, scenarios=[short, slower])
+
+
+def test_02_a_curriculum_that_changes_the_limits_is_refused_at_its_reset():
+    from trailersim.envs.vector import TrailerTrackingVectorEnv
+
+    _, short = _v1()
+
+    def curriculum(episode, rng):  # the second world's episodes on other limits
+        return {"overrides": {"limits.v_max_mps": 0.08}} if episode >= 1 else {}
+
+    envs = TrailerTrackingVectorEnv(2, scenario=short, curriculum=curriculum)
+    envs.envs[1].episode = 1  # world 1 is one episode ahead
+    with pytest.raises(ValueError, match="world 1: its scenario's limits"):
+        envs.reset(seed=0)
+
+
+def test_12_a_vector_env_beyond_the_memory_is_refused_naming_the_figures(monkeypatch):
+    from trailersim.envs import vector
+
+    _, short = _v1()
+    monkeypatch.setattr(vector, "_available_bytes", lambda: 2**30)  # 1 GiB available
+    with pytest.raises(ValueError, match=r"num_envs: 100000 worlds need about .* GiB .* allows \d+"):
+        vector.TrailerTrackingVectorEnv(100_000, scenario=short)
+
+
+def test_25_mixed_trailer_counts_are_refused_at_construction():
+    from trailersim.envs.vector import TrailerTrackingVectorEnv
+
+    _, short = _v1()
+    with pytest.raises(ValueError, match=r"scenarios\[1\]: has 2 trailers, scenarios\[0\] 1"):
+        TrailerTrackingVectorEnv(2, scenarios=[short, {**short, "vehicle": {"trailers": 2}}])
+
+
+def test_26_render_after_a_reset_to_another_scenario_draws_that_one():
+    Env, short = _v1()
+    env = Env(
+        scenarios=[short, {**short, "vehicle": {"trailers": 2}, "path": {"radius_m": 3.0}}],
+        render_mode="rgb_array",
+        width=160,
+        height=120,
+    )
+    env.reset(seed=0, options={"scenario": 0})
+    first = env.render()
+    env.reset(seed=0, options={"scenario": 1})
+    second = env.render()  # a crash before (3 trailers drawn for 2), or the first path
+    assert second.shape == first.shape == (120, 160, 3) and not np.array_equal(first, second)
+    env.close()
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"lookahead_m": (float("nan"),)}, "lookahead_m: expected 1 to 32 distances"),
+        ({"lookahead_m": ()}, "lookahead_m: expected 1 to 32 distances"),
+        ({"lookahead_m": (1.0, -2.0)}, "lookahead_m: expected 1 to 32 distances"),
+        ({"residual_scale": float("inf")}, "residual_scale <= 10"),
+        ({"error_scale_m": float("inf")}, "error_scale_m and residual_scale"),
+    ],
+)
+def test_27_non_finite_environment_arguments_are_refused(kwargs, message):
+    Env, short = _v1()
+    with pytest.raises(ValueError, match=re.escape(message)):
+        Env(short, **kwargs)
+
+
+def test_28_a_misspelt_reset_option_is_refused_and_a_numpy_index_accepted():
+    Env, short = _v1()
+    env = Env(scenarios=[short, {**short, "path": {"radius_m": 3.0}}])
+    with pytest.raises(
+        ValueError, match=r"reset options: unknown 'overide' \(expected overrides, scenario, start\)"
+    ):
+        env.reset(seed=0, options={"overide": {"sensors.pot_noise_deg": 2.0}})
+    env.reset(seed=0, options={"scenario": np.int64(1)})
+    assert env.scenario.path.length == pytest.approx(2 * math.pi * 3.0)
+    with pytest.raises(ValueError, match="scenario: expected an index from 0 to 1"):
+        env.reset(seed=0, options={"scenario": 2})
+
+
+def test_29_a_scenario_of_no_control_step_is_refused_by_the_env():
+    Env, short = _v1()
+    with pytest.raises(ValueError, match="duration_s: expected at least one control period"):
+        Env({**short, "duration_s": 0.004})

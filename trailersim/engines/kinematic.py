@@ -39,7 +39,7 @@ from trailersim.engines.loop import (
 )
 from trailersim.kinematics.chain import Vehicle, derivative_into
 from trailersim.kinematics.drive import wheel_speeds
-from trailersim.world.geometry import WorldFace, check_kernel, check_reason
+from trailersim.world.geometry import WorldFace, check_kernel, check_reason, sweep_checks
 from trailersim.world.records import World
 
 MAX_TURN_RAD = 0.005  # [rad] the fastest heading's turn per RK4 substep
@@ -112,10 +112,27 @@ def kinematic_advance(rear, front, wheel, q, angles, v0, w0, dt):
 
 
 @njit(cache=True, inline="always")
-def touched(world_face, rear, front, q):
-    """After a period: :data:`COLLISION`, :data:`FOLD` or :data:`CONTINUE` (the codes of
-    :mod:`trailersim.outcomes`, which :func:`trailersim.world.geometry.check_kernel` answers in)."""
-    return check_kernel(world_face, rear, front, q)
+def touched(world_face, rear, front, q, q_start, v0, w0, dt):
+    """After a period from ``q_start`` to ``q``: :data:`COLLISION`, :data:`FOLD` or :data:`CONTINUE` (the
+    codes of :mod:`trailersim.outcomes`, which :func:`trailersim.world.geometry.check_kernel` answers in).
+
+    A fast train moves farther in a period than the thinnest obstacle is thick: then the period's motion
+    is checked along the way too (:func:`~trailersim.world.geometry.sweep_checks` states, re-integrated
+    from ``q_start`` on a copy: the run's own integration is untouched), so that no wall is passed
+    through between two checks.
+    """
+    what = check_kernel(world_face, rear, front, q)
+    if what != CONTINUE:
+        return what
+    checks = sweep_checks(world_face, rear, front, q_start, q)
+    if checks > 1:
+        along = q_start.copy()
+        for _ in range(checks - 1):
+            integrate_into(rear, front, along, v0, w0, dt / checks)
+            what = check_kernel(world_face, rear, front, along)
+            if what != CONTINUE:
+                return what
+    return CONTINUE
 
 
 @njit(cache=True)
@@ -125,14 +142,16 @@ def kinematic_kernel(args, wheel, q, angles, world_face, until):
     Returns :data:`CONTINUE` when it stopped at ``until``, else how the run ended.
     """
     lstate, geo = args.lstate, args.geometry
+    start = np.empty_like(q)  # the period's start (the swept check's)
     while lstate[K] < until:
         kinematic_read(q, angles, args.buffers)
         what, v0, w0 = compiled_step(args)
         if what != CONTINUE:
             return what
+        start[:] = q
         if not kinematic_advance(geo.rear, geo.front, wheel, q, angles, v0, w0, geo.period_s):
             return PLANT_DIVERGED
-        what = touched(world_face, geo.rear, geo.front, q)
+        what = touched(world_face, geo.rear, geo.front, q, start, v0, w0, geo.period_s)
         if what != CONTINUE:
             return what
         stepped(lstate)
@@ -189,11 +208,12 @@ class KinematicPlant:
 
     def advance(self, v0: float, w0: float, dt: float) -> str | Stop | None:
         v = self.vehicle
+        start = self.q.copy()
         if not kinematic_advance(
             v.rear, v.front, self.wheel, self.q, self.angles, float(v0), float(w0), float(dt)
         ):
             return DIVERGED_WHY
-        what = touched(self.face, v.rear, v.front, self.q)
+        what = touched(self.face, v.rear, v.front, self.q, start, float(v0), float(w0), float(dt))
         return None if what == CONTINUE else Stop(what, check_reason(self.face, self.world))
 
     def run_compiled(self, args: Packed, until: int) -> tuple[int, str | None]:

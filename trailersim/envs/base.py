@@ -13,7 +13,8 @@ import gymnasium as gym
 
 class TrailerEnvBase(gym.Env):
     """``render`` and ``close`` of ``TrailerTracking-v0`` and ``-v1``: a frame of the loop now, rendered as
-    ``trailersim run --video`` renders it (the renderer made on the first call and kept)."""
+    ``trailersim run --video`` renders it (the renderer made on the first call and kept while the episodes'
+    train, world and path stay those it draws)."""
 
     def _live_loop(self) -> Any:
         """The closed loop of the episode now (None before the first reset)."""
@@ -25,9 +26,15 @@ class TrailerEnvBase(gym.Env):
             return None
         from trailersim.outputs.video import FrameRenderer, VideoOptions
 
+        sc = self.scenario
+        drawn = repr((sc.physics, sc.path.pieces))  # the model and the path a renderer draws
+        if self._renderer is not None and getattr(self, "_rendered", None) != drawn:
+            self._renderer.close()  # a reset to another train, world or path: a renderer of its own
+            self._renderer = None
         if self._renderer is None:
             width, height = self._size
-            self._renderer = FrameRenderer(self.scenario, VideoOptions(width=width, height=height))
+            self._renderer = FrameRenderer(sc, VideoOptions(width=width, height=height))
+            self._rendered = drawn
         return self._renderer.frame_of_loop(loop)
 
     def close(self) -> None:

@@ -108,6 +108,7 @@ def kinematic_agent_step(args, wheel, q, angles, world_face, a_v, a_w, residual,
     """
     lay, lstate, geo = args.layout, args.lstate, args.geometry
     saturated = 0
+    start = np.empty_like(q)  # the period's start (the swept check's)
     for p in range(repeat):
         v, w, ref_speed = command_of(args, a_v, a_w, residual, gain_v, gain_w)
         k = int(lstate[K])
@@ -115,9 +116,10 @@ def kinematic_agent_step(args, wheel, q, angles, world_face, a_v, a_w, residual,
         if what != CONTINUE:
             return what, p, saturated
         saturated += int(args.trace[k, lay.saturated])  # an applied period's row
+        start[:] = q
         if not kinematic_advance(geo.rear, geo.front, wheel, q, angles, v0, w0, geo.period_s):
             return PLANT_DIVERGED, p + 1, saturated
-        what = touched(world_face, geo.rear, geo.front, q)
+        what = touched(world_face, geo.rear, geo.front, q, start, v0, w0, geo.period_s)
         if what != CONTINUE:
             return what, p + 1, saturated
         stepped(lstate)

@@ -119,6 +119,10 @@ DEFAULT_START: dict[str, tuple[float, float]] = {  # drawn uniformly at every re
 }
 START_KEYS = {"lateral_offset_m", "heading_offset_rad", "hitch_rad"}
 DEFAULT_REPEAT = 10
+RESET_OPTIONS = {"scenario", "overrides", "start"}  # what reset(options=...) reads
+MAX_LOOKAHEADS = 32  # points of the path ahead in the observation, at most
+MAX_LOOKAHEAD_M = 100.0  # [m] the farthest
+MAX_RESIDUAL_SCALE = 10.0  # the residual action's share of the limits, at most
 MAX_EPISODE_STEPS = 600  # the default scenario's 60 s at 10 periods of 10 ms per agent step
 BOUNDS = {"hitch": 1.5, "error": 1.5, "heading": 1.0, "ahead": 1.5, "command": 1.0}
 
@@ -271,8 +275,17 @@ class TrailerTrackingV1Env(TrailerEnvBase):
             0 <= smoothness_weight and 0 <= saturation_weight and smoothness_weight + saturation_weight <= 1
         ):
             raise ValueError("smoothness_weight and saturation_weight: expected shares >= 0 summing to <= 1")
-        if not error_scale_m > 0 or not residual_scale > 0:
-            raise ValueError("error_scale_m and residual_scale: expected numbers > 0")
+        if not (0 < error_scale_m < math.inf and 0 < residual_scale <= MAX_RESIDUAL_SCALE):
+            raise ValueError(
+                f"error_scale_m and residual_scale: expected finite numbers > 0 (residual_scale <= "
+                f"{MAX_RESIDUAL_SCALE:g}), got {error_scale_m!r} and {residual_scale!r}"
+            )
+        ahead = list(lookahead_m)
+        if not (1 <= len(ahead) <= MAX_LOOKAHEADS and all(0 < float(d) <= MAX_LOOKAHEAD_M for d in ahead)):
+            raise ValueError(
+                f"lookahead_m: expected 1 to {MAX_LOOKAHEADS} distances > 0 and <= {MAX_LOOKAHEAD_M:g} m, "
+                f"got {lookahead_m!r}"
+            )
         self.engine = Engine(engine)
         self.render_mode = render_mode
         self.action_repeat = action_repeat
@@ -313,6 +326,11 @@ class TrailerTrackingV1Env(TrailerEnvBase):
 
     def _shape_of(self, sc: Scenario, profile: Any) -> None:
         """The observation's parts, bounds, scales and jump bounds for the scenario's train."""
+        if sc.control_steps < 1:
+            raise ValueError(
+                f"{sc.source or 'scenario'}: duration_s: expected at least one control period "
+                f"({sc.controller.period_s:g} s) for an episode, got {sc.duration_s:g} s"
+            )
         n, m = sc.vehicle.trailers, len(self.lookahead_m)
         self.observation_structure, at = parts(observation_sizes(n, m))
         self.observation_layout = observation_layout(n, m)
@@ -390,14 +408,25 @@ class TrailerTrackingV1Env(TrailerEnvBase):
         options = dict(options or {})
         if self.curriculum is not None:
             options = {**dict(self.curriculum(self.episode, self.np_random) or {}), **options}
+        unknown = sorted(set(options) - RESET_OPTIONS)
+        if unknown:
+            raise ValueError(
+                f"reset options: unknown {', '.join(map(repr, unknown))} "
+                f"(expected {', '.join(sorted(RESET_OPTIONS))})"
+            )
         start = dict(options.get("start", self.start))
         self._check_start(start)
         choice = options.get("scenario")
         if choice is None:
             index = int(self.np_random.integers(len(self._sources))) if len(self._sources) > 1 else 0
             source = self._sources[index]
-        elif isinstance(choice, int):
-            index, source = choice, self._sources[choice]
+        elif isinstance(choice, int | np.integer) and not isinstance(choice, bool):
+            if not 0 <= int(choice) < len(self._sources):
+                raise ValueError(
+                    f"reset options: scenario: expected an index from 0 to {len(self._sources) - 1} of the "
+                    f"scenarios, got {choice!r}"
+                )
+            index, source = int(choice), self._sources[int(choice)]
         else:
             index, source = -1, _scenario_source(choice)
         given = dict(options.get("overrides", {}))

@@ -39,6 +39,35 @@ from trailersim.envs.kernels import (
 from trailersim.envs.reward import reward, reward_terms
 from trailersim.envs.v1 import TrailerTrackingV1Env
 
+MEMORY_SHARE = 0.8  # of the memory available, what the worlds' episode logs may take
+WORLD_OVERHEAD_BYTES = 200_000  # a world's own objects besides its log (measured: about 45 kB)
+
+
+def _settings(sc) -> tuple:
+    """What the compiled vector step reads of a world's scenario as world 0's: the limits, the lost-track
+    bound (the observation's scales, the actions' gains, the reward) and the control period."""
+    return (sc.limits, sc.metrics.lost_track_m, sc.controller.period_s)
+
+
+def _episode_bytes(sc) -> int:
+    """An episode's memory: its preallocated log (rows × columns × 8 bytes) and a world's overhead."""
+    from trailersim.engines.trace import trace_columns
+
+    columns = len(trace_columns(sc.vehicle.trailers, car=sc.physics.car is not None))
+    return (sc.control_steps + 1) * columns * 8 + WORLD_OVERHEAD_BYTES
+
+
+def _available_bytes() -> int | None:
+    """The memory available now (Linux's MemAvailable), or None where it cannot be read."""
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        return None
+    return None
+
 
 class TrailerTrackingVectorEnv(gym.vector.VectorEnv):
     """``num_envs`` worlds of ``TrailerTracking-v1``; the other arguments are the single environment's."""
@@ -50,8 +79,9 @@ class TrailerTrackingVectorEnv(gym.vector.VectorEnv):
             raise ValueError(f"num_envs: expected an integer from 1 to 100000, got {num_envs!r}")
         kwargs.pop("render_mode", None)
         kwargs.pop("max_episode_steps", None)  # the spec's; each world truncates at its scenario's end
-        self.envs = [TrailerTrackingV1Env(scenario, engine, **kwargs) for _ in range(num_envs)]
-        first = self.envs[0]
+        first = TrailerTrackingV1Env(scenario, engine, **kwargs)
+        self._check_scenarios(first, num_envs)
+        self.envs = [first] + [TrailerTrackingV1Env(scenario, engine, **kwargs) for _ in range(num_envs - 1)]
         self.num_envs = num_envs
         self.engine = Engine(engine)
         self.single_observation_space = first.observation_space
@@ -65,6 +95,47 @@ class TrailerTrackingVectorEnv(gym.vector.VectorEnv):
         self._episodes = None
 
     # -- helpers ------------------------------------------------------------------------------------
+
+    @staticmethod
+    def _check_scenarios(first: TrailerTrackingV1Env, num_envs: int) -> None:
+        """Before the worlds are made: the scenarios the worlds draw from have one train and one set of
+        limits (the compiled step runs every world with world 0's), and the worlds fit in memory."""
+        scenarios = [first._load(source, {}) for source in first._sources]
+        ref = scenarios[0]
+        for i, sc in enumerate(scenarios[1:], start=1):
+            if sc.vehicle.trailers != ref.vehicle.trailers:
+                raise ValueError(
+                    f"scenarios[{i}]: has {sc.vehicle.trailers} trailers, scenarios[0] "
+                    f"{ref.vehicle.trailers}: every scenario of a vector environment needs the same trailers "
+                    "(one observation shape)"
+                )
+            if _settings(sc) != _settings(ref):
+                raise ValueError(
+                    f"scenarios[{i}]: its limits, lost-track bound or control period differ from "
+                    "scenarios[0]'s: a vector environment steps every world with one set of gains, scales "
+                    "and limits (give its worlds scenarios that differ in the path, the world or the start)"
+                )
+        need = num_envs * max(_episode_bytes(sc) for sc in scenarios)
+        free = _available_bytes()
+        if free is not None and need > MEMORY_SHARE * free:
+            most = max(1, int(MEMORY_SHARE * free // max(_episode_bytes(sc) for sc in scenarios)))
+            raise ValueError(
+                f"num_envs: {num_envs} worlds need about {need / 2**30:.1f} GiB for their episodes' logs, "
+                f"{MEMORY_SHARE:.0%} of the {free / 2**30:.1f} GiB available here allows {most}"
+            )
+
+    def _check_worlds(self, worlds) -> None:
+        """After resets: every world's train and settings are world 0's (a curriculum may change them)."""
+        self._check_shape()
+        if not self._compiled():
+            return  # each world steps with its own settings
+        ref = _settings(self.envs[0].scenario)
+        for i in worlds:
+            if _settings(self.envs[i].scenario) != ref:
+                raise ValueError(
+                    f"world {i}: its scenario's limits, lost-track bound or control period differ from world "
+                    "0's: the compiled step runs every world with world 0's gains, scales and limits"
+                )
 
     def _compiled(self) -> bool:
         return self.engine is Engine.KINEMATIC and all(e.current.kinematic for e in self.envs)
@@ -109,7 +180,7 @@ class TrailerTrackingVectorEnv(gym.vector.VectorEnv):
             o, info = env.reset(seed=s, options=options)
             obs.append(o)
             infos.append(info)
-        self._check_shape()
+        self._check_worlds(range(self.num_envs))
         self._ended[:] = False
         self._last_cmd[:] = 0.0
         self._pack()
@@ -144,6 +215,7 @@ class TrailerTrackingVectorEnv(gym.vector.VectorEnv):
         restart = np.flatnonzero(self._ended)
         for i in restart:  # the step after an episode ended: the next one begins
             _, info = self.envs[i].reset()
+            self._check_worlds([i])
             self._episodes[i] = self.envs[i].current.kernel_args()
             self._last_cmd[i] = 0.0
             self._obs[i] = self.envs[i]._obs

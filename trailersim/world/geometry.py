@@ -172,6 +172,37 @@ def check_kernel(face, rear, front, q):
     return CLEAR
 
 
+MAX_SWEEP_CHECKS = 100_000  # checks of one period's motion at most (20 m/s at 2 Hz past 1 cm walls: 2000)
+
+
+@njit(cache=True)
+def sweep_checks(face, rear, front, q_start, q_end):
+    """How many checks a period's motion needs so that no obstacle is passed between two of them: the
+    largest displacement of any footprint's corner (a rigid body's largest) from ``q_start`` to ``q_end``,
+    twice over the thinnest obstacle's extent, rounded up (1: the period's end alone suffices)."""
+    m = face.obstacles.shape[0]
+    n1 = q_end.shape[0] - 2
+    if m == 0 or face.footprints.shape[0] == 0:
+        return 1
+    thinnest = math.inf
+    for j in range(m):
+        row = face.obstacles[j]
+        thinnest = min(thinnest, 2.0 * row[3] if row[0] == DISC else 2.0 * min(row[3], row[4]))
+    before, after = np.empty((n1, 5)), np.empty((n1, 5))
+    rects_into(rear, front, face.footprints, q_start[0], q_start[1], q_start[2:], before)
+    rects_into(rear, front, face.footprints, q_end[0], q_end[1], q_end[2:], after)
+    a, b = np.empty((4, 2)), np.empty((4, 2))
+    moved = 0.0
+    for i in range(n1):
+        corners_into(before[i], a)
+        corners_into(after[i], b)
+        for c in range(4):
+            moved = max(moved, math.hypot(b[c, 0] - a[c, 0], b[c, 1] - a[c, 1]))
+    if not math.isfinite(moved):
+        return 1
+    return min(MAX_SWEEP_CHECKS, max(1, math.ceil(2.0 * moved / thinnest)))
+
+
 def body_name(i: int) -> str:
     return "the robot" if i == 0 else f"trailer {i}"
 
