@@ -168,7 +168,8 @@ class KinematicPlant:
         vehicle: link geometry.
         q0: initial configuration ``(x0, y0, θ0..θn)``, shape ``(n + 3,)``.
         wheel_radius_m, track_m: the robot's driven wheels (their angles are what the encoders count).
-        world, face: the obstacles and the footprints, checked after every period (None: an empty
+        world, face: the obstacles and the footprints, checked after every period and, when the train moves
+            farther than the thinnest obstacle is thick, along it (None: an empty
             floor, no footprints).
 
     The engine is flat: it ignores the world's ramps, bumps and height field.
