@@ -74,7 +74,7 @@
       </body>
       <body name="knuckle_left" pos="0.45 0.25 0">
         <inertial pos="0 0 -0.02" mass="0.2" diaginertia="0.001 0.001 0.001"/>
-        <joint name="steer_left" class="psr2_2_trailers" type="hinge" axis="0 0 1" range="-0.5 0.5" armature="0.01" damping="1"/>
+        <joint name="steer_left" class="psr2_2_trailers" type="hinge" axis="0 0 1" range="-0.66512852 0.66512852" armature="0.01" damping="1"/>
         <geom name="front_left_fender" class="chassis" type="box" group="3" size="0.1 0.02 0.1" mass="0" pos="0 0 -0.02" rgba="0 0 0 0"/>
         <body name="front_left" pos="0 0 -0.02">
           <joint name="front_left" class="psr2_2_trailers" type="hinge" axis="0 1 0" damping="0.02"/>
@@ -84,7 +84,7 @@
       </body>
       <body name="knuckle_right" pos="0.45 -0.25 0">
         <inertial pos="0 0 -0.02" mass="0.2" diaginertia="0.001 0.001 0.001"/>
-        <joint name="steer_right" class="psr2_2_trailers" type="hinge" axis="0 0 1" range="-0.5 0.5" armature="0.01" damping="1"/>
+        <joint name="steer_right" class="psr2_2_trailers" type="hinge" axis="0 0 1" range="-0.66512852 0.66512852" armature="0.01" damping="1"/>
         <geom name="front_right_fender" class="chassis" type="box" group="3" size="0.1 0.02 0.1" mass="0" pos="0 0 -0.02" rgba="0 0 0 0"/>
         <body name="front_right" pos="0 0 -0.02">
           <joint name="front_right" class="psr2_2_trailers" type="hinge" axis="0 1 0" damping="0.02"/>
@@ -148,8 +148,8 @@
   <actuator>
     <velocity name="wheel_left_motor" class="psr2_2_trailers" forcerange="-25 25" joint="wheel_left" kv="60" ctrlrange="-1.25 1.25"/>
     <velocity name="wheel_right_motor" class="psr2_2_trailers" forcerange="-25 25" joint="wheel_right" kv="60" ctrlrange="-1.25 1.25"/>
-    <position name="steer_left_servo" class="psr2_2_trailers" ctrlrange="-0.5 0.5" joint="steer_left" kp="40" timeconst="0.05"/>
-    <position name="steer_right_servo" class="psr2_2_trailers" ctrlrange="-0.5 0.5" joint="steer_right" kp="40" timeconst="0.05"/>
+    <position name="steer_left_servo" class="psr2_2_trailers" ctrlrange="-0.66512852 0.66512852" joint="steer_left" kp="40" timeconst="0.05"/>
+    <position name="steer_right_servo" class="psr2_2_trailers" ctrlrange="-0.66512852 0.66512852" joint="steer_right" kp="40" timeconst="0.05"/>
   </actuator>
   <sensor>
     <framepos name="robot_pos" objtype="site" objname="axle"/>

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import time
 import tomllib
+import warnings
 
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -150,3 +151,137 @@ def test_user_controllers_and_sweeps_thrown_at_run_and_batch_end_cleanly(tmp_pat
     sweep.write_text(f'base = "s.toml"\nengines = ["kinematic"]\n[grid]\n{lines}\n')
     rc = main(["batch", str(sweep), "--workers", "1", "--quiet", "--out", str(tmp_path / "b")])
     _one_line_or_ok(rc, capsys.readouterr().err)
+
+
+# -- round four's surfaces: the world's lists, height-field files, report inputs, environment options ----
+
+NUMBER = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True), st.sampled_from([0.0, 1e-200, -1.0, 1e6, 0.3, 2.0])
+)
+POINT = st.lists(NUMBER, min_size=0, max_size=3)
+ELEMENT = st.sampled_from(["walls", "boxes", "cylinders", "ramps", "bumps"])
+TABLE = st.dictionaries(
+    st.sampled_from(
+        [
+            "from",
+            "to",
+            "center",
+            "size",
+            "radius_m",
+            "height_m",
+            "thickness_m",
+            "rise_m",
+            "yaw_rad",
+            "length_m",
+            "width_m",
+            "bogus",
+        ]
+    ),
+    st.one_of(NUMBER, POINT),
+    max_size=6,
+)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.dictionaries(ELEMENT, st.lists(TABLE, max_size=3), max_size=3))
+def test_random_world_lists_check_cleanly(tmp_path, capsys, lists):
+    text = "duration_s = 1.0\n[world]\n" + "".join(
+        f"{key} = [{', '.join(_toml_value(t) for t in tables)}]\n" for key, tables in lists.items()
+    )
+    path = tmp_path / "world.toml"
+    path.write_text(text)
+    _one_line_or_ok(main(["check", str(path)]), capsys.readouterr().err)
+
+
+HEIGHTS = st.one_of(
+    st.tuples(
+        st.sampled_from(["f8", "f4", "f2", "i1", "i8", "u1", "?", "c16", "U3"]),
+        st.integers(0, 40),
+        st.integers(0, 40),
+    ),
+)
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(HEIGHTS, st.floats(allow_nan=True, allow_infinity=True), st.booleans())
+def test_random_height_field_files_check_cleanly(tmp_path, capsys, spec, value, truncate):
+    import numpy as np
+
+    dtype, rows, cols = spec
+    heights = np.zeros((rows, cols), dtype=np.dtype(dtype))
+    if heights.size and dtype[0] in "fc":
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # a float16 or float32 overflows to inf: a case too
+            heights.flat[0] = value
+    np.save(tmp_path / "floor.npy", heights)
+    if truncate:  # a file cut short
+        data = (tmp_path / "floor.npy").read_bytes()
+        (tmp_path / "floor.npy").write_bytes(data[: len(data) // 2])
+    path = tmp_path / "s.toml"
+    path.write_text('duration_s = 1.0\n[world.heightfield]\nfile = "floor.npy"\nresolution_m = 1.0\n')
+    _one_line_or_ok(main(["check", str(path)]), capsys.readouterr().err)
+
+
+JSON = st.recursive(
+    st.one_of(st.none(), st.booleans(), st.floats(allow_nan=False), st.text(max_size=8)),
+    lambda inner: st.one_of(
+        st.lists(inner, max_size=3), st.dictionaries(st.text(max_size=6), inner, max_size=3)
+    ),
+    max_leaves=12,
+)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(
+    st.one_of(
+        JSON,
+        st.fixed_dictionaries(
+            {"engines": JSON}, optional={"versions": JSON, "comparison": JSON, "scenario_file": JSON}
+        ),
+    )
+)
+def test_random_summaries_report_cleanly(tmp_path, capsys, summary):
+    import json
+
+    folder = tmp_path / "run"
+    folder.mkdir(exist_ok=True)
+    (folder / "summary.json").write_text(json.dumps(summary))
+    _one_line_or_ok(main(["report", str(folder)]), capsys.readouterr().err)
+
+
+_ENV = {}
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    st.dictionaries(
+        st.sampled_from(["scenario", "overrides", "start", "overide", "seed"]),
+        st.one_of(
+            st.integers(-3, 3),
+            st.dictionaries(st.sampled_from(["limits.v_max_mps", "bogus", "duration_s"]), NUMBER, max_size=2),
+            st.dictionaries(
+                st.sampled_from(["lateral_offset_m", "hitch_rad", "speed"]),
+                st.tuples(NUMBER, NUMBER),
+                max_size=2,
+            ),
+            st.text(max_size=5),
+        ),
+        max_size=3,
+    )
+)
+def test_random_reset_options_are_a_value_error_or_an_episode(options):
+    """Any options: an episode that starts (its observation inside the space) or a ValueError/ScenarioError
+    that says what was wrong; never another exception."""
+    from trailersim.envs.v1 import DEFAULT_SCENARIO, TrailerTrackingV1Env
+    from trailersim.scenario import ScenarioError
+
+    if "env" not in _ENV:
+        short = {**DEFAULT_SCENARIO, "duration_s": 2.0}
+        _ENV["env"] = TrailerTrackingV1Env(scenarios=[short, {**short, "path": {"radius_m": 3.0}}])
+    env = _ENV["env"]
+    try:
+        obs, _ = env.reset(seed=0, options=options)
+    except (ValueError, ScenarioError) as err:
+        assert str(err)
+        return
+    assert env.observation_space.contains(obs)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import mujoco
@@ -357,7 +358,8 @@ def test_every_physics_column_names_sensors_the_model_has_of_the_kind_it_says():
 
 def test_the_models_folder_has_the_car_like_tractor_the_generator_writes(tmp_path):
     """``models/car_2.xml`` is ``scenarios/car_circle.toml``'s model: the car with its steered front axle
-    (two steering hinges with position servos, within the steering bound) and two trailers."""
+    (two steering hinges with position servos, within the inner wheel's Ackermann angle at the steering
+    bound, so that full lock is reachable) and two trailers."""
     from trailersim.cli import main
 
     hint = "regenerate with: trailersim model --scenario scenarios/car_circle.toml --out models/car_2.xml --scene"
@@ -373,5 +375,8 @@ def test_the_models_folder_has_the_car_like_tractor_the_generator_writes(tmp_pat
     m = mjcf.Physics.from_mjcf_model(mjcf.from_path(str(ROOT / "models" / "car_2.xml"))).model
     for side in ("left", "right"):
         j = m.joint(f"steer_{side}")
-        assert list(j.range) == pytest.approx([-0.5, 0.5]) and list(m.jnt_axis[j.id]) == [0, 0, 1]
+        inner = math.atan2(
+            2 * 0.45 * math.sin(0.5), 2 * 0.45 * math.cos(0.5) - 0.5 * math.sin(0.5)
+        )  # L, δ, t
+        assert list(j.range) == pytest.approx([-inner, inner]) and list(m.jnt_axis[j.id]) == [0, 0, 1]
         assert m.actuator(f"steer_{side}_servo").trnid[0] == j.id

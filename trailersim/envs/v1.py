@@ -408,6 +408,9 @@ class TrailerTrackingV1Env(TrailerEnvBase):
         options = dict(options or {})
         if self.curriculum is not None:
             options = {**dict(self.curriculum(self.episode, self.np_random) or {}), **options}
+        for key in ("overrides", "start"):
+            if key in options and not isinstance(options[key], Mapping):
+                raise ValueError(f"reset options: {key}: expected a mapping, got {options[key]!r}")
         unknown = sorted(set(options) - RESET_OPTIONS)
         if unknown:
             raise ValueError(
