@@ -222,13 +222,14 @@ def _parser() -> argparse.ArgumentParser:
 
     model = sub.add_parser(
         "model",
-        help="write the generated MJCF model: the standard PSR2 with n trailers, or a scenario's",
+        help="write the generated MJCF model (or a URDF): the standard PSR2 with n trailers, or a scenario's",
         description=(
             "Write the vehicle's MJCF (the robot and its trailers, no floor): the standard PSR2 with "
             "--trailers N, or the vehicle a run of --scenario FILE builds. With --out FILE and --scene, also "
             "write scene_FILE beside it: floor, light, cameras (and the scenario's world) around an "
             "<include> of FILE, for `python -m mujoco.viewer --mjcf scene_FILE`. The files are read back by "
-            "dm_control.mjcf.from_path (no '/' in names) and carry a home keyframe."
+            "dm_control.mjcf.from_path (no '/' in names) and carry a home keyframe. With --urdf, a URDF of "
+            "the same vehicle instead (the MJCF's names and frames), for ROS tools."
         ),
     )
     which = model.add_mutually_exclusive_group(required=True)
