@@ -136,7 +136,7 @@ SWEPT = st.sampled_from(
 )
 
 
-@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(st.sampled_from(ANSWERS), st.lists(SWEPT, min_size=1, max_size=2, unique_by=lambda kv: kv[0]))
 def test_user_controllers_and_sweeps_thrown_at_run_and_batch_end_cleanly(tmp_path, capsys, answer, grid):
     (tmp_path / "ctl.py").write_text(

@@ -39,18 +39,44 @@ def _die_with_parent(parent: int) -> None:  # pragma: no cover - runs in the wor
         os._exit(1)
 
 
-def _names_user_code(spec: RunSpec) -> bool:
-    """Whether a run's controller or estimators are user code (which may end its process, ``os._exit``)."""
+CHOICE_KEYS = ("controller.kind", "estimator.hitch", "estimator.pose")
+
+
+def _choices(sc) -> dict[str, str]:
+    return dict(zip(CHOICE_KEYS, (sc.controller.kind, sc.estimator.hitch, sc.estimator.pose), strict=True))
+
+
+def _file_choices(path: str, cache: dict) -> dict[str, str] | None:
+    """The choices a scenario file makes (None: it is no valid scenario alone), read once per file."""
+    from trailersim.scenario import ScenarioError, load_scenario
+
+    if path not in cache:
+        try:
+            sc = load_scenario(path)
+            cache[path] = _choices(sc)
+        except ScenarioError:
+            cache[path] = None
+    return cache[path]
+
+
+def _names_user_code(spec: RunSpec, cache: dict | None = None) -> bool:
+    """Whether a run's controller or estimators are user code (which may end its process, ``os._exit``,
+    or keep state in its module): the file's choices (read once per file with ``cache``) under the run's
+    overrides of them."""
     from trailersim.control import catalogue
     from trailersim.scenario import ScenarioError, load_scenario
 
-    try:
-        sc = load_scenario(spec.scenario, spec.overrides)
-    except ScenarioError:
-        return False  # execute_run reports it
-    kinds = {"controller.kind": sc.controller.kind, "estimator.hitch": sc.estimator.hitch}
-    kinds["estimator.pose"] = sc.estimator.pose
-    return any(not catalogue.is_builtin(kind, choice) for choice, kind in kinds.items())
+    chosen = _file_choices(spec.scenario, {} if cache is None else cache)
+    if chosen is None:  # valid only with its overrides (a sweep's base): read whole
+        try:
+            sc = load_scenario(spec.scenario, spec.overrides)
+        except ScenarioError:
+            return False  # execute_run reports it
+        chosen = _choices(sc)
+    chosen = {**chosen, **{k: v for k, v in spec.overrides.items() if k in CHOICE_KEYS}}
+    return any(
+        not (isinstance(kind, str) and catalogue.is_builtin(kind, choice)) for choice, kind in chosen.items()
+    )
 
 
 def compile_kernels_once() -> None:
@@ -146,18 +172,20 @@ def run_local(
     code may end its process (``os._exit``), which must cost only its run, and its module state must not
     carry over from the runs before it (the rows would depend on the worker count).
 
-    A worker that dies (killed, out of memory, a crash in native code) breaks the pool. The runs
-    that may have been in flight (the first ``workers + 1`` unfinished, as the pool dispatches in
-    order) are then run again one at a time, each in a pool of its own: one that kills its worker
-    again becomes an error row with its scenario, seed and reason; the rest go back to a new pool.
+    A worker that dies (killed, out of memory, a crash in native code) breaks the pool. A run whose
+    worker was killed for overrunning the time limit is an error row at once; the others that may have
+    been in flight (the first ``workers + 1`` unfinished, as the pool dispatches in order) are then run
+    again one at a time, each in a pool of its own: one that kills its worker again becomes an error row
+    with its scenario, seed and reason; the rest go back to a new pool.
     Workers die with the main process.
     """
     hung: set[str] = set()  # the runs whose worker was killed for ignoring the time limit
     if workers == 1:
         if timeout_s is not None:
             compile_kernels_once()  # compiling a cold cache is no part of the first run's time
+        files: dict = {}
         for spec in todo:
-            if not _names_user_code(spec):
+            if not _names_user_code(spec, files):
                 on_done(spec, execute_run(spec, timeout_s, per_run_dir))
             elif _pool_round([spec], 1, timeout_s, per_run_dir, on_done, hung):  # it may end its process
                 on_done(spec, error_rows(spec, _death(spec, timeout_s, hung)))
@@ -165,11 +193,15 @@ def run_local(
     compile_kernels_once()
     # a run of user code has a process of its own with any number of workers, as with one: its module state
     # (a counter, a cache) then never depends on which runs a worker ran before
-    user = {s.run_id for s in todo if _names_user_code(s)}
+    files: dict = {}
+    user = {s.run_id for s in todo if _names_user_code(s, files)}
     for fresh in (False, True):
         pending: list[RunSpec] = [s for s in todo if (s.run_id in user) == fresh]
         while pending:
             broken = _pool_round(pending, workers, timeout_s, per_run_dir, on_done, hung, fresh)
+            for spec in (s for s in broken if s.run_id in hung):  # overran the limit: not tried again
+                on_done(spec, error_rows(spec, _death(spec, timeout_s, hung)))
+            broken = [s for s in broken if s.run_id not in hung]
             suspects, pending = broken[: workers + 1], broken[workers + 1 :]
             for spec in suspects:
                 if _pool_round([spec], 1, timeout_s, per_run_dir, on_done, hung):
