@@ -13,9 +13,8 @@ SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
 
 
 def pytest_sessionstart(session):
-    """Compile the kernels once, before the workers start (pytest-xdist): both engines side by side, the
-    environment's agent step after the kinematic loop; each worker then loads them instead of compiling
-    its own."""
+    """Compile the kernels once, before the workers start (pytest-xdist): both engines and the
+    environment's kernels side by side; each worker then loads them instead of compiling its own."""
     if hasattr(session.config, "workerinput"):  # a worker: the controller has done it
         return
     from trailersim.envs.warmup import compile_env
@@ -23,9 +22,9 @@ def pytest_sessionstart(session):
 
     tasks = engine_tasks(uncompiled(ENGINES))
     if uncompiled(["env"]):
-        tasks["env"] = compile_env  # beside the physics engine, once the kinematic loop is cached
-    if tasks:
-        warm_up(tasks, after={"env": "kinematic"})
+        tasks["env"] = compile_env
+    if tasks:  # every part at once, each in its own process (`trailersim warmup`'s default: the fastest here)
+        warm_up(tasks, workers=len(tasks))
 
 
 def scenario_ids(paths):

@@ -658,11 +658,15 @@ def _cmd_warmup(args: argparse.Namespace) -> int:
         from trailersim.envs.warmup import compile_env
 
         tasks["env"] = compile_env
-    after = {"env": "kinematic"}  # the agent step calls the kinematic loop's kernels: it loads them
+    # by default every part in a process of its own at once, the environment's beside the engines (on two
+    # cores 227 s cold against 271 s with it waiting for the kinematic loop's kernels, whose leaves it
+    # shares); with fewer processes than parts it waits for them, and loads those leaves
+    workers = args.workers or len(tasks)
+    after = {"env": "kinematic"} if workers < len(tasks) else None
     cold = bool(uncompiled(list(tasks)))
     start = time.perf_counter()
     if args.quiet:
-        warm_up(tasks, after=after, workers=args.workers)
+        warm_up(tasks, after=after, workers=workers)
         return EXIT_OK
     from tqdm import tqdm
 
@@ -673,7 +677,7 @@ def _cmd_warmup(args: argparse.Namespace) -> int:
             bar.set_postfix_str(f"{name} {seconds:.0f} s")
             bar.update()
 
-        seconds = warm_up(tasks, after=after, workers=args.workers, on_done=done)
+        seconds = warm_up(tasks, after=after, workers=workers, on_done=done)
     parts = ", ".join(f"{name} {s:.1f} s" for name, s in seconds.items())
     took = time.perf_counter() - start
     print(f"trailersim: kernels {'compiled' if cold else 'loaded'} in {took:.1f} s ({parts})")
