@@ -384,7 +384,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
         "recording": args.rerun,
         "mcap": args.mcap,
     }
-    user = _user_code(sc)
+    from trailersim.runs.single import choices_of, user_code
+
+    user = user_code(choices_of(sc))
     if user:  # user code may end its process: the run goes on in a process of its own
         from trailersim.runs.single import run_isolated
 
@@ -399,22 +401,6 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(table)
         print(f"wrote {out}/")
     return EXIT_OK
-
-
-def _user_code(sc) -> list[str]:
-    """The user code a scenario names, in words (``["controller 'ctl.py:make'"]``; empty: only built-ins)."""
-    from trailersim.control import catalogue
-
-    chosen = {
-        "controller.kind": sc.controller.kind,
-        "estimator.hitch": sc.estimator.hitch,
-        "estimator.pose": sc.estimator.pose,
-    }
-    return [
-        f"{catalogue.WHAT[choice]} {kind!r}"
-        for choice, kind in chosen.items()
-        if not catalogue.is_builtin(kind, choice)
-    ]
 
 
 def _check_mcap(args: argparse.Namespace) -> None:

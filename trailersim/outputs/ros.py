@@ -298,18 +298,10 @@ class _EngineRows:
     def __init__(self, f: _File, chain: Chain, engine: Engine, trace: Trace, dt: float, car: bool) -> None:
         self.f, self.chain, self.car = f, chain, car
         self.prefix = f"{engine}/"
-        self.topic = {
-            name: f"/{engine}/{name}"
-            for name in (
-                "tf",
-                "tf_static",
-                "joint_states",
-                "hitch_measured",
-                "hitch_estimated",
-                "odom",
-                "cmd_vel",
-                "cmd_steer",
-            )
+        self.topic = {  # the engine's topics by their last part: "tf" → "/physics/tf"
+            t.rsplit("/", 1)[1]: t.replace("ENGINE", str(engine))
+            for t in {**TOPICS, **CAR_TOPICS}
+            if "ENGINE" in t
         }
         self.ns = nanoseconds(trace.column("t"))
         self.rows = len(self.ns)
@@ -385,7 +377,7 @@ def write_mcap(path: str | Path, sc: Scenario, traces: Mapping[Engine, Trace]) -
     engines = [Engine(e) for e in traces]
     car = sc.physics.car is not None
     chain = chain_of(sc.physics)
-    dt = 1.0 / sc.controller.rate_hz
+    dt = sc.controller.period_s
 
     def write(tmp: str) -> None:
         with open(tmp, "wb") as stream:

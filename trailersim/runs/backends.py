@@ -39,21 +39,14 @@ def _die_with_parent(parent: int) -> None:  # pragma: no cover - runs in the wor
         os._exit(1)
 
 
-CHOICE_KEYS = ("controller.kind", "estimator.hitch", "estimator.pose")
-
-
-def _choices(sc) -> dict[str, str]:
-    return dict(zip(CHOICE_KEYS, (sc.controller.kind, sc.estimator.hitch, sc.estimator.pose), strict=True))
-
-
 def _file_choices(path: str, cache: dict) -> dict[str, str] | None:
     """The choices a scenario file makes (None: it is no valid scenario alone), read once per file."""
+    from trailersim.runs.single import choices_of
     from trailersim.scenario import ScenarioError, load_scenario
 
     if path not in cache:
         try:
-            sc = load_scenario(path)
-            cache[path] = _choices(sc)
+            cache[path] = choices_of(load_scenario(path))
         except ScenarioError:
             cache[path] = None
     return cache[path]
@@ -63,20 +56,17 @@ def _names_user_code(spec: RunSpec, cache: dict | None = None) -> bool:
     """Whether a run's controller or estimators are user code (which may end its process, ``os._exit``,
     or keep state in its module): the file's choices (read once per file with ``cache``) under the run's
     overrides of them."""
-    from trailersim.control import catalogue
+    from trailersim.runs.single import USER_CHOICES, choices_of, user_code
     from trailersim.scenario import ScenarioError, load_scenario
 
     chosen = _file_choices(spec.scenario, {} if cache is None else cache)
     if chosen is None:  # valid only with its overrides (a sweep's base): read whole
         try:
-            sc = load_scenario(spec.scenario, spec.overrides)
+            chosen = choices_of(load_scenario(spec.scenario, spec.overrides))
         except ScenarioError:
             return False  # execute_run reports it
-        chosen = _choices(sc)
-    chosen = {**chosen, **{k: v for k, v in spec.overrides.items() if k in CHOICE_KEYS}}
-    return any(
-        not (isinstance(kind, str) and catalogue.is_builtin(kind, choice)) for choice, kind in chosen.items()
-    )
+    chosen = {**chosen, **{k: v for k, v in spec.overrides.items() if k in USER_CHOICES}}
+    return bool(user_code(chosen))
 
 
 def compile_kernels_once() -> None:

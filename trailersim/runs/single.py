@@ -9,7 +9,7 @@ assembles each engine's loop.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -197,6 +197,26 @@ def format_table(result: ScenarioResult) -> str:
             f"hitch RMS diff {comp['hitch_rms_diff_rad']:.4f} rad"
         )
     return "\n".join(lines)
+
+
+USER_CHOICES = ("controller.kind", "estimator.hitch", "estimator.pose")  # the choices user code may fill
+
+
+def choices_of(sc: Scenario) -> dict[str, str]:
+    """A scenario's controller and estimators, by their keys."""
+    return dict(zip(USER_CHOICES, (sc.controller.kind, sc.estimator.hitch, sc.estimator.pose), strict=True))
+
+
+def user_code(chosen: Mapping[str, object]) -> list[str]:
+    """The user code among a run's choices (:func:`choices_of`, or a sweep's overrides of them), in words
+    (``["controller 'ctl.py:make'"]``); a value that is no string (a bad override) counts as user code."""
+    from trailersim.control import catalogue
+
+    return [
+        f"{catalogue.WHAT[choice]} {kind!r}"
+        for choice, kind in chosen.items()
+        if not (isinstance(kind, str) and catalogue.is_builtin(kind, choice))
+    ]
 
 
 class UserCodeEnded(RuntimeError):
