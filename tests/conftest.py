@@ -23,8 +23,8 @@ def pytest_sessionstart(session):
     tasks = engine_tasks(uncompiled(ENGINES))
     if uncompiled(["env"]):
         tasks["env"] = compile_env
-    if tasks:  # every part at once, each in its own process (`trailersim warmup`'s default: the fastest here)
-        warm_up(tasks, workers=len(tasks))
+    if tasks:  # the step's parts side by side, then the loops (`trailersim warmup`'s default)
+        warm_up(tasks)
 
 
 def scenario_ids(paths):

@@ -1,8 +1,10 @@
 """``trailersim warmup`` compiles what a run needs: after it, a run of either engine only loads kernels
-from the cache (numba's own cache log says so), and the command refuses bad input."""
+from the cache (numba's own cache log says so), the step's parts are compiled once for the types the loops
+call them with, the stages keep their order, and the command refuses bad input."""
 
 from __future__ import annotations
 
+import functools
 import os
 import subprocess
 import sys
@@ -11,6 +13,7 @@ from pathlib import Path
 import pytest
 
 from trailersim.cli import main
+from trailersim.runs import warmup
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -51,3 +54,54 @@ def test_after_the_warmup_a_run_compiles_nothing(tmp_path, engine):
 def test_warmup_refuses_bad_workers(capsys):
     assert main(["warmup", "--workers", "0"]) == 2
     assert "--workers: expected an integer from 1 to 64" in capsys.readouterr().err
+
+
+def test_every_loop_waits_for_every_step_part_and_observe_for_the_estimators(monkeypatch):
+    monkeypatch.setattr(warmup, "uncompiled", lambda tasks=(): list(tasks))  # a cold cache
+    tasks, waits = warmup.staged({**warmup.engine_tasks(), "env": float}, after={"env": "kinematic"})
+    assert list(tasks)[: len(warmup.STEP_PARTS)] == list(warmup.STEP_PARTS)
+    for loop in ("kinematic", "physics", "env"):
+        assert set(warmup.STEP_PARTS) <= set(waits[loop])
+    assert "kinematic" in waits["env"]
+    assert set(waits["observe"]) == {"setup", "hitch", "pose"}
+    assert "setup" not in waits and "hitch" not in waits and "pose" not in waits
+    order = list(tasks)  # the order a single process compiles in: each task after what it waits for
+    for name, needs in waits.items():
+        assert all(order.index(n) < order.index(name) for n in needs), name
+
+
+def test_a_warm_cache_adds_no_step_parts(monkeypatch):
+    monkeypatch.setattr(warmup, "uncompiled", lambda tasks=(): [])
+    tasks, waits = warmup.staged(warmup.engine_tasks())
+    assert list(tasks) == list(warmup.ENGINES) and waits == {}
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_tasks_finish_after_what_they_wait_for(monkeypatch, workers):
+    monkeypatch.setattr(warmup, "uncompiled", lambda tasks=(): [])  # only these tasks
+    names = ["a", "b", "c", "d"]
+    tasks = {n: functools.partial(float, str(i)) for i, n in enumerate(names)}  # picklable, instant
+    after = {"c": ("a", "b"), "d": "c"}
+    finished = []
+    seconds = warmup.warm_up(tasks, after=after, workers=workers, on_done=lambda n, s: finished.append(n))
+    assert seconds == {n: float(i) for i, n in enumerate(names)}
+    assert sorted(finished) == names
+    assert finished.index("c") > max(finished.index("a"), finished.index("b"))
+    assert finished.index("d") > finished.index("c")
+
+
+def _signatures(dispatcher) -> int:
+    """How many signatures ``dispatcher`` has in its on-disk cache (numba's index file)."""
+    return len(dispatcher._cache._cache_file._load_index())
+
+
+def test_each_step_part_is_compiled_for_one_signature():
+    """The warm-up's stage 1 calls the estimators' kernels on faces of its own: were their types not the
+    loop's, the loop would compile a second signature (and the stage would save nothing)."""
+    from trailersim.control.estimators import hitch, pose
+    from trailersim.engines import loop
+
+    parts = [hitch.kalman_predict, hitch.kalman_update, pose.ekf_predict, pose.ekf_update]
+    parts += [loop.observe_kernel, loop.controller_proposal, loop.apply_kernel]
+    for kernel in parts:
+        assert _signatures(kernel) == 1, kernel.py_func.__qualname__

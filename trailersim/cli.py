@@ -195,15 +195,21 @@ def _parser() -> argparse.ArgumentParser:
         help="compile the simulation kernels ahead of time (once per install)",
         description=(
             "Compile the numba kernels the engines (and, with --env, the Gymnasium environment) run, into "
-            "the on-disk cache beside the package, so that no later run waits for them. The engines "
-            "compile side by side in their own processes. With the cache warm it only loads them."
+            "the on-disk cache beside the package, so that no later run waits for them. The control "
+            "step's parts compile side by side in processes of their own, then the loops that call them "
+            "(each engine's, the environment's). With the cache warm it only loads them."
         ),
     )
     warmup.add_argument(
         "--engine", choices=ENGINE_CHOICES, default="both", help="which engines' kernels (default: both)"
     )
     warmup.add_argument("--env", action="store_true", help="also the environment's agent step (v1)")
-    warmup.add_argument("--workers", type=int, metavar="N", help="processes (default: one per task)")
+    warmup.add_argument(
+        "--workers",
+        type=int,
+        metavar="N",
+        help="processes (default: one per task of a stage, at most the cores)",
+    )
     warmup.add_argument("--quiet", action="store_true", help="no progress bar")
 
     report = sub.add_parser(
@@ -374,7 +380,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from trailersim.runs.warmup import uncompiled, warm_up
 
     missing = uncompiled([e.value for e in engines])
-    if len(missing) > 1:  # both engines' kernels side by side, in two processes; one compiles in the run
+    if missing:  # the step's parts side by side, then the engines' loops (in processes of their own)
         warm_up(missing)
     outputs = {
         "out_dir": out,
@@ -635,7 +641,7 @@ def _cmd_controllers(args: argparse.Namespace) -> int:
 
 def _cmd_warmup(args: argparse.Namespace) -> int:
     from trailersim.engines import engines_of
-    from trailersim.runs.warmup import engine_tasks, uncompiled, warm_up
+    from trailersim.runs.warmup import engine_tasks, staged, uncompiled, warm_up
 
     if args.workers is not None and not 1 <= args.workers <= 64:
         raise BadInput(f"--workers: expected an integer from 1 to 64, got {args.workers}")
@@ -644,26 +650,21 @@ def _cmd_warmup(args: argparse.Namespace) -> int:
         from trailersim.envs.warmup import compile_env
 
         tasks["env"] = compile_env
-    # by default every part in a process of its own at once, the environment's beside the engines (on two
-    # cores 227 s cold against 271 s with it waiting for the kinematic loop's kernels, whose leaves it
-    # shares); with fewer processes than parts it waits for them, and loads those leaves
-    workers = args.workers or len(tasks)
-    after = {"env": "kinematic"} if workers < len(tasks) else None
     cold = bool(uncompiled(list(tasks)))
     start = time.perf_counter()
     if args.quiet:
-        warm_up(tasks, after=after, workers=workers)
+        warm_up(tasks, workers=args.workers)
         return EXIT_OK
     from tqdm import tqdm
 
     what = "compiling" if cold else "loading"
-    with tqdm(total=len(tasks), desc=f"trailersim: {what} the kernels", unit="part") as bar:
+    with tqdm(total=len(staged(tasks)[0]), desc=f"trailersim: {what} the kernels", unit="part") as bar:
 
         def done(name: str, seconds: float) -> None:
             bar.set_postfix_str(f"{name} {seconds:.0f} s")
             bar.update()
 
-        seconds = warm_up(tasks, after=after, workers=workers, on_done=done)
+        seconds = warm_up(tasks, workers=args.workers, on_done=done)
     parts = ", ".join(f"{name} {s:.1f} s" for name, s in seconds.items())
     took = time.perf_counter() - start
     print(f"trailersim: kernels {'compiled' if cold else 'loaded'} in {took:.1f} s ({parts})")

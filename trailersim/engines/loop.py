@@ -15,6 +15,13 @@ compiled (:func:`trailersim.engines.kinematic.kinematic_kernel`), the physics
 engine too (:func:`trailersim.engines.physics.physics_kernel`). User code (a
 controller or an estimator) is called from Python between the two halves.
 
+The step's three parts (:func:`observe_kernel`, :func:`controller_proposal`,
+:func:`apply_kernel`) are compiled functions of their own, not inlined into the loops: each is
+compiled once and every loop (both engines', the environment's agent step) calls the cached one,
+and the warm-up compiles the three side by side before the loops
+(:mod:`trailersim.runs.warmup`). Inlining them saved under 5 % of a kinematic step and cost every
+loop the whole step's compile again.
+
 Each component hands the kernels one NamedTuple of its settings and state, its
 *face* (``Potentiometers.arrays``, ``HitchKalman.face`` and ``.state``...),
 read by field name; :class:`Packed` gathers them once per run. The arrays in
@@ -210,7 +217,7 @@ class Packed(NamedTuple):
     buffers: Buffers  # what the plant reads into
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)  # not inlined: compiled once, shared by every loop (see the module)
 def observe_kernel(args):
     """Sensors and the built-in estimators at step ``k``; what the controller sees of the reference goes
     into ``args.obs``, the readings into ``args.readings``, the estimates into the estimators' states.
@@ -240,7 +247,7 @@ def observe_kernel(args):
     obs[SPEED_LO], obs[SPEED_HI] = bounds_kernel(ref, dt)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)  # not inlined: compiled once, shared by every loop (see the module)
 def apply_kernel(args, v, w, ref_speed):
     """Log step k with the proposal ``(v, w)`` after the safety layer, and check it.
 
@@ -335,7 +342,7 @@ def compiled_step(args):
     return apply_kernel(args, v, w, ref_speed)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)  # not inlined: compiled once, shared by every loop (see the module)
 def controller_proposal(args):
     """The built-in controller's ``(v, w, ref_speed)`` for the step just observed (``args``: Packed)."""
     geo, obs = args.geometry, args.obs

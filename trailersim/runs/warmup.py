@@ -1,13 +1,18 @@
-"""Compiling the kernels ahead of time: both engines at once, in their own processes, on a cold cache.
+"""Compiling the kernels ahead of time, in parallel processes, on a cold cache.
 
 The simulation kernels are numba's, cached on disk beside the sources (numba's ``cache=True``). The first
-run of a fresh install compiles them; every later process loads them. A tiny run of the default
-scenario compiles everything a run of its engine needs (the kernels' types do not depend on the
-scenario), and the two engines' loops are separate compilations, so on two cores they compile side by
-side, in two processes (spawned: each its own numba), in about the time of the longer one.
-``trailersim warmup`` does it with a progress bar (and, with ``--env``, the environment's kernels, a task
-of :mod:`trailersim.envs.warmup` that the command line adds); ``trailersim run`` and batches do it first
-when the cache is cold.
+run of a fresh install compiles them; every later process loads them. The work comes in two stages:
+
+1. the control step's three parts (:data:`STEP_PARTS`: sensors and estimators, the built-in controllers,
+   the safety layer and the log), each a compiled function of its own that every loop calls, compiled
+   side by side, each by a call on the packed arguments of a tiny run;
+2. the loops that call them (each engine's, and with ``--env`` the environment's), side by side too,
+   each by a tiny run of the default scenario (the kernels' types do not depend on the scenario): they
+   load the step's parts from the cache and compile only their own loop.
+
+Each task runs in a process of its own (spawned: each its own numba). ``trailersim warmup`` does it with a
+progress bar (the environment's task comes from :mod:`trailersim.envs.warmup`, which the command line
+adds); ``trailersim run`` and batches do it first when the cache is cold.
 """
 
 from __future__ import annotations
@@ -19,11 +24,25 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 ENGINES = ("kinematic", "physics")
+# the control step's compiled parts (stage 1): the set-up's kernels (planning, the start's checks) beside
+# the hitch and pose estimators' kernels, then the sensors and estimators that call those, the built-in
+# controllers, the safety layer and the log
+STEP_PARTS = ("setup", "hitch", "pose", "observe", "control", "apply")
+PART_NEEDS = {"observe": ("setup", "hitch", "pose"), "control": ("setup",), "apply": ("setup",)}
 WARM_DURATION_S = 0.05  # [s] of the default scenario: five control steps, every kernel of a run
+# [s] roughly what each task takes cold here (2 cores): the order tasks start in, the longest chain first
+COST_S = {"setup": 18, "hitch": 12, "pose": 10, "observe": 18, "control": 14, "apply": 7}
+COST_S.update(kinematic=36, physics=35, env=64)
 
 
 # the kernel whose cached index says a task's kernels are compiled (the outermost one it calls)
 OUTERMOST = {
+    "setup": "kinematics/__pycache__/reference.brake_kernel-*.nbi",
+    "hitch": "control/estimators/__pycache__/hitch.kalman_update-*.nbi",
+    "pose": "control/estimators/__pycache__/pose.ekf_update-*.nbi",
+    "observe": "engines/__pycache__/loop.observe_kernel-*.nbi",
+    "control": "engines/__pycache__/loop.controller_proposal-*.nbi",
+    "apply": "engines/__pycache__/loop.apply_kernel-*.nbi",
     "kinematic": "engines/__pycache__/kinematic.kinematic_kernel-*.nbi",
     "physics": "engines/__pycache__/physics.physics_kernel-*.nbi",
     "env": "envs/__pycache__/kernels.vector_kernel-*.nbi",
@@ -51,6 +70,77 @@ def compile_engine(engine: str) -> float:
     return time.perf_counter() - start
 
 
+def compile_step_part(part: str) -> float:
+    """Compile (or load) one of the control step's parts (:data:`STEP_PARTS`), by calls with the types the
+    loop's own calls have; the seconds it took.
+
+    ``setup`` builds a tiny run's loop (not run); the estimators' kernels are called on faces made here
+    (the set-up's kernels not needed); the others on the packed arguments of the tiny run's loop.
+    """
+    import numpy as np
+
+    from trailersim.control.estimators import hitch, pose
+
+    start = time.perf_counter()
+    if part == "hitch":  # as the loop's estimate_hitch calls them: an idle face, on a fresh state
+        n, face, state = 2, hitch.idle_kalman(), hitch.HitchState.zeros(2)
+        hitch.kalman_update(face, state, np.zeros(n))
+        hitch.kalman_predict(face, state, np.zeros(n), np.ones(n), 0.0, 0.0, 0.1)
+        return time.perf_counter() - start
+    if part == "pose":  # as the loop's estimate_pose calls them
+        face, state = pose.idle_ekf(), pose.PoseState.initial()
+        pose.ekf_predict(face, state, False, 0.0, 0.0, 0.1)
+        pose.ekf_update(face, state, False, np.zeros(3))
+        return time.perf_counter() - start
+    if part not in STEP_PARTS:
+        raise ValueError(f"unknown step part {part!r}: expected one of {list(STEP_PARTS)}")
+    from trailersim.build import make_loop
+    from trailersim.engines import loop
+    from trailersim.scenario import scenario_from_dict
+
+    args = make_loop(scenario_from_dict({}, overrides={"duration_s": WARM_DURATION_S}), "kinematic").packed()
+    if part == "observe":
+        loop.observe_kernel(args)
+    elif part == "control":
+        loop.controller_proposal(args)
+    elif part == "apply":
+        loop.apply_kernel(args, 0.0, 0.0, 0.0)
+    return time.perf_counter() - start
+
+
+def staged(
+    tasks: Mapping[str, Callable[[], float]], after: Mapping[str, str | Sequence[str]] | None = None
+) -> tuple[dict[str, Callable[[], float]], dict[str, tuple[str, ...]]]:
+    """``tasks`` with the step's parts that are not compiled yet first, as tasks of their own, and what
+    waits for what: a part for the parts it calls, every other task for all the parts (and each task for
+    what ``after`` names)."""
+    parts = {p: functools.partial(compile_step_part, p) for p in uncompiled(STEP_PARTS) if p not in tasks}
+    everything = {**parts, **tasks}
+    waits: dict[str, tuple[str, ...]] = {}
+    for name in everything:
+        named = (after or {}).get(name, ())
+        needs = (named,) if isinstance(named, str) else tuple(named)
+        needs = (*(PART_NEEDS.get(name, ()) if name in STEP_PARTS else parts), *needs)
+        needs = tuple(dict.fromkeys(n for n in needs if n in everything and n != name))
+        if needs:
+            waits[name] = needs
+    return everything, waits
+
+
+def _priorities(tasks: Sequence[str], waits: Mapping[str, Sequence[str]]) -> dict[str, float]:
+    """Each task's critical path: its cost and the longest chain of tasks waiting on it (list scheduling:
+    the longest chain starts first)."""
+    memo: dict[str, float] = {}
+
+    def path(name: str) -> float:
+        if name not in memo:
+            later = [path(w) for w, needs in waits.items() if name in needs]
+            memo[name] = COST_S.get(name, 30) + max(later, default=0.0)
+        return memo[name]
+
+    return {name: path(name) for name in tasks}
+
+
 def engine_tasks(engines: Sequence[str] = ENGINES) -> dict[str, Callable[[], float]]:
     """The warm-up task of each engine (picklable: a spawned process runs it)."""
     return {engine: functools.partial(compile_engine, engine) for engine in engines}
@@ -59,32 +149,39 @@ def engine_tasks(engines: Sequence[str] = ENGINES) -> dict[str, Callable[[], flo
 def warm_up(
     tasks: Mapping[str, Callable[[], float]] | Sequence[str] = ENGINES,
     *,
-    after: Mapping[str, str] | None = None,
+    after: Mapping[str, str | Sequence[str]] | None = None,
     workers: int | None = None,
     on_done: Callable[[str, float], None] | None = None,
 ) -> dict[str, float]:
-    """Compile the kernels of ``tasks`` in parallel processes.
+    """Compile the kernels of ``tasks`` in parallel processes, the step's parts first (:func:`staged`).
 
     Args:
         tasks: name → a picklable function that compiles (or loads) and returns its seconds; or engine
             names (:func:`engine_tasks`). A layer above adds its own (the environment's, from
             :mod:`trailersim.envs.warmup`).
-        after: name → the task it waits for (its kernels call the other's: it loads them, not compiles).
-        workers: processes (default: one per task, at most the cores); 1 compiles here, in turn.
-        on_done: called with each task's name and seconds as it finishes.
+        after: name → the task or tasks it waits for (its kernels call the other's: it loads them, not
+            compiles them).
+        workers: processes (default: one per task of the larger stage, at most the cores); 1 compiles
+            here, in turn.
+        on_done: called with each task's name and seconds as it finishes (the step's parts included).
 
     Returns:
-        Each task's seconds (its process's time to compile or load, not counting the process's start).
+        Each task's seconds (its process's time to compile or load, not counting the process's start),
+        the step's parts it compiled included.
     """
     if not isinstance(tasks, Mapping):
         unknown = [t for t in tasks if t not in ENGINES]
         if unknown:
             raise ValueError(f"unknown engines {unknown}: expected some of {list(ENGINES)}")
         tasks = engine_tasks(tasks)
-    workers = workers or max(1, min(len(tasks), os.cpu_count() or 1))
+    tasks, waits = staged(tasks, after)
+    first = [name for name in tasks if name not in waits]
+    rest = len(tasks) - len(first)
+    workers = workers or max(1, min(max(len(first), rest), os.cpu_count() or 1))
+    priority = _priorities(list(tasks), waits)
     seconds: dict[str, float] = {}
     if workers == 1 or len(tasks) == 1:
-        for name in tasks:
+        for name in tasks:  # in order: a task comes after what it waits for
             seconds[name] = tasks[name]()
             if on_done is not None:
                 on_done(name, seconds[name])
@@ -92,18 +189,21 @@ def warm_up(
     import multiprocessing
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
-    after = {k: v for k, v in (after or {}).items() if k in tasks and v in tasks}
+    ready, pending = list(first), {}
     with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        pending = {pool.submit(tasks[name]): name for name in tasks if name not in after}
-        while pending:
+        while ready or pending:
+            ready.sort(key=lambda name: -priority[name])
+            while ready and len(pending) < workers:  # no more at once than processes: the longest first
+                name = ready.pop(0)
+                pending[pool.submit(tasks[name])] = name
             done, _ = wait(pending, return_when=FIRST_COMPLETED)
             for fut in done:
                 name = pending.pop(fut)
                 seconds[name] = fut.result()
                 if on_done is not None:
                     on_done(name, seconds[name])
-                for waiting, needs in list(after.items()):
-                    if needs == name:
-                        pending[pool.submit(tasks[waiting])] = waiting
-                        del after[waiting]
+            for waiting, needs in list(waits.items()):
+                if all(n in seconds for n in needs):
+                    ready.append(waiting)
+                    del waits[waiting]
     return {name: seconds[name] for name in tasks}
