@@ -3,7 +3,7 @@
 The repository's rectangle reversed at 0.79 m/s (limits raised to 2 m/s, 2 rad/s, 1 m/s², 1 rad/s²,
 floor friction 1), 60 s: the kinematic engine, then the physics engine as declared, with the masses
 halved and doubled, swivel casters, more floor friction, a stiffer ground contact (its time constant
-is the generator's ``GROUND_SOLREF_S``, not a scenario key: set here for the experiment), a finer
+is ``ModelParams.ground_time_constant_s``, not a scenario key: set here for the experiment), a finer
 timestep, and the last two with a larger ``impratio``. Prints each run's status, largest error and
 dynamics figures (the README's table).
 
@@ -15,7 +15,6 @@ from __future__ import annotations
 import dataclasses as dc
 from pathlib import Path
 
-import trailersim.mjcf.scene as scene
 from trailersim.runs.single import run_engine
 from trailersim.scenario import load_scenario
 
@@ -59,12 +58,9 @@ def main() -> None:
         ("both, and impratio 100", dc.replace(p, timestep_s=0.0005, impratio=100.0), 0.002),
     ]
     for name, params, solref in variants:
-        declared = scene.GROUND_SOLREF_S
-        scene.GROUND_SOLREF_S = solref or declared
-        try:
-            s = run_engine(dc.replace(base, physics=params), "physics").summary
-        finally:
-            scene.GROUND_SOLREF_S = declared
+        if solref:
+            params = dc.replace(params, ground_time_constant_s=solref)
+        s = run_engine(dc.replace(base, physics=params), "physics").summary
         d = s["dynamics"]
         print(
             f"{name}: {s['status']}, max error {1e3 * s['tracking']['max_m']:.1f} mm, "

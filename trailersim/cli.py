@@ -57,6 +57,14 @@ DEFAULT_FAILURE_VIDEOS = 10  # failure videos of a batch (each is a run again an
 MAX_TIMEOUT_S = 1e6  # [s] a per-run limit (11 days): the OS's interval timer takes no more
 
 
+VERIFY_HELP = (
+    "run each physics run that failed (or, with 'all', every one) again with the timestep and the ground "
+    "contact's time constant divided by 4, and say whether its verdict holds (summary: "
+    "engines.physics.verification; tables: verification.verdict_holds)"
+)
+VERIFY_MODES = ("failures", "all")  # as trailersim.runs.verify.MODES (not imported here: --help stays fast)
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="trailersim",
@@ -85,6 +93,14 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--seed", type=int, metavar="N", help="override the scenario's seed")
     run.add_argument("--duration", type=float, metavar="S", help="override duration_s [s]")
     run.add_argument("--quiet", action="store_true", help="no progress bar and no table")
+    run.add_argument(
+        "--verify",
+        nargs="?",
+        const="failures",
+        choices=VERIFY_MODES,
+        metavar="failures|all",
+        help=VERIFY_HELP,
+    )
     media = run.add_argument_group("pictures")
     media.add_argument(
         "--video", action="store_true", help="write DIR/video.mp4 (H.264, rendered off-screen)"
@@ -279,6 +295,14 @@ def _add_batch_arguments(parser: argparse.ArgumentParser, default_out: str) -> N
     parser.add_argument("--engine", choices=ENGINE_CHOICES, help="override the engines")
     parser.add_argument("--timeout", type=float, metavar="S", help="per-run wall-clock limit [s]")
     parser.add_argument(
+        "--verify",
+        nargs="?",
+        const="failures",
+        choices=VERIFY_MODES,
+        metavar="failures|all",
+        help=VERIFY_HELP,
+    )
+    parser.add_argument(
         "--report", action="store_true", help="write DIR/report.html at the end (see `trailersim report`)"
     )
     parser.add_argument(
@@ -348,12 +372,32 @@ def _announce_compiling(args: argparse.Namespace) -> None:
         )
 
 
+def _check_verify(args: argparse.Namespace, engines: Sequence[Any] | None) -> None:
+    """``--verify`` checks physics runs: refused when the engines chosen leave physics out."""
+    if args.verify and engines is not None and all(e.value != "physics" for e in engines):
+        raise BadInput(f"--verify: checks physics runs, and --engine {args.engine} runs none")
+
+
+def _verified(args: argparse.Namespace, specs: list) -> list:
+    """A batch's runs under ``--verify`` (refused when none of them runs physics)."""
+    if not args.verify:
+        return specs
+    import dataclasses
+
+    from trailersim.engines import Engine
+
+    if not any(Engine.PHYSICS in s.engines for s in specs):
+        raise BadInput("--verify: checks physics runs, and none of these runs physics")
+    return [dataclasses.replace(s, verify=args.verify) for s in specs]
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     from trailersim.engines import engines_of
     from trailersim.runs.single import format_table, run_scenario
 
     sc = _load_single(args.scenario, _overrides(args))
     engines = engines_of(args.engine)
+    _check_verify(args, engines)
     from trailersim.outputs.files import prepare_run_folder
 
     out = Path(args.out) if args.out else Path("out") / sc.name
@@ -389,6 +433,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         "plots": args.plots,
         "recording": args.rerun,
         "mcap": args.mcap,
+        "verify": args.verify,
     }
     from trailersim.runs.single import choices_of, user_code
 
@@ -449,7 +494,7 @@ def _cmd_batch(args: argparse.Namespace) -> int:
     engines = None if args.engine is None else engines_of(args.engine)
     from trailersim.outputs.files import check_outputs, writable_folder
 
-    specs = collect_runs(args.inputs, engines)
+    specs = _verified(args, collect_runs(args.inputs, engines))
     map_keys = _map_keys(args.map, specs)
     plot = None
     if args.plot:
@@ -600,8 +645,9 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     check_outputs(out, (*league_files, *_extra_files(args)), _extra_folders(args))
     _clear_failure_files(args, out)
     _announce_compiling(args)
+    specs = _verified(args, league.specs)
     result = run_batch(
-        league.specs,
+        specs,
         out,
         workers=args.workers,
         backend=args.backend,
@@ -612,10 +658,10 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     table = league_table([*result.rows, *league.unsupported], league.controllers)
     write_tables(out, table, stem="league")
     plot_league(out, table, league.controllers)
-    _batch_extras(args, out, league.specs, result.rows)
+    _batch_extras(args, out, specs, result.rows)
     if not args.quiet:
         print(format_league(table, league.controllers))
-        print(f"{len(league.specs)} runs; wrote {out}/league.parquet, league.csv, league.png and results.*")
+        print(f"{len(specs)} runs; wrote {out}/league.parquet, league.csv, league.png and results.*")
     return EXIT_OK
 
 

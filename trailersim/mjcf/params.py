@@ -150,6 +150,9 @@ class ModelParams:
     caster_stiffness: float = 3000.0  # [N/m] a sprung caster's spring (no preload: it only steadies)
     caster_damping: float = 60.0  # [N·s/m]
     car: CarBody | None = None  # a car-like tractor's front axle (None: the differential drive)
+    # [s] the ground contact's time constant (critically damped): stiffer than MuJoCo's 20 ms default
+    # (why: see mjcf.scene); a verification run divides it as it divides the timestep
+    ground_time_constant_s: float = 0.008
 
     def trailer_body(self, i: int) -> BodyParams:
         """Trailer ``i``'s body (1-based): its own when declared, else the common ``trailer``."""

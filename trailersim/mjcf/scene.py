@@ -8,7 +8,7 @@ scenario's run needs no files: :func:`build_model` adds the scene, its world
 
 Contact: the floor and patches have priority 1 (their friction is used, not
 the element-wise maximum with a wheel's), ``condim = 3``, and a ground contact
-stiffer than MuJoCo's default (:data:`GROUND_SOLREF_S`).
+stiffer than MuJoCo's default (:data:`GROUND_SOLREF_S`, ``ModelParams.ground_time_constant_s``).
 """
 
 from __future__ import annotations
@@ -27,12 +27,12 @@ from trailersim.mjcf.world import add_world
 # damped; refsafe keeps it at least two timesteps): at 20 ms the wheels creep and ring at ~10 Hz
 # on the contact spring, a 2 mm/s slip figure no floor would show; at 4 ms sliding on low
 # friction chatters and the robot hops.
-GROUND_SOLREF_S = 0.008  # [s] time constant of the ground contact
+GROUND_SOLREF_S = ModelParams.ground_time_constant_s  # [s] the ground contact's default time constant
 OFFSCREEN_SIZE_PX = (1280, 720)  # largest off-screen frame (width, height)
 
 
-def _ground_contact() -> dict:
-    return {"priority": 1, "condim": 3, "solref": [GROUND_SOLREF_S, 1.0]}
+def _ground_contact(p: ModelParams) -> dict:
+    return {"priority": 1, "condim": 3, "solref": [p.ground_time_constant_s, 1.0]}
 
 
 def _ground(wb, p: ModelParams) -> None:
@@ -53,7 +53,7 @@ def _ground(wb, p: ModelParams) -> None:
             size=[0, 0, 0.05],
             material="floor",
             friction=[p.floor_friction, 0.005, 0.0001],
-            **_ground_contact(),
+            **_ground_contact(p),
         )
         return
     wb.add(
@@ -91,7 +91,7 @@ def _ground(wb, p: ModelParams) -> None:
                 friction=[mu, 0.005, 0.0001],
                 rgba=[0.3, 0.5, 0.9, 0.45] if inside else [0, 0, 0, 0],
                 group=1 if inside else 3,
-                **_ground_contact(),
+                **_ground_contact(p),
             )
 
 
@@ -126,7 +126,7 @@ def add_scene(root: mjcf.RootElement, p: ModelParams) -> list:
     wb.add("light", name="sun", pos=[0, 0, 6], dir=[0, 0, -1], directional=True, diffuse=[0.7, 0.7, 0.7])
     _ground(wb, p)
     wb.add("camera", name="top", pos=[0, 0, 14], xyaxes=[1, 0, 0, 0, 1, 0], fovy=45)
-    return add_world(root, p.world, _ground_contact(), p.floor_friction)
+    return add_world(root, p.world, _ground_contact(p), p.floor_friction)
 
 
 def build_model(p: ModelParams) -> VehicleModel:

@@ -23,6 +23,7 @@ import numpy as np
 from trailersim.engines import Engine
 from trailersim.engines.loop import Trace
 from trailersim.kinematics.chain import axle_positions
+from trailersim.outputs.tables import VERDICT
 from trailersim.scenario import Scenario
 from trailersim.world.elements import rectangle_outline
 
@@ -227,6 +228,13 @@ FAILURE_MARK = {
     "unsupported": "–",
 }
 MARKS_LEGEND = "J jackknife, L lost track, D diverged, S stalled, C collision"  # the failures' letters
+NOT_HELD = "*"  # after a cell's mark: a physics verdict in it did not hold at a finer step (--verify)
+NOT_HELD_LEGEND = ", * a physics verdict that did not hold at a finer step"
+
+
+def _not_held(runs: Sequence[Mapping[str, Any]]) -> bool:
+    """Whether any of ``runs`` (table rows) is a physics verdict that did not hold at a finer step."""
+    return any(r.get(VERDICT) is False for r in runs)
 
 
 def _heatmap(
@@ -276,6 +284,7 @@ def plot_league(out: Path, table: Sequence[Mapping[str, Any]], controllers: Sequ
         figsize=(2.2 + 1.3 * len(controllers) * len(engines), 2.4 + 0.42 * len(scenarios)),
         squeeze=False,
     )
+    shown_not_held = False
     for ax, engine in zip(axes[0], engines, strict=True):
         values = np.full((len(scenarios), len(controllers)), np.nan)
         marks = [[""] * len(controllers) for _ in scenarios]
@@ -288,6 +297,9 @@ def plot_league(out: Path, table: Sequence[Mapping[str, Any]], controllers: Sequ
                 marks[i][j] = f"{values[i, j]:.3g}"
             else:
                 marks[i][j] = FAILURE_MARK.get(r["status"], "?")
+            if r.get("verdicts_held", 0) < r.get("verified", 0):
+                marks[i][j] += NOT_HELD
+                shown_not_held = True
         _heatmap(
             ax,
             values,
@@ -300,7 +312,8 @@ def plot_league(out: Path, table: Sequence[Mapping[str, Any]], controllers: Sequ
             origin="upper",
         )
         ax.set_title(engine)
-    fig.suptitle("settled tracking error by controller\n" + MARKS_LEGEND + ", – not covered")
+    legend = MARKS_LEGEND + ", – not covered" + (NOT_HELD_LEGEND if shown_not_held else "")
+    fig.suptitle("settled tracking error by controller\n" + legend)
     return _save(fig, out / "league.png")
 
 
@@ -320,13 +333,15 @@ def plot_survival_maps(
 ) -> list[Path]:
     """Survival maps of a sweep over two keys: ``map_CONTROLLER.png`` (``map.png`` when the controller is
     not swept), a row per engine with two panels: the share of seeds that ended ``ok`` (the letter of the
-    most frequent failure in the cell), and the median ``metric`` over those that did."""
+    most frequent failure in the cell, and :data:`NOT_HELD` when a verdict in it did not hold at a finer
+    step), and the median ``metric`` over those that did."""
     by_controller: dict[str, list[Mapping[str, Any]]] = {}
     for r in rows:
         by_controller.setdefault(str(r.get("swept.controller.kind", "")), []).append(r)
     xs, ys = _axis_values(rows, x_key), _axis_values(rows, y_key)
     paths = []
     for kind, group in sorted(by_controller.items()):
+        shown_not_held = False
         engines = sorted({r["engine"] for r in group})
         fig, axes = plt.subplots(
             len(engines),
@@ -351,6 +366,9 @@ def plot_survival_maps(
                 failures = [r["status"] for r in runs if r.get("status") != "ok"]
                 if failures:
                     marks_ok[i][j] = FAILURE_MARK.get(max(set(failures), key=failures.count), "?")
+                if _not_held(runs):
+                    marks_ok[i][j] += NOT_HELD
+                    shown_not_held = True
                 finite = [
                     r[metric]
                     for r in ok
@@ -378,7 +396,8 @@ def plot_survival_maps(
             ax_ok.set_title(f"{engine}: survival")
             ax_metric.set_title(f"{engine}: median {metric.split('.')[-1]} (ok runs)")
         title = f"controller {kind}: " if kind else ""
-        fig.suptitle(f"{title}survival over {x_key} × {y_key}\n" + MARKS_LEGEND)
+        legend = MARKS_LEGEND + (NOT_HELD_LEGEND if shown_not_held else "")
+        fig.suptitle(f"{title}survival over {x_key} × {y_key}\n" + legend)
         name = (
             f"map_{''.join(c if c.isalnum() or c in '._-' else '_' for c in kind)}.png" if kind else "map.png"
         )

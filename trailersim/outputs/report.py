@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from trailersim.outputs.files import OutputError, write_text_atomic
-from trailersim.outputs.tables import flatten
+from trailersim.outputs.tables import flatten, verdicts
 
 REPORT_FILE = "report.html"
 KINDS = ("run", "batch", "league")
@@ -44,6 +44,8 @@ BATCH_COLUMNS = (  # the batch table's columns (those present), then the swept k
     "hitch.max_abs_rad",
     "clearance.min_m",
     "comparison.hinge_rms_diff_m",
+    "verification.status",
+    "verification.verdict_holds",
     "wall_time_s",
     "reason",
 )
@@ -355,9 +357,17 @@ def _batch_sections(folder: Path, rows: list[dict[str, Any]]) -> list[str]:
     counts: dict[str, int] = {}
     for r in rows:
         counts[str(r.get("status"))] = counts.get(str(r.get("status")), 0) + 1
+    checked, held = verdicts(rows)
+    verified = (
+        f"<p>Physics verdicts checked at a finer step (<code>--verify</code>): {checked}, of which "
+        f"{held} held.</p>"
+        if checked
+        else ""
+    )
     parts = [
         f"<h2>Runs ({len(rows)} rows: one per run and engine)</h2>",
         "<p>" + ", ".join(f"{_esc(k)}: {v}" for k, v in sorted(counts.items())) + "</p>",
+        verified,
         table_html(rows, columns, "runs"),
     ]
     pictures = sorted(p for p in folder.glob("*.png") if p.name != "league.png")

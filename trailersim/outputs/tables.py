@@ -64,6 +64,15 @@ def write_tables(out: Path, rows: list[dict], stem: str = "results") -> list[Pat
     return [parquet, csv]
 
 
+VERDICT = "verification.verdict_holds"  # a verified physics run's column (see trailersim.runs.verify)
+
+
+def verdicts(rows: Sequence[Mapping[str, Any]]) -> tuple[int, int]:
+    """How many rows' physics verdicts were checked at a finer step, and how many of those held."""
+    checked = [r[VERDICT] for r in rows if isinstance(r.get(VERDICT), bool)]
+    return len(checked), int(sum(bool(c) for c in checked))
+
+
 def format_batch_table(rows: Sequence[Mapping[str, Any]], limit: int = 40) -> str:
     """End-of-batch table: one line per run and engine (the first ``limit``), then status counts."""
     swept = sorted({k for r in rows for k in r if k.startswith("swept.")})
@@ -90,6 +99,12 @@ def format_batch_table(rows: Sequence[Mapping[str, Any]], limit: int = 40) -> st
     for r in rows:
         counts[r.get("status", "?")] = counts.get(r.get("status", "?"), 0) + 1
     text.append("status: " + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())))
+    checked, held = verdicts(rows)
+    if checked:
+        text.append(
+            f"verified at a finer step: {checked} physics verdicts, {held} held"
+            + ("" if held == checked else " (verification.disagrees says where the others part)")
+        )
     if swept:
         text.append("swept: " + ", ".join(k.removeprefix("swept.") for k in swept))
     return "\n".join(text)

@@ -86,7 +86,7 @@ def execute_run(spec: RunSpec, timeout_s: float | None = None, per_run_dir: str 
                 use_alarm = False
         sc = load_scenario(spec.scenario, spec.overrides)
         out_dir = Path(per_run_dir) / spec.run_id if per_run_dir else None
-        result = run_scenario(sc, spec.engines, out_dir=out_dir)
+        result = run_scenario(sc, spec.engines, out_dir=out_dir, verify=spec.verify)
         rows = []
         for engine, run in result.runs.items():
             row = {**_identity(spec), "scenario": sc.name, "seed": sc.seed, "engine": engine.value}

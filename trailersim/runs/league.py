@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from trailersim.engines import Engine, Status
+from trailersim.outputs.tables import verdicts
 from trailersim.runs.execute import error_rows
 from trailersim.runs.sweep import RunSpec, collect_runs, derived_seeds, safe_name
 from trailersim.scenario import ScenarioError, load_scenario
@@ -134,11 +135,13 @@ def league_table(rows: Sequence[Mapping[str, Any]], controllers: Sequence[str]) 
 
     ``status`` is ``ok`` when every seed ended ``ok``, else the most frequent other status; ``runs``
     and ``ok_runs`` count the seeds. Metrics are medians over the seeds that ended ``ok`` (None
-    when none did).
+    when none did). With verified runs (``--verify``) every row also has ``verified`` and
+    ``verdicts_held``: its physics verdicts checked at a finer step, and how many held.
     """
     cells: dict[tuple[str, str, str], list[Mapping[str, Any]]] = {}
     for r in rows:
         cells.setdefault((r["scenario"], r["engine"], r[f"swept.{KIND}"]), []).append(r)
+    verified = verdicts(rows)[0] > 0
     order = {k: i for i, k in enumerate(controllers)}
     out = []
     for (scenario, engine, kind), runs in sorted(
@@ -159,6 +162,8 @@ def league_table(rows: Sequence[Mapping[str, Any]], controllers: Sequence[str]) 
         for column, heading in LEAGUE_COLUMNS[1:]:
             values = [r[column] for r in ok if isinstance(r.get(column), int | float)]
             row[heading] = statistics.median(values) if values else None
+        if verified:  # --verify: the cell's physics verdicts checked at a finer step, and those that held
+            row["verified"], row["verdicts_held"] = verdicts(runs)
         out.append(row)
     return out
 

@@ -22,6 +22,7 @@ from trailersim.engines.loop import PlantError, run_closed_loop
 from trailersim.engines.trace import Trace, trace_columns
 from trailersim.kinematics.reference import SpeedProfile
 from trailersim.outputs import files, summary
+from trailersim.runs.verify import finer_scenario, verification, wanted
 from trailersim.scenario import Scenario
 
 
@@ -116,6 +117,7 @@ def run_scenario(
     plots: bool = False,
     recording: bool = False,
     mcap: bool = False,
+    verify: str | None = None,
 ) -> ScenarioResult:
     """Run ``engines`` on one scenario; compare them when both ran; write the outputs.
 
@@ -129,6 +131,8 @@ def run_scenario(
         recording: write the rerun recording ``out_dir/run.rrd``
             (:mod:`trailersim.outputs.recording`).
         mcap: write the ROS 2 messages ``out_dir/run.mcap`` (:mod:`trailersim.outputs.ros`).
+        verify: ``"failures"`` or ``"all"``: check the physics run (when it failed, or always) against
+            the same run at a finer step (:mod:`trailersim.runs.verify`); None: not.
     """
     from tqdm import tqdm
 
@@ -143,6 +147,18 @@ def run_scenario(
             leave=False,
         ) as bar:
             runs[engine] = run_engine(sc, engine, profile=profile, progress=lambda k: bar.update(k - bar.n))
+    physics = runs.get(Engine.PHYSICS)
+    if physics is not None and wanted(verify, physics.summary):
+        with tqdm(
+            total=sc.control_steps,
+            desc=f"{sc.name} [physics at a finer step]",
+            unit="step",
+            disable=None if progress else True,
+            leave=False,
+        ) as bar:
+            step = lambda k: bar.update(k - bar.n)  # noqa: E731
+            fine = run_engine(finer_scenario(sc), Engine.PHYSICS, profile=profile, progress=step)
+        physics.summary["verification"] = verification(sc, physics, fine)
     traces = {e: r.trace for e, r in runs.items()}
     result = summary.run_summary(
         scenario=sc.name,
@@ -190,6 +206,13 @@ def format_table(result: ScenarioResult) -> str:
         )
         if s["reason"]:
             lines.append(f"  {s['reason']}")
+        check = s.get("verification")
+        if check:
+            verdict = "holds" if check["verdict_holds"] else f"does not hold ({check['disagrees']})"
+            lines.append(
+                f"  at a {1e3 * check['timestep_s']:g} ms step: {check['status']}; the verdict {verdict}; "
+                f"hinge RMS diff {1e3 * (check['hinge_rms_diff_m'] or 0.0):.2f} mm"
+            )
     comp = result.summary.get("comparison")
     if comp:
         lines.append(

@@ -52,6 +52,8 @@ class RunSpec:
         engines: engines to run.
         fingerprint: the resolved scenario's fingerprint (every key after overrides and defaults,
             the seed, the trailersim version).
+        verify: check the physics run against a finer step (``"failures"``, ``"all"``; None: not), see
+            :mod:`trailersim.runs.verify`.
     """
 
     run_id: str
@@ -60,6 +62,7 @@ class RunSpec:
     swept: Mapping[str, Any] = field(default_factory=dict)
     engines: tuple[Engine, ...] = ENGINES
     fingerprint: str = ""
+    verify: str | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "engines", tuple(map(Engine, self.engines)))
@@ -68,7 +71,10 @@ class RunSpec:
     def identity(self) -> str:
         """What made the run: the scenario's fingerprint and the engines, hashed. A batch reuses a saved
         run only when its identity matches."""
-        text = json.dumps({"scenario": self.fingerprint, "engines": [e.value for e in self.engines]})
+        made = {"scenario": self.fingerprint, "engines": [e.value for e in self.engines]}
+        if self.verify:  # a verified run has more in its rows (unverified runs keep their identity)
+            made["verify"] = self.verify
+        text = json.dumps(made)
         return hashlib.sha256(text.encode()).hexdigest()
 
 
