@@ -8,8 +8,16 @@ episode), so world ``i`` after ``reset(seed=s)`` is the single environment after
 step for step. With the kinematic engine the worlds' agent steps and observations run in one compiled
 call (:func:`~trailersim.envs.kernels.vector_kernel`) and the rewards as array operations; with the
 physics engine each world steps its own MuJoCo model in turn (its cost is MuJoCo's). Episodes reset
-themselves the step after they end (Gymnasium's ``AutoresetMode.NEXT_STEP``): that step returns the
-new episode's first observation with reward 0, its action ignored.
+themselves (``autoreset_mode``, a keyword of ``make_vec``): the step after they end (Gymnasium's
+``AutoresetMode.NEXT_STEP``, the default: that step returns the new episode's first observation with
+reward 0, its action ignored) or in the step they end (``AutoresetMode.SAME_STEP``: that step returns
+the new episode's first observation, the ended one's in ``info["final_obs"]`` and its info in
+``info["final_info"]``, as Gymnasium's own vector environments do).
+
+The episode contract is the single environment's under ``gymnasium.make``: an episode is truncated
+after ``max_episode_steps`` agent steps (``make_vec``'s keyword, else the registration's
+:data:`~trailersim.envs.v1.MAX_EPISODE_STEPS`; None: no limit), as Gymnasium's ``TimeLimit`` does,
+or at its scenario's end, whichever comes first.
 """
 
 from __future__ import annotations
@@ -39,6 +47,7 @@ from trailersim.envs.kernels import (
 from trailersim.envs.reward import reward, reward_terms
 from trailersim.envs.v1 import TrailerTrackingV1Env
 
+INFO_KEYS = ("t", "err_m", "periods", "status", "reason")  # a step's info, a value per world
 MEMORY_SHARE = 0.8  # of the memory available, what the worlds' episode logs may take
 WORLD_OVERHEAD_BYTES = 200_000  # a world's own objects besides its log (measured: about 45 kB)
 
@@ -74,11 +83,39 @@ class TrailerTrackingVectorEnv(gym.vector.VectorEnv):
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}  # noqa: RUF012
 
-    def __init__(self, num_envs: int, scenario: Any = None, engine: str = "kinematic", **kwargs: Any) -> None:
+    def __init__(
+        self,
+        num_envs: int,
+        scenario: Any = None,
+        engine: str = "kinematic",
+        *,
+        max_episode_steps: int | None = None,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        **kwargs: Any,
+    ) -> None:
         if not (isinstance(num_envs, int) and 1 <= num_envs <= 100_000):
             raise ValueError(f"num_envs: expected an integer from 1 to 100000, got {num_envs!r}")
+        if max_episode_steps is not None and not (
+            isinstance(max_episode_steps, int | np.integer)
+            and not isinstance(max_episode_steps, bool)
+            and max_episode_steps >= 1
+        ):
+            raise ValueError(
+                f"max_episode_steps: expected a positive integer or None, got {max_episode_steps!r}"
+            )
+        try:
+            autoreset_mode = AutoresetMode(autoreset_mode)
+        except ValueError:
+            modes = [AutoresetMode.NEXT_STEP.value, AutoresetMode.SAME_STEP.value]
+            raise ValueError(f"autoreset_mode: expected one of {modes}, got {autoreset_mode!r}") from None
+        if autoreset_mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
+            raise ValueError(
+                f"autoreset_mode: {autoreset_mode.value} is not supported: the worlds reset themselves"
+            )
+        self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
+        self.autoreset_mode = autoreset_mode
+        self.metadata = {**type(self).metadata, "autoreset_mode": autoreset_mode}
         kwargs.pop("render_mode", None)
-        kwargs.pop("max_episode_steps", None)  # the spec's; each world truncates at its scenario's end
         first = TrailerTrackingV1Env(scenario, engine, **kwargs)
         self._check_scenarios(first, num_envs)
         self.envs = [first] + [TrailerTrackingV1Env(scenario, engine, **kwargs) for _ in range(num_envs - 1)]
@@ -89,6 +126,7 @@ class TrailerTrackingVectorEnv(gym.vector.VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
         self._ended = np.zeros(num_envs, dtype=bool)
+        self._elapsed = np.zeros(num_envs, dtype=np.int64)  # each world's agent steps in its episode
         self._obs = np.zeros((num_envs, *self.single_observation_space.shape))
         self._result = np.zeros((num_envs, RESULT_WIDTH))
         self._last_cmd = np.zeros((num_envs, 2))
@@ -156,9 +194,8 @@ class TrailerTrackingVectorEnv(gym.vector.VectorEnv):
 
     @staticmethod
     def _stack_infos(infos: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
-        keys = ("t", "err_m", "periods", "status", "reason")
         out: dict[str, Any] = {}
-        for key in keys:
+        for key in INFO_KEYS:
             values = [i[key] for i in infos]
             out[key] = np.array(values, dtype=object if key in ("status", "reason") else float)
             out[f"_{key}"] = np.ones(len(infos), dtype=bool)
@@ -182,6 +219,7 @@ class TrailerTrackingVectorEnv(gym.vector.VectorEnv):
             infos.append(info)
         self._check_worlds(range(self.num_envs))
         self._ended[:] = False
+        self._elapsed[:] = 0
         self._last_cmd[:] = 0.0
         self._pack()
         return np.stack(obs), self._stack_infos(infos)
@@ -194,18 +232,57 @@ class TrailerTrackingVectorEnv(gym.vector.VectorEnv):
             )
         actions = np.clip(actions, -1.0, 1.0)
         if self._episodes is not None:
-            return self._step_compiled(actions)
+            obs, rewards, terminated, truncated, infos = self._step_compiled(actions)
+        else:
+            obs, rewards, terminated, truncated, infos = self._step_worlds(actions)
+        return self._ends(obs, rewards, terminated, truncated, infos)
+
+    def _step_worlds(self, actions):
+        """Each world's step in turn (the physics engine, or worlds outside the compiled step)."""
         n = self.num_envs
         obs = np.empty((n, *self.single_observation_space.shape), dtype=np.float32)
         rewards, terminated, truncated = np.zeros(n), np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
         infos: list[dict[str, Any]] = [{} for _ in range(n)]
         for i, env in enumerate(self.envs):
             if self._ended[i]:  # the step after an episode ended: the next one begins
-                obs[i], infos[i] = env.reset()
+                obs[i], infos[i] = self._restart(i)
             else:
                 obs[i], rewards[i], terminated[i], truncated[i], infos[i] = env.step(actions[i])
-        self._ended = terminated | truncated
         return obs, rewards, terminated, truncated, self._stack_infos(infos)
+
+    def _restart(self, i: int) -> tuple[np.ndarray, dict[str, Any]]:
+        """World ``i``'s next episode: its first observation and info."""
+        env = self.envs[i]
+        obs, info = env.reset()
+        self._elapsed[i] = 0
+        self._last_cmd[i] = 0.0
+        if self._episodes is not None:
+            self._check_worlds([i])
+            self._episodes[i] = env.current.kernel_args()
+            self._obs[i] = env._obs
+        return obs, info
+
+    def _ends(self, obs, rewards, terminated, truncated, infos):
+        """The episode contract (the time limit, as ``TimeLimit`` does) and the autoreset of the worlds
+        whose episode ended."""
+        stepped = ~self._ended  # the worlds that took a step (not the ones that began an episode)
+        self._elapsed[stepped] += 1
+        if self.max_episode_steps is not None:
+            truncated = truncated | (stepped & (self._elapsed >= self.max_episode_steps))
+        ended = stepped & (terminated | truncated)
+        if self.autoreset_mode is AutoresetMode.SAME_STEP and ended.any():
+            for i in np.flatnonzero(ended):
+                final = {key: infos[key][i] for key in INFO_KEYS}
+                if "reward_terms" in infos:
+                    final["reward_terms"] = {k: v[i] for k, v in infos["reward_terms"].items()}
+                infos = self._add_info(infos, {"final_obs": obs[i].copy(), "final_info": final}, i)
+                obs[i], info = self._restart(i)
+                for key in INFO_KEYS:
+                    infos[key][i] = info[key]
+            self._ended[:] = False
+        else:
+            self._ended = ended
+        return obs, rewards, terminated, truncated, infos
 
     def _step_compiled(self, actions):
         """Every world's agent step in one compiled call; the rewards as :meth:`TrailerTrackingV1Env._outcome`
@@ -214,11 +291,7 @@ class TrailerTrackingVectorEnv(gym.vector.VectorEnv):
         sc = first.scenario
         restart = np.flatnonzero(self._ended)
         for i in restart:  # the step after an episode ended: the next one begins
-            _, info = self.envs[i].reset()
-            self._check_worlds([i])
-            self._episodes[i] = self.envs[i].current.kernel_args()
-            self._last_cmd[i] = 0.0
-            self._obs[i] = self.envs[i]._obs
+            _, info = self._restart(i)
             result[i] = 0.0  # what the reset says: nothing run yet, its error
             result[i, WHAT], result[i, ERROR] = CONTINUE, info["err_m"]
         active = ~self._ended
@@ -264,7 +337,6 @@ class TrailerTrackingVectorEnv(gym.vector.VectorEnv):
         rewards = reward(terms, terminated)
         rewards[~active] = 0.0
         self._last_cmd[active] = result[active][:, [CMD_V0, CMD_W0]]
-        self._ended = terminated | truncated
         t = result[:, STEP] * sc.controller.period_s
         infos = {"t": t, "err_m": err, "periods": periods.copy(), "status": status, "reason": reason}
         infos["reward_terms"] = terms
