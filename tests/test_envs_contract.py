@@ -108,3 +108,18 @@ def test_a_cleanrl_style_loop_logs_its_episodes():
 def test_bad_contract_arguments_are_refused(kwargs, message):
     with pytest.raises(ValueError, match=message):
         TrailerTrackingVectorEnv(1, **kwargs)
+
+
+def test_the_first_environment_says_once_that_its_kernels_compile(monkeypatch, caplog):
+    from trailersim.envs import v1
+
+    monkeypatch.setattr(v1.jit_cache, "cold", lambda package, part="engines": part == "envs")  # a cold cache
+    v1._announce_compile.cache_clear()
+    try:
+        with caplog.at_level("WARNING", logger="trailersim.envs"):
+            gym.make(ENV_ID_V1).close()
+            gym.make(ENV_ID_V1).close()
+        said = [r for r in caplog.records if "compiling the environment's kernels" in r.getMessage()]
+        assert len(said) == 1 and "trailersim warmup --env" in said[0].getMessage()
+    finally:
+        v1._announce_compile.cache_clear()

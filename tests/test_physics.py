@@ -300,3 +300,33 @@ def test_the_wheel_servo_answers_a_step_as_a_first_order_lag_of_time_constant_j_
         speeds.append(d.qvel[dof])
     expected = 0.2 * (1.0 - np.exp(-np.array(times) / tau))
     assert np.max(np.abs(np.array(speeds) - expected)) < 0.02 * 0.2  # within 2 % of the step
+
+
+def test_mujoco_warnings_outside_trailersims_calls_stay_their_owners(caplog):
+    """trailersim logs MuJoCo's warnings only while its own calls run: another library's handler is back
+    after each, and a warning of another model's step goes to it, not to ``trailersim.mujoco``."""
+    import mujoco
+
+    from trailersim.build import initial_configuration
+    from trailersim.engines.physics import PhysicsPlant
+
+    theirs: list[str] = []
+    before = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(theirs.append)
+    try:
+        sc = load_scenario("scenarios/circle_r2.toml", {"duration_s": 1.0})
+        plant = PhysicsPlant(sc.physics, initial_configuration(sc), sc.controller.period_s)
+        plant.data.qvel[:] = 1e30  # diverges in trailersim's own step: its log
+        assert plant.advance(0.0, 0.0, sc.controller.period_s) is not None
+        assert mujoco.get_mju_user_warning() == theirs.append
+        assert [r for r in caplog.records if r.name == "trailersim.mujoco"] and not theirs
+        caplog.clear()
+        other = mujoco.MjModel.from_xml_string(
+            "<mujoco><worldbody><body><freejoint/><geom size='.1'/></body></worldbody></mujoco>"
+        )
+        data = mujoco.MjData(other)
+        data.qvel[:] = 1e30
+        mujoco.mj_step(other, data)  # another library's step: its handler
+        assert theirs and not [r for r in caplog.records if r.name == "trailersim.mujoco"]
+    finally:
+        mujoco.set_mju_user_warning(before)

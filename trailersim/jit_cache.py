@@ -104,12 +104,13 @@ def refresh(package: Path) -> None:
         pass
 
 
-def cold(package: Path) -> bool:
-    """Whether no compiled kernel is cached under ``package`` yet (where numba can write its cache).
+def cold(package: Path, part: str = "engines") -> bool:
+    """Whether no compiled kernel of ``part`` (a subpackage: the engines', the environments') is cached
+    under ``package`` yet (where numba can write its cache).
 
     A read-only install caches elsewhere: then this says False (nothing to announce).
     """
-    folder = package / "engines" / "__pycache__"
+    folder = package / part / "__pycache__"
     try:
         if not os.access(package, os.W_OK):
             return False

@@ -77,7 +77,20 @@ def _log_mujoco_warning(text: str) -> None:
     MUJOCO_LOG.warning("MuJoCo: %s", text)
 
 
-mujoco.set_mju_user_warning(_log_mujoco_warning)
+def mujoco_warnings(method):
+    """``method`` with MuJoCo's warnings going to the ``trailersim.mujoco`` log while it runs, and the
+    handler found before it put back after: another library's MuJoCo warnings stay its own."""
+
+    @functools.wraps(method)
+    def wrapped(*args, **kwargs):
+        before = mujoco.get_mju_user_warning()
+        mujoco.set_mju_user_warning(_log_mujoco_warning)
+        try:
+            return method(*args, **kwargs)
+        finally:
+            mujoco.set_mju_user_warning(before)
+
+    return wrapped
 
 
 @njit(cache=True)
@@ -308,6 +321,7 @@ class PhysicsPlant:
     robot's achieved ``v0_actual``, ``w0_actual``, and the servo torques.
     """
 
+    @mujoco_warnings
     def __init__(self, params: ModelParams, q0: Sequence[float], period_s: float) -> None:
         self.params = params
         self.world = params.world
@@ -401,6 +415,7 @@ class PhysicsPlant:
         patch = field.heights[max(lo[1], 0) : min(hi[1], rows), max(lo[0], 0) : min(hi[0], cols)]
         return float(patch.max()) + 0.002 if patch.size else 0.0
 
+    @mujoco_warnings
     def reset(self, q0: Sequence[float]) -> None:
         """Back to rest at ``q0 = (x0, y0, θ0..θn)`` without building or settling the model again.
 
@@ -454,6 +469,7 @@ class PhysicsPlant:
     def hitch(self) -> list[float]:
         return self._read().true[3:].tolist()
 
+    @mujoco_warnings
     def advance(self, v0: float, w0: float, dt: float, steps: int | None = None) -> str | Stop | None:
         """Drive the wheels at the speeds of ``(v0, ω0)`` (a car's steering at its angle) for one control
         period."""
@@ -501,6 +517,7 @@ class PhysicsPlant:
             return "MuJoCo warning " + ", ".join(names)
         return None
 
+    @mujoco_warnings
     def run_compiled(self, args: Packed, until: int) -> tuple[int, str | None]:
         """Control periods up to step ``until``.
 

@@ -14,7 +14,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, typed
 
 from trailersim.engines.kinematic import kinematic_advance, kinematic_read, touched
 from trailersim.engines.loop import (
@@ -176,6 +176,26 @@ def observation_kernel(args, lookahead, scales, lay, out):
     headings_into(true[2], true[3:], thetas)
     tx, ty = point_kernel(geo.rear, geo.front, true[0], true[1], thetas, geo.link_m, geo.backward)
     return hypot(obs[REF_X] - tx, obs[REF_Y] - ty)
+
+
+@njit(cache=True)
+def episodes_list(first):
+    """A typed list of the worlds' kernel arguments holding ``first`` (world 0's), for
+    :func:`vector_kernel`; made here, compiled and cached, so that no process compiles the typed list's
+    own methods (seconds at every fresh process's first reset)."""
+    episodes = typed.List()
+    episodes.append(first)
+    return episodes
+
+
+@njit(cache=True)
+def put_episode(episodes, i, item):
+    """World ``i``'s kernel arguments into ``episodes`` (appended when ``i`` is its length), cached as
+    :func:`episodes_list` (a process's first autoreset stalled seconds on the list's own setitem)."""
+    if i == len(episodes):
+        episodes.append(item)
+    else:
+        episodes[i] = item
 
 
 @njit(cache=True)

@@ -82,7 +82,9 @@ curriculum function returns options merged under the reset's own.
 
 from __future__ import annotations
 
+import functools
 import json
+import logging
 import math
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -91,6 +93,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
+from trailersim import jit_cache
 from trailersim.build import make_loop, plan
 from trailersim.engines import Engine, Status
 from trailersim.engines.kinematic import KinematicPlant
@@ -243,6 +246,22 @@ class Episode:
         return v + a_v * gain[0], w + a_w * gain[1], ref_speed
 
 
+LOG = logging.getLogger("trailersim.envs")
+
+
+@functools.cache
+def _announce_compile() -> None:
+    """Say once per process, when the first environment is made, that its kernels will compile (a first
+    reset and step after an install take that long)."""
+    import trailersim
+
+    if jit_cache.cold(Path(trailersim.__file__).parent, "envs"):
+        LOG.warning(
+            "trailersim: compiling the environment's kernels (once per install, about two minutes on two "
+            "cores; later processes load them; `trailersim warmup --env` does it ahead)"
+        )
+
+
 class TrailerTrackingV1Env(TrailerEnvBase):
     """Reverse a robot with n trailers along a path (see the module's text)."""
 
@@ -267,6 +286,7 @@ class TrailerTrackingV1Env(TrailerEnvBase):
         width: int = 640,
         height: int = 480,
     ) -> None:
+        _announce_compile()
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         if not (isinstance(action_repeat, int) and 1 <= action_repeat <= 1000):

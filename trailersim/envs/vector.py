@@ -29,7 +29,6 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
-from numba import typed
 
 from trailersim.engines import Engine, Status
 from trailersim.engines.loop import CONTINUE
@@ -42,6 +41,8 @@ from trailersim.envs.kernels import (
     SATURATED,
     STEP,
     WHAT,
+    episodes_list,
+    put_episode,
     vector_kernel,
 )
 from trailersim.envs.reward import reward, reward_terms
@@ -179,9 +180,14 @@ class TrailerTrackingVectorEnv(gym.vector.VectorEnv):
         return self.engine is Engine.KINEMATIC and all(e.current.kinematic for e in self.envs)
 
     def _pack(self) -> None:
-        """The typed list of the worlds' kernel arguments (one unboxing per world and episode)."""
-        compiled = self._compiled()
-        self._episodes = typed.List([e.current.kernel_args() for e in self.envs]) if compiled else None
+        """The typed list of the worlds' kernel arguments (one unboxing per world and episode), made and
+        filled by cached kernels (:func:`~trailersim.envs.kernels.episodes_list`)."""
+        self._episodes = None
+        if self._compiled():
+            episodes = episodes_list(self.envs[0].current.kernel_args())
+            for i, env in enumerate(self.envs[1:], start=1):
+                put_episode(episodes, i, env.current.kernel_args())
+            self._episodes = episodes
 
     def _check_shape(self) -> None:
         shape = self.single_observation_space.shape
@@ -258,7 +264,7 @@ class TrailerTrackingVectorEnv(gym.vector.VectorEnv):
         self._last_cmd[i] = 0.0
         if self._episodes is not None:
             self._check_worlds([i])
-            self._episodes[i] = env.current.kernel_args()
+            put_episode(self._episodes, i, env.current.kernel_args())
             self._obs[i] = env._obs
         return obs, info
 
