@@ -100,6 +100,7 @@ def main() -> None:
         "episodes": len(rows),
         "ppo": {"success": ppo_ok, "mean_return": ppo_return, "statuses": ppo_statuses},
         "vltm": {"success": vltm_ok, "mean_return": vltm_return, "statuses": vltm_statuses},
+        "versions": _versions(),
     }
     (args.out / "result.json").write_text(json.dumps(result, indent=2) + "\n")
     plot_curve(rows, args.out / "curve.png", args, vltm_return)
@@ -108,6 +109,21 @@ def main() -> None:
         f"{wall / 60:.1f} min: PPO {ppo_ok:.0%} ok (mean return {ppo_return:.1f}), "
         f"VLTM {vltm_ok:.0%} ok ({vltm_return:.1f}) from {EVAL_STARTS} random starts"
     )
+
+
+def _versions() -> dict[str, str]:
+    """trailersim's, MuJoCo's and numpy's versions (a run's summary's), and the learning stack's."""
+    from importlib import metadata
+
+    from trailersim.outputs.summary import versions
+
+    out = dict(versions())
+    for package in ("stable-baselines3", "torch", "gymnasium"):
+        try:
+            out[package] = metadata.version(package)
+        except metadata.PackageNotFoundError:
+            out[package] = "missing"
+    return out
 
 
 def _has_rich() -> bool:
