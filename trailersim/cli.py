@@ -65,6 +65,17 @@ VERIFY_HELP = (
 VERIFY_MODES = ("failures", "all")  # as trailersim.runs.verify.MODES (not imported here: --help stays fast)
 
 
+def _add_verify(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--verify",
+        nargs="?",
+        const="failures",
+        choices=VERIFY_MODES,
+        metavar="failures|all",
+        help=VERIFY_HELP,
+    )
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="trailersim",
@@ -93,14 +104,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--seed", type=int, metavar="N", help="override the scenario's seed")
     run.add_argument("--duration", type=float, metavar="S", help="override duration_s [s]")
     run.add_argument("--quiet", action="store_true", help="no progress bar and no table")
-    run.add_argument(
-        "--verify",
-        nargs="?",
-        const="failures",
-        choices=VERIFY_MODES,
-        metavar="failures|all",
-        help=VERIFY_HELP,
-    )
+    _add_verify(run)
     media = run.add_argument_group("pictures")
     media.add_argument(
         "--video", action="store_true", help="write DIR/video.mp4 (H.264, rendered off-screen)"
@@ -294,14 +298,7 @@ def _add_batch_arguments(parser: argparse.ArgumentParser, default_out: str) -> N
     parser.add_argument("--address", help="Ray cluster address (default: start a local Ray instance)")
     parser.add_argument("--engine", choices=ENGINE_CHOICES, help="override the engines")
     parser.add_argument("--timeout", type=float, metavar="S", help="per-run wall-clock limit [s]")
-    parser.add_argument(
-        "--verify",
-        nargs="?",
-        const="failures",
-        choices=VERIFY_MODES,
-        metavar="failures|all",
-        help=VERIFY_HELP,
-    )
+    _add_verify(parser)
     parser.add_argument(
         "--report", action="store_true", help="write DIR/report.html at the end (see `trailersim report`)"
     )

@@ -8,6 +8,7 @@ assembles each engine's loop.
 
 from __future__ import annotations
 
+import contextlib
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -107,6 +108,16 @@ class ScenarioResult:
     summary: dict[str, Any]
 
 
+@contextlib.contextmanager
+def _bar(total: int, desc: str, unit: str, shown: bool):
+    """A progress bar (shown on a terminal when ``shown``): yields the ``progress(k)`` callback that a run
+    or the video reports how far it is to."""
+    from tqdm import tqdm
+
+    with tqdm(total=total, desc=desc, unit=unit, disable=None if shown else True, leave=False) as bar:
+        yield lambda k: bar.update(k - bar.n)
+
+
 def run_scenario(
     sc: Scenario,
     engines: Sequence[Engine | str] = ENGINES,
@@ -134,29 +145,14 @@ def run_scenario(
         verify: ``"failures"`` or ``"all"``: check the physics run (when it failed, or always) against
             the same run at a finer step (:mod:`trailersim.runs.verify`); None: not.
     """
-    from tqdm import tqdm
-
     profile = plan(sc)
     runs: dict[Engine, EngineRun] = {}
     for engine in map(Engine, engines):
-        with tqdm(
-            total=sc.control_steps,
-            desc=f"{sc.name} [{engine}]",
-            unit="step",
-            disable=None if progress else True,
-            leave=False,
-        ) as bar:
-            runs[engine] = run_engine(sc, engine, profile=profile, progress=lambda k: bar.update(k - bar.n))
+        with _bar(sc.control_steps, f"{sc.name} [{engine}]", "step", progress) as step:
+            runs[engine] = run_engine(sc, engine, profile=profile, progress=step)
     physics = runs.get(Engine.PHYSICS)
     if physics is not None and wanted(verify, physics.summary):
-        with tqdm(
-            total=sc.control_steps,
-            desc=f"{sc.name} [physics at a finer step]",
-            unit="step",
-            disable=None if progress else True,
-            leave=False,
-        ) as bar:
-            step = lambda k: bar.update(k - bar.n)  # noqa: E731
+        with _bar(sc.control_steps, f"{sc.name} [physics at a finer step]", "step", progress) as step:
             fine = run_engine(finer_scenario(sc), Engine.PHYSICS, profile=profile, progress=step)
         physics.summary["verification"] = verification(sc, physics, fine)
     traces = {e: r.trace for e, r in runs.items()}
@@ -185,12 +181,8 @@ def run_scenario(
             from trailersim.outputs.video import frame_rows, write_video
 
             total = len(frame_rows(traces[primary_engine(traces)], sc.controller.rate_hz, video))
-            with tqdm(
-                total=total, desc=f"{sc.name} [video]", unit="frame", disable=None if progress else True
-            ) as bar:
-                write_video(
-                    Path(out_dir) / "video.mp4", sc, traces, video, progress=lambda k: bar.update(k - bar.n)
-                )
+            with _bar(total, f"{sc.name} [video]", "frame", progress) as frame:
+                write_video(Path(out_dir) / "video.mp4", sc, traces, video, progress=frame)
     return ScenarioResult(scenario=sc, runs=runs, summary=result)
 
 
