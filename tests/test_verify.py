@@ -179,6 +179,18 @@ def test_a_verified_run_has_its_own_identity():
             ["batch", "scenarios/circle_r2.toml", "--engine", "kinematic", "--verify"],
             "none of these runs physics",
         ),
+        (
+            [
+                "compare",
+                "scenarios/circle_r2.toml",
+                "--controllers",
+                "vltm",
+                "--engine",
+                "kinematic",
+                "--verify",
+            ],
+            "none of these runs physics",
+        ),
     ],
 )
 def test_verify_without_physics_is_refused(argv, message, capsys, tmp_path, monkeypatch):

@@ -637,12 +637,12 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     if not 1 <= args.seeds <= 1000:
         raise BadInput(f"--seeds: expected an integer from 1 to 1000, got {args.seeds}")
     league = league_runs(args.inputs, [k.strip() for k in args.controllers.split(",")], engines, args.seeds)
+    specs = _verified(args, league.specs)
     out = writable_folder(args.out)  # checked before any run
     league_files = ("league.parquet", "league.csv", "league.png", "results.parquet", "results.csv")
     check_outputs(out, (*league_files, *_extra_files(args)), _extra_folders(args))
     _clear_failure_files(args, out)
     _announce_compiling(args)
-    specs = _verified(args, league.specs)
     result = run_batch(
         specs,
         out,
