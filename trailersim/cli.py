@@ -364,8 +364,9 @@ def _announce_compiling(args: argparse.Namespace) -> None:
 
     if not args.quiet and cold(Path(__file__).parent):
         print(
-            "trailersim: compiling the simulation kernels (once per install, about two minutes with both "
-            "engines side by side on two cores; later runs load them; `trailersim warmup` does it ahead)"
+            "trailersim: compiling the simulation kernels (once per install, about a minute and a half on "
+            "two cores: the control step's parts side by side, then the engines' loops; later runs load "
+            "them; `trailersim warmup` does it ahead)"
         )
 
 
