@@ -3,7 +3,7 @@
 - v0 (``TrailerTracking-v0`` on the 3-trailer circle), one control period per step, per engine;
 - v1 (``TrailerTracking-v1``, its default scenario, ``action_repeat`` 10 and 1), one environment
   against the native vector environment of ``--num-envs`` worlds, per engine;
-- the cost of a ``reset`` of v1 per engine.
+- the cost of a ``reset`` of v1 per engine, and of a world's autoreset in the vector environment.
 
 A random policy acts (uniform in the action box; episodes that end are reset). Steps are agent
 steps; "world-steps/s" of a vector environment counts each world's step.
@@ -48,6 +48,33 @@ def vector_rate(steps: int, num_envs: int, **kwargs) -> float:
     return steps * num_envs / (time.perf_counter() - start)
 
 
+def autoreset_cost(steps: int, num_envs: int) -> tuple[float, float, int]:
+    """The vector env's extra seconds per world reset (kinematic): ``steps`` steps of full reverse and full
+    turn (the trains jackknife within a few steps, and reset) against VLTM (residual mode, the zero
+    action: they stay alive), each after a warm-up; and the resets counted."""
+    seconds, resets = [], 0
+    for residual, value in ((True, 0.0), (False, 1.0)):
+        envs = gymnasium.make_vec(
+            trailersim.envs.ENV_ID_V1,
+            num_envs=num_envs,
+            vectorization_mode="vector_entry_point",
+            residual=residual,
+        )
+        action = np.tile([-value, value], (num_envs, 1))
+        envs.reset(seed=0)
+        for _ in range(20):
+            envs.step(action)  # warm: compiled, and the first autoresets done
+        envs.reset(seed=0)
+        start, ended = time.perf_counter(), 0
+        for _ in range(steps):
+            _, _, terminated, truncated, _ = envs.step(action)
+            ended += int((terminated | truncated).sum())
+        seconds.append(time.perf_counter() - start)
+        resets = ended
+        envs.close()
+    return (seconds[1] - seconds[0]) / max(resets, 1), seconds[1] / steps, resets
+
+
 def reset_time(engine: str, resets: int = 20) -> float:
     env = gymnasium.make(trailersim.envs.ENV_ID_V1, engine=engine)
     env.reset(seed=0)
@@ -84,6 +111,11 @@ def main() -> None:
     kin, phys = reset_time("kinematic"), reset_time("physics")
     print(
         f"v1 reset: kinematic {1e3 * kin:.2f} ms, physics {1e3 * phys:.2f} ms ({phys / kin:.2f}× kinematic)"
+    )
+    extra, _, resets = autoreset_cost(max(50, args.steps // 10), n)
+    print(
+        f"v1 vector env of {n}, a world's autoreset (kinematic, {resets} of them): about "
+        f"{1e3 * extra:.2f} ms each ({extra / kin:.2f}× a single env's reset)"
     )
 
 
