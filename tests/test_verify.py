@@ -232,3 +232,9 @@ def test_maps_and_the_league_mark_cells_whose_verdict_did_not_hold(monkeypatch, 
     table += [{**cell, "controller": "lq_path", "verified": 1, "verdicts_held": 1}]
     plots.plot_league(tmp_path, table, ["vltm", "lq_path"])
     assert drawn[0] == [["J*", "J"]]
+
+
+def test_the_command_line_offers_the_modes_the_check_knows():
+    from trailersim import cli
+
+    assert cli.VERIFY_MODES == verify.MODES  # written twice so that --help need not import the engines

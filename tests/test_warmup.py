@@ -77,10 +77,12 @@ def test_a_warm_cache_adds_no_step_parts(monkeypatch):
 
 
 @pytest.mark.parametrize("workers", [1, 2])
-def test_tasks_finish_after_what_they_wait_for(monkeypatch, workers):
+@pytest.mark.parametrize("given", ["in order", "reversed"])  # the order tasks are given in does not matter
+def test_tasks_finish_after_what_they_wait_for(monkeypatch, workers, given):
     monkeypatch.setattr(warmup, "uncompiled", lambda tasks=(): [])  # only these tasks
     names = ["a", "b", "c", "d"]
-    tasks = {n: functools.partial(float, str(i)) for i, n in enumerate(names)}  # picklable, instant
+    order = names if given == "in order" else names[::-1]
+    tasks = {n: functools.partial(float, str(names.index(n))) for n in order}  # picklable, instant
     after = {"c": ("a", "b"), "d": "c"}
     finished = []
     seconds = warmup.warm_up(tasks, after=after, workers=workers, on_done=lambda n, s: finished.append(n))
@@ -88,6 +90,13 @@ def test_tasks_finish_after_what_they_wait_for(monkeypatch, workers):
     assert sorted(finished) == names
     assert finished.index("c") > max(finished.index("a"), finished.index("b"))
     assert finished.index("d") > finished.index("c")
+
+
+def test_tasks_that_wait_for_one_another_are_refused(monkeypatch):
+    monkeypatch.setattr(warmup, "uncompiled", lambda tasks=(): [])
+    tasks = {n: functools.partial(float, "0") for n in "abc"}
+    with pytest.raises(ValueError, match="in a circle"):
+        warmup.warm_up(tasks, after={"a": "b", "b": "a"}, workers=1)
 
 
 def _signatures(dispatcher) -> int:

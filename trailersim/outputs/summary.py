@@ -243,6 +243,16 @@ def summarize(trace: Trace, *, settle_after_s: float, period_s: float) -> dict[s
 PARTED_M = 0.01  # [m] the engines have parted once their hinges are this far apart
 
 
+def hinge_distances(a: Trace, b: Trace) -> np.ndarray:
+    """The distance [m] between two runs' tracked hinges, row by row over the rows both logged (the same
+    control clock)."""
+    rows = min(len(a.data), len(b.data))
+    return np.hypot(
+        a.column("hinge_x")[:rows] - b.column("hinge_x")[:rows],
+        a.column("hinge_y")[:rows] - b.column("hinge_y")[:rows],
+    )
+
+
 def compare(kinematic: Trace, physics: Trace) -> dict[str, Any]:
     """Physics against kinematic over their common rows (same control clock).
 
@@ -253,11 +263,8 @@ def compare(kinematic: Trace, physics: Trace) -> dict[str, Any]:
         ``parted_at_s``: the first time the hinges are more than :data:`PARTED_M` apart (None if never),
         and ``at_parting``: what the body was doing then (:func:`at_parting`; None if never).
     """
-    rows = min(len(kinematic.data), len(physics.data))
-    dh = np.hypot(
-        physics.column("hinge_x")[:rows] - kinematic.column("hinge_x")[:rows],
-        physics.column("hinge_y")[:rows] - kinematic.column("hinge_y")[:rows],
-    )
+    dh = hinge_distances(physics, kinematic)
+    rows = len(dh)
     dphi = physics.columns_like("phi_")[:rows] - kinematic.columns_like("phi_")[:rows]
     apart = np.flatnonzero(dh > PARTED_M)
     row = int(apart[0]) if apart.size else None

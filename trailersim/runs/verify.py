@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from trailersim.outputs.summary import hinge_distances
 from trailersim.scenario import Scenario
 
 FINER = 4  # the fine run's timestep and ground time constant are the run's divided by this
@@ -93,14 +94,10 @@ def _mm(value: Any) -> str:
 def hinge_differences(coarse: Any, fine: Any) -> tuple[float | None, float | None]:
     """RMS and largest distance [m] between two traces' tracked hinges over the rows both logged (None
     when they share none)."""
-    rows = min(len(coarse.data), len(fine.data))
-    if rows == 0:
+    d = hinge_distances(coarse, fine)
+    if not d.size:
         return None, None
-    d = np.hypot(
-        coarse.column("hinge_x")[:rows] - fine.column("hinge_x")[:rows],
-        coarse.column("hinge_y")[:rows] - fine.column("hinge_y")[:rows],
-    )
-    return float(np.sqrt(np.mean(d * d))), float(d.max())
+    return float(np.sqrt(np.mean(np.square(d)))), float(np.max(d))
 
 
 def verification(sc: Scenario, coarse: Any, fine: Any) -> dict[str, Any]:

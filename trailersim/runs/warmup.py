@@ -3,9 +3,10 @@
 The simulation kernels are numba's, cached on disk beside the sources (numba's ``cache=True``). The first
 run of a fresh install compiles them; every later process loads them. The work comes in two stages:
 
-1. the control step's three parts (:data:`STEP_PARTS`: sensors and estimators, the built-in controllers,
-   the safety layer and the log), each a compiled function of its own that every loop calls, compiled
-   side by side, each by a call on the packed arguments of a tiny run;
+1. the control step's parts (:data:`STEP_PARTS`): the set-up's kernels and the hitch and pose
+   estimators' side by side, then the three that every loop calls, each a compiled function of its own
+   (sensors and estimators, the built-in controllers, the safety layer and the log), each compiled by a
+   call with the types the loops' calls have;
 2. the loops that call them (each engine's, and with ``--env`` the environment's), side by side too,
    each by a tiny run of the default scenario (the kernels' types do not depend on the scenario): they
    load the step's parts from the cache and compile only their own loop.
@@ -131,11 +132,16 @@ def _priorities(tasks: Sequence[str], waits: Mapping[str, Sequence[str]]) -> dic
     """Each task's critical path: its cost and the longest chain of tasks waiting on it (list scheduling:
     the longest chain starts first)."""
     memo: dict[str, float] = {}
+    visiting: set[str] = set()
 
     def path(name: str) -> float:
         if name not in memo:
+            if name in visiting:
+                raise ValueError(f"tasks that wait for one another in a circle: {sorted(visiting)}")
+            visiting.add(name)
             later = [path(w) for w, needs in waits.items() if name in needs]
             memo[name] = COST_S.get(name, 30) + max(later, default=0.0)
+            visiting.discard(name)
         return memo[name]
 
     return {name: path(name) for name in tasks}
@@ -180,30 +186,37 @@ def warm_up(
     workers = workers or max(1, min(max(len(first), rest), os.cpu_count() or 1))
     priority = _priorities(list(tasks), waits)
     seconds: dict[str, float] = {}
-    if workers == 1 or len(tasks) == 1:
-        for name in tasks:  # in order: a task comes after what it waits for
-            seconds[name] = tasks[name]()
-            if on_done is not None:
-                on_done(name, seconds[name])
-        return seconds
-    import multiprocessing
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    ready = list(first)
 
-    ready, pending = list(first), {}
-    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        while ready or pending:
+    def finished(name: str, took: float) -> None:
+        """``name`` is done: the tasks that waited only for what is done now are ready."""
+        seconds[name] = took
+        if on_done is not None:
+            on_done(name, took)
+        for waiting, needs in list(waits.items()):
+            if all(n in seconds for n in needs):
+                ready.append(waiting)
+                del waits[waiting]
+
+    if workers == 1 or len(tasks) == 1:  # here, in turn: the longest chain first, as a pool would
+        while ready:
             ready.sort(key=lambda name: -priority[name])
-            while ready and len(pending) < workers:  # no more at once than processes: the longest first
-                name = ready.pop(0)
-                pending[pool.submit(tasks[name])] = name
-            done, _ = wait(pending, return_when=FIRST_COMPLETED)
-            for fut in done:
-                name = pending.pop(fut)
-                seconds[name] = fut.result()
-                if on_done is not None:
-                    on_done(name, seconds[name])
-            for waiting, needs in list(waits.items()):
-                if all(n in seconds for n in needs):
-                    ready.append(waiting)
-                    del waits[waiting]
+            name = ready.pop(0)
+            finished(name, tasks[name]())
+    else:
+        import multiprocessing
+        from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+        pending: dict = {}
+        with ProcessPoolExecutor(
+            max_workers=workers, mp_context=multiprocessing.get_context("spawn")
+        ) as pool:
+            while ready or pending:
+                ready.sort(key=lambda name: -priority[name])
+                while ready and len(pending) < workers:  # no more at once than processes: the longest first
+                    name = ready.pop(0)
+                    pending[pool.submit(tasks[name])] = name
+                done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    finished(pending.pop(fut), fut.result())
     return {name: seconds[name] for name in tasks}
