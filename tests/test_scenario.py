@@ -57,6 +57,9 @@ def test_every_declared_bound_is_enforced_with_the_key_named(key):
 
 @pytest.mark.parametrize("key", NUMERIC, ids=[k.name for k in NUMERIC])
 def test_every_static_default_lies_in_its_own_range(key):
+    if isinstance(key.default, str) and key.type == "number":  # a word such as "auto"
+        assert key.default in key.words
+        return
     if isinstance(key.default, Derived) or key.default in (REQUIRED, OPTIONAL):
         pytest.skip("derived or no default")
     d = key.default
@@ -78,7 +81,8 @@ def test_the_objects_carry_the_schema_defaults():
     noisy = scenario_from_dict({"sensors": {"pot_backlash_deg": 2.0, "loc_noise_m": 0.005}})
     assert (noisy.estimator.hitch, noisy.estimator.pose) == ("kalman", "ekf")
     assert sc.controller.virtual_link_m == sc.vehicle.hitch_rear_m[-1]  # derived: R_n when reversing
-    assert sc.physics.timestep_s == defaults["physics.timestep_s"]
+    assert defaults["physics.timestep_s"] == defaults["physics.ground_time_constant_s"] == "auto"
+    assert (sc.physics.timestep_s, sc.physics.ground_time_constant_s, sc.step_rule) == (0.002, 0.008, "auto")
     assert sc.physics.floor_friction == defaults["physics.floor_friction"]
     assert sc.physics.caster == defaults["physics.caster"]
     assert sc.metrics.settle_after_s == sc.duration_s / 2  # derived

@@ -24,7 +24,8 @@ from trailersim.runs.sweep import RunSpec
 from trailersim.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
-FAST = {  # the README's fast rectangle (why the engines part)
+FAST = {  # the README's fast rectangle (why the engines part), at 0.3's fixed 2 ms step and 8 ms contact
+    "physics.timestep_s": 0.002,
     "path.speed_mps": 0.79,
     "limits.v_max_mps": 2.0,
     "limits.w_max_radps": 2.0,
@@ -112,13 +113,15 @@ def test_the_bodys_failure_holds():
 
 
 def test_the_finer_scenario_divides_the_step_and_the_ground_contact_only():
+    """...and says so: its step's rule is ``verify``."""
     sc = load_scenario(ROOT / "scenarios" / "rectangle.toml")
     fine = verify.finer_scenario(sc)
     assert fine.physics.timestep_s == sc.physics.timestep_s / 4
     assert fine.physics.ground_time_constant_s == sc.physics.ground_time_constant_s / 4
     same = dataclasses.replace(fine.physics, timestep_s=sc.physics.timestep_s)
     assert dataclasses.replace(same, ground_time_constant_s=sc.physics.ground_time_constant_s) == sc.physics
-    assert dataclasses.replace(fine, physics=sc.physics) == sc
+    assert fine.step_rule == "verify" and fine.step.timestep_s == fine.physics.timestep_s
+    assert dataclasses.replace(fine, physics=sc.physics, step_rule=sc.step_rule) == sc
     assert round(sc.controller.period_s / fine.physics.timestep_s) * fine.physics.timestep_s == pytest.approx(
         sc.controller.period_s
     )  # still a whole number of steps per control period

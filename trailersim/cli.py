@@ -380,15 +380,21 @@ def _load_single(path: str, overrides: dict[str, Any] | None = None):
 
 def _cmd_check(args: argparse.Namespace) -> int:
     from trailersim.build import plan
+    from trailersim.mjcf.step import coarser_than_rule
 
     sc = _load_single(args.scenario)
     profile = plan(sc)
     direction = "backward" if sc.controller.backward else "forward"
     note = "feasible" if profile.feasible else f"INFEASIBLE: {profile.reason}"
+    step = sc.step
     print(
         f"{args.scenario}: ok — {sc.name}: {sc.vehicle.trailers} trailers, {direction}, "
-        f"{sc.path_kind} path {sc.path.length:.2f} m, {sc.duration_s:g} s; {note}"
+        f"{sc.path_kind} path {sc.path.length:.2f} m, {sc.duration_s:g} s; {note}; physics step "
+        f"{1e3 * step.timestep_s:g} ms, ground contact {1e3 * step.ground_time_constant_s:g} ms ({step.rule})"
     )
+    coarse = coarser_than_rule(step, sc.controller.period_s)
+    if coarse:
+        print(f"{args.scenario}: warning: {coarse}", file=sys.stderr)
     return EXIT_OK
 
 

@@ -71,6 +71,7 @@ class Key:
         selector: the key of the same table that chooses (default ``kind``).
         items: the keys of each table of a ``tables`` key.
         check: extra test ``check(value, values)`` returning what was expected, or None.
+        words: strings a ``number`` key takes besides numbers (``("auto",)``); its check sees them too.
     """
 
     name: str
@@ -88,6 +89,7 @@ class Key:
     selector: str = "kind"
     items: tuple[Key, ...] = ()
     check: Callable[[Any, Values], str | None] | None = None
+    words: tuple[str, ...] = ()
 
     @property
     def section(self) -> str:

@@ -180,3 +180,5 @@ class ModelParams:
         return Footprint(width_m=width, front_m=length / 2, rear_m=length / 2)
 
     impratio: float = 10.0  # elliptic-cone friction-to-normal impedance ratio: stiff rolling
+    ground_solimp: tuple[float, ...] = ()  # the ground contact's impedance (empty: MuJoCo's default)
+    noslip_iterations: int = 0  # MuJoCo's no-slip post-solver passes per step (0: off, MuJoCo's default)

@@ -32,7 +32,10 @@ OFFSCREEN_SIZE_PX = (1280, 720)  # largest off-screen frame (width, height)
 
 
 def _ground_contact(p: ModelParams) -> dict:
-    return {"priority": 1, "condim": 3, "solref": [p.ground_time_constant_s, 1.0]}
+    out = {"priority": 1, "condim": 3, "solref": [p.ground_time_constant_s, 1.0]}
+    if p.ground_solimp:
+        out["solimp"] = list(p.ground_solimp)
+    return out
 
 
 def _ground(wb, p: ModelParams) -> None:

@@ -395,6 +395,8 @@ def new_root(p: ModelParams, model_name: str | None = None) -> mjcf.RootElement:
     root.option.integrator = "implicitfast"
     root.option.cone = "elliptic"
     root.option.impratio = p.impratio
+    if p.noslip_iterations:
+        root.option.noslip_iterations = p.noslip_iterations
     root.option.flag.autoreset = "disable"  # a divergence must be seen, not silently reset
     return root
 

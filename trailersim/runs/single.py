@@ -66,6 +66,8 @@ def run_engine(
         trace, engine, settle_after_s=sc.metrics.settle_after_s, period_s=c.period_s, reference=reference
     )
     figures.update(world_summary(sc, engine, trace))
+    if engine is Engine.PHYSICS:
+        figures["physics_step"] = sc.step.figures()
     figures["final"] = final_figures(sc, trace)
     figures["estimation"] = estimation_figures(sc, trace)
     return EngineRun(engine=engine, trace=trace, summary=figures)

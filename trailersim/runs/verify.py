@@ -47,7 +47,7 @@ def finer_scenario(sc: Scenario) -> Scenario:
     physics = dataclasses.replace(
         p, timestep_s=p.timestep_s / FINER, ground_time_constant_s=p.ground_time_constant_s / FINER
     )
-    return dataclasses.replace(sc, physics=physics)
+    return dataclasses.replace(sc, physics=physics, step_rule="verify")
 
 
 def wanted(mode: str | None, figures: Mapping[str, Any]) -> bool:

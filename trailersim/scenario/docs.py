@@ -12,6 +12,7 @@ import argparse
 import json
 import math
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 from trailersim.scenario.schema import KEYS, MOVED, OPTIONAL, REQUIRED, RULES, SECTIONS, Derived, Key
@@ -77,6 +78,8 @@ def _bound(b: float | Derived) -> str:
 
 
 def _type(key: Key) -> str:
+    if key.words:
+        return " or ".join([_type(replace(key, words=())), *(f'`"{w}"`' for w in key.words)])
     if key.type == "choice":
         return " \\| ".join(f'`"{c}"`' for c in key.choices)
     return {

@@ -36,8 +36,9 @@ from trailersim.mjcf.params import (
     ModelParams,
     Patch,
 )
+from trailersim.mjcf.step import PhysicsStep, spin
 from trailersim.scenario.reader import ScenarioError, apply_overrides, read_toml_file
-from trailersim.scenario.schema import KEYS, Values, read_values
+from trailersim.scenario.schema import KEYS, Values, physics_step, read_values
 from trailersim.sensors.params import SensorParams
 from trailersim.world import terrain
 from trailersim.world.elements import ELEMENT_TYPES, OBSTACLE_TYPES
@@ -101,6 +102,8 @@ class Scenario:
         footprints: each body's rectangle on its axle, robot first (``[vehicle.robot]``,
             ``[vehicle.trailer]``).
         world: the walls, boxes, ramps, bumps and height field (``[world]``).
+        step_rule: how ``physics``'s timestep and ground contact were chosen: ``"auto"`` (by the rule,
+            :mod:`trailersim.mjcf.step`), ``"declared"``, or ``"verify"`` (a verifying run's).
         fingerprint: a hash of every resolved key (defaults and overrides included, the seed too), a
             user controller's source and the trailersim version: two scenarios with equal
             fingerprints run the same experiment.
@@ -123,7 +126,19 @@ class Scenario:
     metrics: MetricsParams
     footprints: tuple[Footprint, ...]
     world: World
+    step_rule: str
     fingerprint: str
+
+    @property
+    def step(self) -> PhysicsStep:
+        """The physics step, why it is that, and the rule's prediction for it."""
+        speed = min(self.speed_mps, self.limits.v_max_mps)
+        return PhysicsStep(
+            self.physics.timestep_s,
+            self.physics.ground_time_constant_s,
+            self.step_rule,
+            spin(speed, self.physics.robot.wheel_radius_m),
+        )
 
     @property
     def control_steps(self) -> int:
@@ -235,6 +250,7 @@ def _build(source: str, v: Values, folder: FsPath) -> Scenario:
     steering = _steering(v)
     footprints = _footprints(v)
     world = _world(v, folder)
+    step = physics_step(v)
     sc = Scenario(
         source=source,
         name=v["name"],
@@ -300,7 +316,8 @@ def _build(source: str, v: Values, folder: FsPath) -> Scenario:
             uneven_ground=world.has_elevation,
             payload_kg=v["physics.payload_kg"],
             caster=v["physics.caster"],
-            timestep_s=v["physics.timestep_s"],
+            timestep_s=step.timestep_s,
+            ground_time_constant_s=step.ground_time_constant_s,
             floor_friction=v["physics.floor_friction"],
             patches=tuple(
                 Patch(center_m=p["center"], size_m=p["size"], friction=p["friction"])
@@ -314,6 +331,7 @@ def _build(source: str, v: Values, folder: FsPath) -> Scenario:
         ),
         footprints=footprints,
         world=world,
+        step_rule=step.rule,
         fingerprint=fingerprint(v, _user_sources(v, folder), _data_digest(v, world)),
     )
     _check_world(source, sc)

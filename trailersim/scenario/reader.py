@@ -58,7 +58,7 @@ class Table:
     def check_number(self, key: str, value: Any, *, gt=None, ge=None, lt=None, le=None) -> float:
         """``value`` as a finite float within the bounds, or an error naming ``key``."""
         if isinstance(value, bool) or not isinstance(value, int | float):
-            raise self.error(key, f"a number{_range(gt, ge, lt, le)}", value)
+            raise self.error(key, f"a number{bounds_text(gt, ge, lt, le)}", value)
         value = float(value)
         if not math.isfinite(value):
             raise self.error(key, "a finite number", value)
@@ -68,7 +68,7 @@ class Table:
             or (lt is not None and not value < lt)
             or (le is not None and not value <= le)
         ):
-            raise self.error(key, f"a number{_range(gt, ge, lt, le)}", value)
+            raise self.error(key, f"a number{bounds_text(gt, ge, lt, le)}", value)
         return value
 
     def integer(
@@ -76,9 +76,9 @@ class Table:
     ) -> int:
         value = self.value(key, default)
         if isinstance(value, bool) or not isinstance(value, int):
-            raise self.error(key, f"an integer{_range(None, ge, None, le)}", value)
+            raise self.error(key, f"an integer{bounds_text(None, ge, None, le)}", value)
         if (ge is not None and value < ge) or (le is not None and value > le):
-            raise self.error(key, f"an integer{_range(None, ge, None, le)}", value)
+            raise self.error(key, f"an integer{bounds_text(None, ge, None, le)}", value)
         return value
 
     def boolean(self, key: str, default: Any = MISSING) -> bool:
@@ -158,7 +158,7 @@ class Table:
             raise ScenarioError(f"{self.source}: {name}: unknown key{hint}")
 
 
-def _range(gt, ge, lt, le) -> str:
+def bounds_text(gt, ge, lt, le) -> str:
     parts = []
     if gt is not None:
         parts.append(f"> {gt:g}")

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from trailersim.control import catalogue, user_code
@@ -35,7 +35,8 @@ from trailersim.mjcf.params import (
     CarBody,
     ModelParams,
 )
-from trailersim.scenario.reader import ScenarioError, Table
+from trailersim.mjcf.step import COARSE_S, FINEST_S, STEPS_PER_CONTACT, PhysicsStep, auto_step, spin
+from trailersim.scenario.reader import ScenarioError, Table, bounds_text
 from trailersim.world.elements import ELEMENT_TYPES, GROUND_TYPES, OBSTACLE_TYPES
 from trailersim.world.terrain import MAX_CELLS, grid_shape
 
@@ -323,12 +324,53 @@ def _estimator_params(values: Values) -> dict[str, Any]:
     return {k.name: values[k.name] for k in keys_of("estimator") if k.kinds and k.applies(values)}
 
 
-def _divides_period(timestep: float, values: Values) -> str | None:
+def _divides_period(timestep: float | str, values: Values) -> str | None:
+    if isinstance(timestep, str):  # "auto": the rule takes divisors only
+        return None
     period = 1.0 / values["controller.rate_hz"]
     ratio = period / timestep
     if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-6 * ratio:
         return f"a divisor of the control period {period:g} s (controller.rate_hz)"
     return None
+
+
+def physics_step(v: Values) -> PhysicsStep:
+    """The physics step of the values read: the rule's for ``"auto"``, else the declared one.
+
+    The rule's speed is the fastest the plan may ask, ``min(path.speed_mps, limits.v_max_mps)``, on the
+    robot's (driven) wheels; a declared step with an ``"auto"`` time constant keeps 0.3's 8 ms contact
+    (at least two steps).
+    """
+    w = _spin(v)
+    dt, tc = v["physics.timestep_s"], v["physics.ground_time_constant_s"]
+    if dt == "auto":
+        auto = auto_step(w, 1.0 / v["controller.rate_hz"])
+        return auto if tc == "auto" else replace(auto, ground_time_constant_s=tc, rule="declared")
+    if tc == "auto":
+        tc = max(COARSE_S[1], STEPS_PER_CONTACT * dt)
+    return PhysicsStep(dt, tc, "declared", w)
+
+
+def _spin(v: Values) -> float:
+    """The driven wheels' spin at the fastest speed the plan may ask [rad/s]."""
+    return spin(min(v["path.speed_mps"], v["limits.v_max_mps"]), v["vehicle.robot.wheel_radius_m"])
+
+
+def _two_steps(time_constant: float | str, values: Values) -> str | None:
+    step = values["physics.timestep_s"]
+    if step == "auto":
+        step = auto_step(_spin(values), 1.0 / values["controller.rate_hz"]).timestep_s
+    if isinstance(time_constant, str) or time_constant >= STEPS_PER_CONTACT * step * (1 - 1e-9):
+        return None
+    return f"at least two timesteps, {STEPS_PER_CONTACT * step:g} s (MuJoCo would raise it there unasked)"
+
+
+def _words(key: Key) -> str:
+    return " or ".join(f'"{w}"' for w in key.words)
+
+
+def _range_text(bounds: dict[str, float]) -> str:
+    return bounds_text(bounds.get("gt"), bounds.get("ge"), bounds.get("lt"), bounds.get("le"))
 
 
 def _non_empty_segments(segments: list, values: Values) -> str | None:
@@ -1035,12 +1077,27 @@ KEYS: tuple[Key, ...] = (
     Key(
         name="physics.timestep_s",
         type="number",
-        doc="MuJoCo timestep, a divisor of the control period",
-        default=0.002,
+        words=("auto",),
+        doc='MuJoCo timestep, a divisor of the control period; "auto": the coarsest that the convergence '
+        "rule puts within 2 mm of converged at the path's speed on the driven wheels (docs/design.md, the "
+        "physics step)",
+        default="auto",
         unit="s",
-        ge=1e-4,  # [s] finer would take hours per run: the program cannot honour it
+        ge=FINEST_S,  # [s] finer would take hours per run: the program cannot honour it
         le=0.1,
         check=_divides_period,
+    ),
+    Key(
+        name="physics.ground_time_constant_s",
+        type="number",
+        words=("auto",),
+        doc='the ground contact\'s time constant (critically damped), at least two timesteps; "auto": the '
+        'rule\'s with an "auto" timestep, else 8 ms',
+        default="auto",
+        unit="s",
+        gt=0.0,
+        le=1.0,
+        check=_two_steps,
     ),
     Key(
         name="physics.patches",
@@ -1237,7 +1294,11 @@ def read_key(key: Key, table: Table, values: Values) -> Any:
         return None
     bounds = key.bounds(values)
     kind = key.type
-    if kind == "number":
+    if kind == "number" and key.words and table.value(leaf, default) in key.words:
+        value = table.value(leaf, default)
+    elif kind == "number" and key.words and isinstance(table.value(leaf, default), str):
+        raise table.error(leaf, f"a number{_range_text(bounds)} or {_words(key)}", table.value(leaf, default))
+    elif kind == "number":
         value = table.number(leaf, default, **bounds)
     elif kind == "integer":
         value = table.integer(leaf, default, **bounds)

@@ -1,0 +1,148 @@
+"""The physics step: ``physics.timestep_s = "auto"`` and its rule (:mod:`trailersim.mjcf.step`).
+
+The rule is checked three ways: the ladder against what MuJoCo and the loop need (each step a divisor of
+the control period, the contact's time constant at least two steps), the choice against a brute-force
+search of the ladder, and the law itself against the physics engine: at 0.5 m/s the rule's step runs
+within its tolerance of a run four times finer, where 0.3's fixed 2 ms step does not.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from trailersim.cli import main
+from trailersim.mjcf import step as rule
+from trailersim.outputs.summary import hinge_distances
+from trailersim.runs import verify
+from trailersim.runs.single import run_engine
+from trailersim.scenario import ScenarioError, load_scenario, scenario_from_dict
+
+ROOT = Path(__file__).resolve().parents[1]
+FAST = {  # the rectangle at 0.5 m/s on a 1.5 m corner, the limits raised (the speed map's cell)
+    "path.speed_mps": 0.5,
+    "path.corner_radius_m": 1.5,
+    "limits.v_max_mps": 2.0,
+    "limits.w_max_radps": 2.0,
+    "limits.dv_max_mps2": 1.0,
+    "limits.dw_max_radps2": 1.0,
+    "physics.floor_friction": 1.0,
+    "duration_s": 12.0,
+}
+
+
+@pytest.mark.parametrize("rate_hz", [50.0, 30.0, 7.0, 400.0])
+def test_every_rung_divides_the_control_period_and_keeps_two_steps_of_contact(rate_hz):
+    period = 1.0 / rate_hz
+    ladder = rule.rungs(period)
+    steps = [dt for dt, _ in ladder]
+    assert steps == sorted(steps, reverse=True) and len(set(steps)) == len(steps)
+    assert steps[0] <= rule.COARSE_S[0] and steps[-1] >= rule.FINEST_S * (1 - 1e-9)
+    for dt, tc in ladder:
+        k = period / dt
+        assert abs(k - round(k)) < 1e-6 * k
+        assert tc >= 2.0 * dt * (1 - 1e-12)
+    assert ladder[0][1] == max(rule.COARSE_S[1], 2 * steps[0])  # 0.3's contact on the first rung
+    if rate_hz == 50.0:  # 0.3's default first, then halving, each with a contact of two steps
+        assert ladder == [
+            (0.002, 0.008),
+            (0.001, 0.002),
+            (0.0005, 0.001),
+            (0.00025, 0.0005),
+            (0.000125, 0.00025),
+        ]
+
+
+@pytest.mark.parametrize("spin", [0.0, 0.3, 1.0, 1.07, 2.0, 5.0, 8.0, 12.0, 30.0, 1e3])
+def test_auto_takes_the_coarsest_rung_within_the_tolerance(spin):
+    period = 0.02
+    chosen = rule.auto_step(spin, period)
+    ladder = rule.rungs(period)
+    within = [(dt, tc) for dt, tc in ladder if rule.CREEP_M * dt * tc * spin**2 <= rule.TOLERANCE_M]
+    expected = within[0] if within else ladder[-1]  # the finest when none is within: said, not hidden
+    assert (chosen.timestep_s, chosen.ground_time_constant_s) == expected
+    assert chosen.within_tolerance == bool(within)
+    assert chosen.predicted_m == pytest.approx(rule.CREEP_M * expected[0] * expected[1] * spin**2)
+
+
+def test_the_repository_scenarios_at_their_speeds_keep_the_old_step_and_the_truck_does_not():
+    """0.05 m/s on 0.1 m wheels is within the tolerance at 2 ms / 8 ms: those runs are 0.3's, bit for bit."""
+    for path in sorted((ROOT / "scenarios").glob("*.toml")):
+        sc = load_scenario(path)
+        assert sc.step_rule == "auto"
+        speed = min(sc.speed_mps, sc.limits.v_max_mps)
+        spin = speed / sc.physics.robot.wheel_radius_m
+        assert sc.step.wheel_spin_radps == pytest.approx(spin)
+        old = rule.predicted_distance(*rule.COARSE_S, spin) <= rule.TOLERANCE_M
+        assert ((sc.physics.timestep_s, sc.physics.ground_time_constant_s) == rule.COARSE_S) == old, path.name
+        assert sc.step.within_tolerance
+    truck = load_scenario(ROOT / "scenarios" / "truck_bay.toml")  # 1 m/s on 0.5 m wheels: 2 rad/s
+    assert (truck.physics.timestep_s, truck.physics.ground_time_constant_s) == (0.001, 0.002)
+
+
+def test_a_declared_step_is_kept_and_a_word_or_a_contact_under_two_steps_refused():
+    sc = scenario_from_dict({"physics": {"timestep_s": 0.001}})
+    assert (sc.physics.timestep_s, sc.physics.ground_time_constant_s, sc.step_rule) == (
+        0.001,
+        0.008,
+        "declared",
+    )
+    sc = scenario_from_dict({"physics": {"ground_time_constant_s": 0.02}})
+    assert (sc.physics.timestep_s, sc.physics.ground_time_constant_s, sc.step_rule) == (
+        0.002,
+        0.02,
+        "declared",
+    )
+    with pytest.raises(
+        ScenarioError, match=r'physics\.timestep_s: expected a number >= 0\.0001 and <= 0\.1 or "auto"'
+    ):
+        scenario_from_dict({"physics": {"timestep_s": "fine"}})
+    with pytest.raises(
+        ScenarioError, match=r"physics\.ground_time_constant_s: expected at least two timesteps"
+    ):
+        scenario_from_dict({"physics": {"timestep_s": 0.001, "ground_time_constant_s": 0.0015}})
+    fast = {
+        "path": {"speed_mps": 0.8},
+        "limits": {"v_max_mps": 2.0},
+        "physics": {"ground_time_constant_s": 0.0004},
+    }
+    with pytest.raises(
+        ScenarioError, match=r"expected at least two timesteps, 0\.0005 s"
+    ):  # the rule's 0.25 ms
+        scenario_from_dict(fast)
+
+
+def test_check_names_the_step_and_warns_of_a_declared_one_coarser_than_the_rule(tmp_path, capsys):
+    rectangle = (ROOT / "scenarios" / "rectangle.toml").read_text(encoding="utf-8")
+    fast = tmp_path / "fast.toml"
+    fast.write_text(
+        rectangle.replace("speed_mps = 0.05", "speed_mps = 0.5") + "\n[limits]\nv_max_mps = 2.0\n"
+    )
+    assert main(["check", str(fast)]) == 0
+    out = capsys.readouterr()
+    assert "physics step 0.5 ms, ground contact 1 ms (auto)" in out.out and "warning" not in out.err
+    fast.write_text(fast.read_text(encoding="utf-8") + "\n[physics]\ntimestep_s = 0.002\n")
+    assert main(["check", str(fast)]) == 0
+    err = capsys.readouterr().err
+    assert (
+        "warning: physics.timestep_s: 2 ms with the ground contact at 8 ms is coarser than the rule's 0.5 ms"
+        in err
+    )
+    assert f"against {1e3 * rule.TOLERANCE_M:g} mm" in err
+
+
+def test_the_rule_s_step_is_within_its_tolerance_of_a_finer_run_where_the_old_step_is_not():
+    auto = load_scenario(ROOT / "scenarios" / "rectangle.toml", FAST)
+    coarse = load_scenario(ROOT / "scenarios" / "rectangle.toml", {**FAST, "physics.timestep_s": 0.002})
+    assert auto.step.timestep_s < coarse.step.timestep_s and not coarse.step.within_tolerance
+    reference = run_engine(verify.finer_scenario(auto), "physics").trace  # four times finer again
+    runs = {sc.step.rule: run_engine(sc, "physics") for sc in (auto, coarse)}
+    distance = {k: math.sqrt(np.mean(hinge_distances(r.trace, reference) ** 2)) for k, r in runs.items()}
+    assert distance["auto"] <= rule.TOLERANCE_M < distance["declared"]
+    assert distance["declared"] <= coarse.step.predicted_m  # the law bounds what it predicts
+    block = runs["auto"].summary["physics_step"]
+    assert block["timestep_s"] == auto.physics.timestep_s and block["rule"] == "auto"
+    assert block["within_tolerance"] is True and block["tolerance_m"] == rule.TOLERANCE_M
