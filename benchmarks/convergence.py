@@ -2,13 +2,14 @@
 
 For VLTM on ``sweeps/speed_radius.toml`` (the rectangle at six speeds and three corner radii, 200 s,
 limits raised) it runs the physics engine at each of a few settings — the timestep and the ground
-contact's time constant — and at a converged reference (0.25 ms, 1 ms), and prints, per setting and
+contact's time constant, and the rule's ``"auto"`` — and at a converged reference (0.125 ms, 0.25 ms:
+finer than any rung the rule takes on the map), and prints, per setting and
 cell, the status, the settled RMS and the tracked hinge's RMS distance from the reference's, row by
 row (mm), then per setting the cost: CPU seconds per simulated second, against the default's.
 
-    python benchmarks/convergence.py [--workers 2] [--duration S] [--json out/convergence.json]
+    python benchmarks/convergence.py [--workers 2] [--duration S] [--settings 0,5,7] [--json F]
 
-(About 15 minutes on two cores for the whole map.)
+(The README's table: ``--duration 100 --settings 0,5,6,7``, 13 minutes on two cores.)
 """
 
 from __future__ import annotations
@@ -23,14 +24,17 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-# (label, timestep [s], ground contact time constant [s]); the last is the reference
+# (label, timestep [s], ground contact time constant [s]); the last is the reference; None: the rule's
 SETTINGS = [
-    ("2 ms, 8 ms (default)", 0.002, 0.008),
+    ("2 ms, 8 ms (0.3's default)", 0.002, 0.008),
     ("1 ms, 8 ms", 0.001, 0.008),
     ("1 ms, 4 ms", 0.001, 0.004),
     ("0.5 ms, 8 ms", 0.0005, 0.008),
-    ("0.5 ms, 2 ms (--verify)", 0.0005, 0.002),
-    ("0.25 ms, 1 ms (reference)", 0.00025, 0.001),
+    ("0.5 ms, 2 ms (--verify's of 2 ms)", 0.0005, 0.002),
+    ("1 ms, 2 ms", 0.001, 0.002),
+    ("0.5 ms, 1 ms", 0.0005, 0.001),
+    ('"auto" (the rule\'s, per cell)', None, None),
+    ("0.125 ms, 0.25 ms (reference)", 0.000125, 0.00025),
 ]
 
 
@@ -44,9 +48,10 @@ def _one(task):
         overrides["duration_s"] = duration
     sc = load_scenario(scenario, overrides)
     _, dt, tc = setting
-    sc = dataclasses.replace(
-        sc, physics=dataclasses.replace(sc.physics, timestep_s=dt, ground_time_constant_s=tc)
-    )
+    if dt is not None:
+        sc = dataclasses.replace(
+            sc, physics=dataclasses.replace(sc.physics, timestep_s=dt, ground_time_constant_s=tc)
+        )
     start = time.process_time()
     run = run_engine(sc, "physics")
     cpu = time.process_time() - start
@@ -57,6 +62,8 @@ def _one(task):
         "max_m": run.summary["tracking"]["max_m"],
         "sim_time_s": run.summary["sim_time_s"],
         "cpu_s": cpu,
+        "timestep_s": sc.physics.timestep_s,
+        "ground_time_constant_s": sc.physics.ground_time_constant_s,
         "hinge": np.column_stack([trace.column("hinge_x"), trace.column("hinge_y")]).tolist(),
     }
 
@@ -66,7 +73,16 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--duration", type=float, default=None, help="simulated seconds (default: the sweep's)")
     ap.add_argument("--json", default=None, help="write the figures (without the traces) here")
+    ap.add_argument(
+        "--settings",
+        default=None,
+        help="comma-separated indices into SETTINGS to run (the reference always runs; default: all)",
+    )
     args = ap.parse_args()
+    settings = SETTINGS
+    if args.settings:
+        chosen = sorted({int(i) for i in args.settings.split(",")} | {len(SETTINGS) - 1})
+        settings = [SETTINGS[i] for i in chosen]
     from trailersim.runs.sweep import load_sweep
 
     specs = [
@@ -74,15 +90,15 @@ def main() -> None:
         for s in load_sweep(ROOT / "sweeps" / "speed_radius.toml")
         if s.overrides["controller.kind"] == "vltm"
     ]
-    tasks = [(dict(s.overrides), s.scenario, st, args.duration) for s in specs for st in SETTINGS]
+    tasks = [(dict(s.overrides), s.scenario, st, args.duration) for s in specs for st in settings]
     with multiprocessing.get_context("spawn").Pool(args.workers) as pool:
         results = pool.map(_one, tasks, chunksize=1)
-    by = {(i, j): results[i * len(SETTINGS) + j] for i in range(len(specs)) for j in range(len(SETTINGS))}
-    ref = len(SETTINGS) - 1
+    by = {(i, j): results[i * len(settings) + j] for i in range(len(specs)) for j in range(len(settings))}
+    ref = len(settings) - 1
     figures = []
     for i, s in enumerate(specs):
         r_hinge = np.array(by[i, ref]["hinge"])
-        for j, (label, dt, tc) in enumerate(SETTINGS):
+        for j, (label, _, _) in enumerate(settings):
             r = by[i, j]
             h = np.array(r["hinge"])
             n = min(len(h), len(r_hinge))
@@ -92,8 +108,8 @@ def main() -> None:
                     "speed_mps": s.overrides["path.speed_mps"],
                     "corner_radius_m": s.overrides["path.corner_radius_m"],
                     "setting": label,
-                    "timestep_s": dt,
-                    "ground_time_constant_s": tc,
+                    "timestep_s": r["timestep_s"],
+                    "ground_time_constant_s": r["ground_time_constant_s"],
                     "status": r["status"],
                     "settled_rms_m": r["settled_rms_m"],
                     "max_m": r["max_m"],
@@ -104,7 +120,7 @@ def main() -> None:
             )
     speeds = sorted({f["speed_mps"] for f in figures})
     radii = sorted({f["corner_radius_m"] for f in figures})
-    for label, _, _ in SETTINGS:
+    for label, _, _ in settings:
         print(f"\n{label}: hinge RMS distance from the reference [mm] (status when not ok)")
         print("radius  " + "  ".join(f"{v:>8g}" for v in speeds))
         for rad in radii:
@@ -118,11 +134,11 @@ def main() -> None:
                 mark = "" if f["status"] == "ok" else f["status"][0].upper()
                 cells.append(f"{1e3 * f['hinge_rms_diff_from_reference_m']:>7.2f}{mark or ' '}")
             print(f"{rad:>5g} m " + "  ".join(cells))
-    base = sum(f["cpu_s"] for f in figures if f["setting"] == SETTINGS[0][0]) / sum(
-        f["sim_time_s"] for f in figures if f["setting"] == SETTINGS[0][0]
+    base = sum(f["cpu_s"] for f in figures if f["setting"] == settings[0][0]) / sum(
+        f["sim_time_s"] for f in figures if f["setting"] == settings[0][0]
     )
-    print("\ncost: CPU seconds per simulated second (against the default)")
-    for label, _, _ in SETTINGS:
+    print(f"\ncost: CPU seconds per simulated second (against {settings[0][0]})")
+    for label, _, _ in settings:
         mine = [f for f in figures if f["setting"] == label]
         per = sum(f["cpu_s"] for f in mine) / sum(f["sim_time_s"] for f in mine)
         print(f"  {label:<28} {per:.4f}  ({per / base:.2f}x)")

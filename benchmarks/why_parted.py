@@ -1,11 +1,11 @@
 """Why the engines part at speed: the fast rectangle in physics with one effect changed at a time.
 
 The repository's rectangle reversed at 0.79 m/s (limits raised to 2 m/s, 2 rad/s, 1 m/s², 1 rad/s²,
-floor friction 1), 60 s: the kinematic engine, then the physics engine as declared, with the masses
-halved and doubled, swivel casters, more floor friction, a stiffer ground contact (its time constant
-is ``ModelParams.ground_time_constant_s``, not a scenario key: set here for the experiment), a finer
-timestep, and the last two with a larger ``impratio``. Prints each run's status, largest error and
-dynamics figures (the README's table).
+floor friction 1), 60 s: the kinematic engine, then the physics engine at 0.3's fixed 2 ms step with an
+8 ms ground contact, with the masses halved and doubled, swivel casters, more floor friction, a stiffer
+ground contact, a finer timestep, both with a larger ``impratio``, MuJoCo's no-slip solver, a harder
+contact impedance (``solimp``), driven wheels of twice the radius, and last the step ``"auto"`` takes.
+Prints each run's status, largest error and dynamics figures (the README's table).
 
     python benchmarks/why_parted.py
 """
@@ -28,15 +28,17 @@ FAST = {
     "physics.floor_friction": 1.0,
     "duration_s": 60.0,
 }
+COARSE = {"physics.timestep_s": 0.002}  # 0.3's fixed step (its contact: 8 ms)
 
 
 def main() -> None:
-    base = load_scenario(ROOT / "scenarios" / "rectangle.toml", FAST)
+    base = load_scenario(ROOT / "scenarios" / "rectangle.toml", {**FAST, **COARSE})
+    auto = load_scenario(ROOT / "scenarios" / "rectangle.toml", FAST)
     p = base.physics
     kin = run_engine(base, "kinematic").summary
     print(f"kinematic: {kin['status']}, max error {1e3 * kin['tracking']['max_m']:.1f} mm")
     variants = [
-        ("as declared", p, None),
+        ("2 ms step, 8 ms ground contact", p, None),
         (
             "masses halved",
             dc.replace(
@@ -56,6 +58,14 @@ def main() -> None:
         ("ground contact 2 ms", p, 0.002),
         ("timestep 0.5 ms", dc.replace(p, timestep_s=0.0005), None),
         ("both, and impratio 100", dc.replace(p, timestep_s=0.0005, impratio=100.0), 0.002),
+        ("no-slip solver, 10 passes", dc.replace(p, noslip_iterations=10), None),
+        ("contact impedance 0.99 (solimp)", dc.replace(p, ground_solimp=(0.99, 0.99, 0.001)), None),
+        ("driven wheels 0.2 m", dc.replace(p, robot=dc.replace(p.robot, wheel_radius_m=0.2)), None),
+        (
+            f'"auto": {1e3 * auto.physics.timestep_s:g} ms, {1e3 * auto.physics.ground_time_constant_s:g} ms',
+            auto.physics,
+            None,
+        ),
     ]
     for name, params, solref in variants:
         if solref:

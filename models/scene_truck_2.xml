@@ -11,7 +11,7 @@
   </asset>
   <worldbody>
     <light name="sun" directional="true" pos="0 0 6" dir="0 0 -1" diffuse="0.7 0.7 0.7"/>
-    <geom name="floor" type="plane" condim="3" priority="1" size="0 0 0.05" material="floor" friction="1 0.005 0.0001" solref="0.008 1"/>
+    <geom name="floor" type="plane" condim="3" priority="1" size="0 0 0.05" material="floor" friction="1 0.005 0.0001" solref="0.002 1"/>
     <camera name="top" fovy="45" pos="0 0 14" xyaxes="1 0 0 0 1 0"/>
   </worldbody>
 </mujoco>

@@ -8,6 +8,7 @@ within its tolerance of a run four times finer, where 0.3's fixed 2 ms step does
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -146,3 +147,28 @@ def test_the_rule_s_step_is_within_its_tolerance_of_a_finer_run_where_the_old_st
     block = runs["auto"].summary["physics_step"]
     assert block["timestep_s"] == auto.physics.timestep_s and block["rule"] == "auto"
     assert block["within_tolerance"] is True and block["tolerance_m"] == rule.TOLERANCE_M
+
+
+def test_the_published_convergence_measurement_bears_the_rule_out():
+    """``benchmarks/convergence.json`` (VLTM's speed map, 100 s per cell, against 0.125 ms / 0.25 ms): on
+    every cell the rule's step is the one the rule gives now and within its tolerance, and at every rung
+    the rule takes for a cell the measured distance is within what :data:`CREEP_M` predicts."""
+    figures = json.loads((ROOT / "benchmarks" / "convergence.json").read_text(encoding="utf-8"))
+    cells = {(f["speed_mps"], f["corner_radius_m"]) for f in figures}
+    assert len(cells) == 18
+    for speed, radius in cells:
+        rows = [f for f in figures if (f["speed_mps"], f["corner_radius_m"]) == (speed, radius)]
+        auto = next(f for f in rows if f["setting"].startswith('"auto"'))
+        spin = speed / 0.1  # the PSR2's driven wheels
+        chosen = rule.auto_step(spin, 0.02)
+        assert (auto["timestep_s"], auto["ground_time_constant_s"]) == pytest.approx(
+            (chosen.timestep_s, chosen.ground_time_constant_s)
+        )
+        assert auto["status"] == "ok" and auto["hinge_rms_diff_from_reference_m"] <= rule.TOLERANCE_M
+        for f in rows:
+            taken = (f["timestep_s"], f["ground_time_constant_s"]) == pytest.approx(
+                (chosen.timestep_s, chosen.ground_time_constant_s)
+            )
+            if taken:
+                predicted = rule.predicted_distance(f["timestep_s"], f["ground_time_constant_s"], spin)
+                assert f["hinge_rms_diff_from_reference_m"] <= predicted
