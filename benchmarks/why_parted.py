@@ -4,7 +4,8 @@ The repository's rectangle reversed at 0.79 m/s (limits raised to 2 m/s, 2 rad/s
 floor friction 1), 60 s: the kinematic engine, then the physics engine at 0.3's fixed 2 ms step with an
 8 ms ground contact, with the masses halved and doubled, swivel casters, more floor friction, a stiffer
 ground contact, a finer timestep, both with a larger ``impratio``, MuJoCo's no-slip solver, a harder
-contact impedance (``solimp``), driven wheels of twice the radius, and last the step ``"auto"`` takes.
+contact impedance (``solimp``), driven wheels of twice the radius, MuJoCo's Euler and RK4 integrators and
+the pyramidal friction cone, and last the step ``"auto"`` takes.
 Prints each run's status, largest error and dynamics figures (the README's table).
 
     python benchmarks/why_parted.py
@@ -61,6 +62,9 @@ def main() -> None:
         ("no-slip solver, 10 passes", dc.replace(p, noslip_iterations=10), None),
         ("contact impedance 0.99 (solimp)", dc.replace(p, ground_solimp=(0.99, 0.99, 0.001)), None),
         ("driven wheels 0.2 m", dc.replace(p, robot=dc.replace(p.robot, wheel_radius_m=0.2)), None),
+        ("integrator Euler", dc.replace(p, integrator="Euler"), None),
+        ("integrator RK4", dc.replace(p, integrator="RK4"), None),
+        ("friction cone pyramidal", dc.replace(p, cone="pyramidal"), None),
         (
             f'"auto": {1e3 * auto.physics.timestep_s:g} ms, {1e3 * auto.physics.ground_time_constant_s:g} ms',
             auto.physics,

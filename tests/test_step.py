@@ -3,7 +3,8 @@
 The rule is checked three ways: the ladder against what MuJoCo and the loop need (each step a divisor of
 the control period, the contact's time constant at least two steps), the choice against a brute-force
 search of the ladder, and the law itself against the physics engine: at 0.5 m/s the rule's step runs
-within its tolerance of a run four times finer, where 0.3's fixed 2 ms step does not.
+within its tolerance of a run four times finer, where 0.3's fixed 2 ms step does not (and where the same
+2 ms step under MuJoCo's explicit Euler integrator does: the creep is the implicit integrator's).
 """
 
 from __future__ import annotations
@@ -140,9 +141,17 @@ def test_the_rule_s_step_is_within_its_tolerance_of_a_finer_run_where_the_old_st
     coarse = load_scenario(ROOT / "scenarios" / "rectangle.toml", {**FAST, "physics.timestep_s": 0.002})
     assert auto.step.timestep_s < coarse.step.timestep_s and not coarse.step.within_tolerance
     reference = run_engine(verify.finer_scenario(auto), "physics").trace  # four times finer again
+    euler = load_scenario(
+        ROOT / "scenarios" / "rectangle.toml",
+        {**FAST, "physics.timestep_s": 0.002, "physics.integrator": "Euler"},
+    )
+    assert euler.physics.integrator == "Euler" and euler.step.predicted_m == coarse.step.predicted_m
     runs = {sc.step.rule: run_engine(sc, "physics") for sc in (auto, coarse)}
+    runs["euler"] = run_engine(euler, "physics")
     distance = {k: math.sqrt(np.mean(hinge_distances(r.trace, reference) ** 2)) for k, r in runs.items()}
     assert distance["auto"] <= rule.TOLERANCE_M < distance["declared"]
+    # the creep is implicitfast's: explicit Euler at the coarse step is as close as the rule's fine one
+    assert distance["euler"] <= rule.TOLERANCE_M
     assert distance["declared"] <= coarse.step.predicted_m  # the law bounds what it predicts
     block = runs["auto"].summary["physics_step"]
     assert block["timestep_s"] == auto.physics.timestep_s and block["rule"] == "auto"

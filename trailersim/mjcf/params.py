@@ -181,4 +181,6 @@ class ModelParams:
 
     impratio: float = 10.0  # elliptic-cone friction-to-normal impedance ratio: stiff rolling
     ground_solimp: tuple[float, ...] = ()  # the ground contact's impedance (empty: MuJoCo's default)
+    integrator: str = "implicitfast"  # MuJoCo's integrator (physics.integrator)
+    cone: str = "elliptic"  # MuJoCo's friction cone
     noslip_iterations: int = 0  # MuJoCo's no-slip post-solver passes per step (0: off, MuJoCo's default)

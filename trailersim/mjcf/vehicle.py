@@ -392,8 +392,8 @@ def new_root(p: ModelParams, model_name: str | None = None) -> mjcf.RootElement:
     root = mjcf.RootElement(model=model_name or f"psr2_{p.vehicle.trailers}_trailers")
     root.compiler.angle = "radian"
     root.option.timestep = p.timestep_s
-    root.option.integrator = "implicitfast"
-    root.option.cone = "elliptic"
+    root.option.integrator = p.integrator
+    root.option.cone = p.cone
     root.option.impratio = p.impratio
     if p.noslip_iterations:
         root.option.noslip_iterations = p.noslip_iterations

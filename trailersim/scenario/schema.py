@@ -1132,6 +1132,14 @@ KEYS: tuple[Key, ...] = (
         default="ball",
         choices=("ball", "swivel"),
     ),
+    Key(
+        name="physics.integrator",
+        type="choice",
+        doc='MuJoCo\'s integrator; the "auto" step is measured for "implicitfast", whose implicit wheel '
+        'servos creep on the ground contact ("Euler" at 2 ms is within 1 mm of converged at 0.5 m/s)',
+        default="implicitfast",
+        choices=("implicitfast", "Euler", "RK4", "implicit"),
+    ),
     # [world]
     *_element_keys(),
     Key(
