@@ -82,7 +82,7 @@ def test_the_objects_carry_the_schema_defaults():
     assert (noisy.estimator.hitch, noisy.estimator.pose) == ("kalman", "ekf")
     assert sc.controller.virtual_link_m == sc.vehicle.hitch_rear_m[-1]  # derived: R_n when reversing
     assert defaults["physics.timestep_s"] == defaults["physics.ground_time_constant_s"] == "auto"
-    assert (sc.physics.timestep_s, sc.physics.ground_time_constant_s, sc.step_rule) == (0.002, 0.008, "auto")
+    assert (sc.physics.timestep_s, sc.physics.ground_time_constant_s, sc.step.rule) == (0.002, 0.008, "auto")
     assert sc.physics.floor_friction == defaults["physics.floor_friction"]
     assert sc.physics.caster == defaults["physics.caster"]
     assert sc.metrics.settle_after_s == sc.duration_s / 2  # derived

@@ -20,7 +20,7 @@ from trailersim.cli import main
 from trailersim.mjcf import step as rule
 from trailersim.outputs.summary import hinge_distances
 from trailersim.runs import verify
-from trailersim.runs.single import run_engine
+from trailersim.runs.single import ScenarioResult, format_table, run_engine
 from trailersim.scenario import ScenarioError, load_scenario, scenario_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -36,18 +36,19 @@ FAST = {  # the rectangle at 0.5 m/s on a 1.5 m corner, the limits raised (the s
 }
 
 
-@pytest.mark.parametrize("rate_hz", [50.0, 30.0, 7.0, 400.0])
+@pytest.mark.parametrize("rate_hz", [50.0, 30.0, 7.0, 400.0, 7000.0, 10000.0])
 def test_every_rung_divides_the_control_period_and_keeps_two_steps_of_contact(rate_hz):
     period = 1.0 / rate_hz
     ladder = rule.rungs(period)
-    steps = [dt for dt, _ in ladder]
-    assert steps == sorted(steps, reverse=True) and len(set(steps)) == len(steps)
-    assert steps[0] <= rule.COARSE_S[0] and steps[-1] >= rule.FINEST_S * (1 - 1e-9)
+    products = [dt * tc for dt, tc in ladder]
+    assert products == sorted(products, reverse=True) and len(set(products)) == len(products)
     for dt, tc in ladder:
         k = period / dt
-        assert abs(k - round(k)) < 1e-6 * k
-        assert tc >= 2.0 * dt * (1 - 1e-12)
-    assert ladder[0][1] == max(rule.COARSE_S[1], 2 * steps[0])  # 0.3's contact on the first rung
+        assert abs(k - round(k)) < 1e-6 * k  # a whole number of steps per control period
+        assert rule.FINEST_S * (1 - 1e-9) <= dt <= rule.COARSE_S[0]  # what a declared step may be
+        assert tc >= 2.0 * dt * (1 - 1e-12)  # MuJoCo keeps a contact of at least two steps
+    assert ladder[0][1] == max(rule.COARSE_S[1], 2 * ladder[0][0])  # 0.3's contact on the first rung
+    assert ladder[-1][1] == pytest.approx(2 * ladder[-1][0])  # the finest has the least contact
     if rate_hz == 50.0:  # 0.3's default first, then halving, each with a contact of two steps
         assert ladder == [
             (0.002, 0.008),
@@ -58,63 +59,81 @@ def test_every_rung_divides_the_control_period_and_keeps_two_steps_of_contact(ra
         ]
 
 
+def _slow_choice(spin: float, period: float) -> tuple[float, float]:
+    """The rule written out: every step a period's divisor k = 1, 2, ... gives at or under 2 ms and at least
+    0.1 ms, with 8 ms at the coarsest and two steps after, halving from 2 ms; the first within 2 mm."""
+    candidates, rung = [], 0.002
+    while rung >= 1e-4:
+        k = 1
+        while period / k > rung + 1e-15:
+            k += 1
+        dt = period / k
+        if dt >= 1e-4 - 1e-15:
+            tc = max(0.008, 2 * dt) if not candidates else 2 * dt
+            if not candidates or dt * tc < candidates[-1][0] * candidates[-1][1] * (1 - 1e-9):
+                candidates.append((dt, tc))
+        rung /= 2
+    for dt, tc in candidates:
+        if 110.0 * dt * tc * spin**2 <= 0.002:
+            return dt, tc
+    return candidates[-1]
+
+
 @pytest.mark.parametrize("spin", [0.0, 0.3, 1.0, 1.07, 2.0, 5.0, 8.0, 12.0, 30.0, 1e3])
-def test_auto_takes_the_coarsest_rung_within_the_tolerance(spin):
-    period = 0.02
-    chosen = rule.auto_step(spin, period)
-    ladder = rule.rungs(period)
-    within = [(dt, tc) for dt, tc in ladder if rule.CREEP_M * dt * tc * spin**2 <= rule.TOLERANCE_M]
-    expected = within[0] if within else ladder[-1]  # the finest when none is within: said, not hidden
-    assert (chosen.timestep_s, chosen.ground_time_constant_s) == expected
-    assert chosen.within_tolerance == bool(within)
-    assert chosen.predicted_m == pytest.approx(rule.CREEP_M * expected[0] * expected[1] * spin**2)
+@pytest.mark.parametrize("rate_hz", [50.0, 30.0, 10000.0])
+def test_auto_takes_the_coarsest_rung_within_the_tolerance(spin, rate_hz):
+    chosen = rule.auto_step(spin, 1.0 / rate_hz)
+    assert (chosen.timestep_s, chosen.ground_time_constant_s) == pytest.approx(
+        _slow_choice(spin, 1.0 / rate_hz)
+    )
+    assert chosen.within_tolerance == (
+        110.0 * chosen.timestep_s * chosen.ground_time_constant_s * spin**2 <= 0.002
+    )
 
 
-def test_the_repository_scenarios_at_their_speeds_keep_the_old_step_and_the_truck_does_not():
+def test_the_repository_scenarios_at_their_speeds_keep_the_old_step_and_only_the_trucks_move():
     """0.05 m/s on 0.1 m wheels is within the tolerance at 2 ms / 8 ms: those runs are 0.3's, bit for bit."""
+    moved = set()
     for path in sorted((ROOT / "scenarios").glob("*.toml")):
         sc = load_scenario(path)
-        assert sc.step_rule == "auto"
-        speed = min(sc.speed_mps, sc.limits.v_max_mps)
-        spin = speed / sc.physics.robot.wheel_radius_m
-        assert sc.step.wheel_spin_radps == pytest.approx(spin)
-        old = rule.predicted_distance(*rule.COARSE_S, spin) <= rule.TOLERANCE_M
-        assert ((sc.physics.timestep_s, sc.physics.ground_time_constant_s) == rule.COARSE_S) == old, path.name
-        assert sc.step.within_tolerance
-    truck = load_scenario(ROOT / "scenarios" / "truck_bay.toml")  # 1 m/s on 0.5 m wheels: 2 rad/s
+        assert sc.step.rule == "auto" and sc.step.within_tolerance
+        if (sc.physics.timestep_s, sc.physics.ground_time_constant_s) != (0.002, 0.008):
+            moved.add(path.stem)
+    assert moved == {"truck_bay", "truck_figure_eight"}  # 1 m/s on 0.5 m wheels: 2 rad/s
+    truck = load_scenario(ROOT / "scenarios" / "truck_bay.toml")
     assert (truck.physics.timestep_s, truck.physics.ground_time_constant_s) == (0.001, 0.002)
 
 
-def test_a_declared_step_is_kept_and_a_word_or_a_contact_under_two_steps_refused():
-    sc = scenario_from_dict({"physics": {"timestep_s": 0.001}})
-    assert (sc.physics.timestep_s, sc.physics.ground_time_constant_s, sc.step_rule) == (
-        0.001,
+def test_a_declared_step_or_contact_is_kept_and_bad_ones_refused():
+    sc = scenario_from_dict({"physics": {"timestep_s": 0.002}})  # 0.3's step keeps 0.3's contact
+    assert (sc.physics.timestep_s, sc.physics.ground_time_constant_s, sc.step.rule) == (
+        0.002,
         0.008,
         "declared",
     )
-    sc = scenario_from_dict({"physics": {"ground_time_constant_s": 0.02}})
-    assert (sc.physics.timestep_s, sc.physics.ground_time_constant_s, sc.step_rule) == (
-        0.002,
-        0.02,
-        "declared",
-    )
-    with pytest.raises(
-        ScenarioError, match=r'physics\.timestep_s: expected a number >= 0\.0001 and <= 0\.1 or "auto"'
-    ):
-        scenario_from_dict({"physics": {"timestep_s": "fine"}})
+    sc = scenario_from_dict({"physics": {"timestep_s": 0.0005}})  # a finer one gets two steps, as its rung
+    assert (sc.physics.timestep_s, sc.physics.ground_time_constant_s) == (0.0005, 0.001)
+    fast = {"path": {"speed_mps": 0.5}, "limits": {"v_max_mps": 2.0}}
+    sc = scenario_from_dict({**fast, "physics": {"ground_time_constant_s": 0.02}})  # "auto" steps under it
+    assert sc.step.rule == "auto" and sc.physics.ground_time_constant_s == 0.02
+    assert sc.physics.timestep_s == pytest.approx(0.000125) and not sc.step.within_tolerance  # the finest
+    sc = scenario_from_dict({"physics": {"ground_time_constant_s": 0.003}})  # a contact a 1 ms step takes
+    assert (sc.physics.timestep_s, sc.physics.ground_time_constant_s) == (0.001, 0.003)
+    words = r'physics\.timestep_s: expected a number >= 0\.0001 and <= 0\.1 or "auto", got '
+    for bad in ("fine", True, [0.001]):
+        with pytest.raises(ScenarioError, match=words):
+            scenario_from_dict({"physics": {"timestep_s": bad}})
     with pytest.raises(
         ScenarioError, match=r"physics\.ground_time_constant_s: expected at least two timesteps"
     ):
         scenario_from_dict({"physics": {"timestep_s": 0.001, "ground_time_constant_s": 0.0015}})
-    fast = {
-        "path": {"speed_mps": 0.8},
-        "limits": {"v_max_mps": 2.0},
-        "physics": {"ground_time_constant_s": 0.0004},
-    }
-    with pytest.raises(
-        ScenarioError, match=r"expected at least two timesteps, 0\.0005 s"
-    ):  # the rule's 0.25 ms
-        scenario_from_dict(fast)
+    with pytest.raises(ScenarioError, match=r"expected at least two of the finest timesteps, 0\.0002 s"):
+        scenario_from_dict({"physics": {"ground_time_constant_s": 0.00015}})
+    euler = scenario_from_dict({**fast, "physics": {"integrator": "Euler", "timestep_s": 0.002}})
+    assert (
+        euler.step.integrator == "Euler" and euler.step.within_tolerance is None
+    )  # the law is implicitfast's
+    assert euler.step.figures()["predicted_distance_m"] is None and rule.warning(euler.step, 0.02) is None
 
 
 def test_check_names_the_step_and_warns_of_a_declared_one_coarser_than_the_rule(tmp_path, capsys):
@@ -125,7 +144,10 @@ def test_check_names_the_step_and_warns_of_a_declared_one_coarser_than_the_rule(
     )
     assert main(["check", str(fast)]) == 0
     out = capsys.readouterr()
-    assert "physics step 0.5 ms, ground contact 1 ms (auto)" in out.out and "warning" not in out.err
+    assert (
+        "physics step 0.5 ms, ground contact 1 ms (auto, implicitfast)" in out.out
+        and "warning" not in out.err
+    )
     fast.write_text(fast.read_text(encoding="utf-8") + "\n[physics]\ntimestep_s = 0.002\n")
     assert main(["check", str(fast)]) == 0
     err = capsys.readouterr().err
@@ -134,6 +156,10 @@ def test_check_names_the_step_and_warns_of_a_declared_one_coarser_than_the_rule(
         in err
     )
     assert f"against {1e3 * rule.TOLERANCE_M:g} mm" in err
+    finest = fast.read_text(encoding="utf-8").replace("timestep_s = 0.002", "ground_time_constant_s = 0.05")
+    fast.write_text(finest)  # "auto" under a soft declared contact: over the tolerance at its finest
+    assert main(["check", str(fast)]) == 0
+    assert 'warning: physics.timestep_s: "auto" takes its finest, 0.125 ms' in capsys.readouterr().err
 
 
 def test_the_rule_s_step_is_within_its_tolerance_of_a_finer_run_where_the_old_step_is_not():
@@ -145,14 +171,16 @@ def test_the_rule_s_step_is_within_its_tolerance_of_a_finer_run_where_the_old_st
         ROOT / "scenarios" / "rectangle.toml",
         {**FAST, "physics.timestep_s": 0.002, "physics.integrator": "Euler"},
     )
-    assert euler.physics.integrator == "Euler" and euler.step.predicted_m == coarse.step.predicted_m
+    assert euler.physics.integrator == "Euler"
     runs = {sc.step.rule: run_engine(sc, "physics") for sc in (auto, coarse)}
     runs["euler"] = run_engine(euler, "physics")
     distance = {k: math.sqrt(np.mean(hinge_distances(r.trace, reference) ** 2)) for k, r in runs.items()}
     assert distance["auto"] <= rule.TOLERANCE_M < distance["declared"]
     # the creep is implicitfast's: explicit Euler at the coarse step is as close as the rule's fine one
     assert distance["euler"] <= rule.TOLERANCE_M
-    assert distance["declared"] <= coarse.step.predicted_m  # the law bounds what it predicts
+    assert distance["declared"] <= coarse.step.predicted_m  # and under what the law predicts for it here
+    printed = format_table(ScenarioResult(scenario=auto, runs={"physics": runs["auto"]}, summary={}))
+    assert f"step {1e3 * auto.physics.timestep_s:g} ms, ground contact" in printed and "(auto;" in printed
     block = runs["auto"].summary["physics_step"]
     assert block["timestep_s"] == auto.physics.timestep_s and block["rule"] == "auto"
     assert block["within_tolerance"] is True and block["tolerance_m"] == rule.TOLERANCE_M

@@ -120,8 +120,8 @@ def test_the_finer_scenario_divides_the_step_and_the_ground_contact_only():
     assert fine.physics.ground_time_constant_s == sc.physics.ground_time_constant_s / 4
     same = dataclasses.replace(fine.physics, timestep_s=sc.physics.timestep_s)
     assert dataclasses.replace(same, ground_time_constant_s=sc.physics.ground_time_constant_s) == sc.physics
-    assert fine.step_rule == "verify" and fine.step.timestep_s == fine.physics.timestep_s
-    assert dataclasses.replace(fine, physics=sc.physics, step_rule=sc.step_rule) == sc
+    assert fine.step.rule == "verify" and fine.step.timestep_s == fine.physics.timestep_s
+    assert dataclasses.replace(fine, physics=sc.physics, chosen_step=sc.chosen_step) == sc
     assert round(sc.controller.period_s / fine.physics.timestep_s) * fine.physics.timestep_s == pytest.approx(
         sc.controller.period_s
     )  # still a whole number of steps per control period

@@ -380,7 +380,7 @@ def _load_single(path: str, overrides: dict[str, Any] | None = None):
 
 def _cmd_check(args: argparse.Namespace) -> int:
     from trailersim.build import plan
-    from trailersim.mjcf.step import coarser_than_rule
+    from trailersim.mjcf.step import warning
 
     sc = _load_single(args.scenario)
     profile = plan(sc)
@@ -390,11 +390,12 @@ def _cmd_check(args: argparse.Namespace) -> int:
     print(
         f"{args.scenario}: ok — {sc.name}: {sc.vehicle.trailers} trailers, {direction}, "
         f"{sc.path_kind} path {sc.path.length:.2f} m, {sc.duration_s:g} s; {note}; physics step "
-        f"{1e3 * step.timestep_s:g} ms, ground contact {1e3 * step.ground_time_constant_s:g} ms ({step.rule})"
+        f"{1e3 * step.timestep_s:g} ms, ground contact {1e3 * step.ground_time_constant_s:g} ms "
+        f"({step.rule}, {step.integrator})"
     )
-    coarse = coarser_than_rule(step, sc.controller.period_s)
-    if coarse:
-        print(f"{args.scenario}: warning: {coarse}", file=sys.stderr)
+    over = warning(step, sc.controller.period_s)
+    if over:
+        print(f"{args.scenario}: warning: {over}", file=sys.stderr)
     return EXIT_OK
 
 

@@ -91,6 +91,10 @@ class Key:
     check: Callable[[Any, Values], str | None] | None = None
     words: tuple[str, ...] = ()
 
+    def __post_init__(self) -> None:
+        if self.words and self.type != "number":  # a schema bug
+            raise ValueError(f"{self.name}: words are for number keys, not {self.type}")
+
     @property
     def section(self) -> str:
         return self.name.rpartition(".")[0]

@@ -1,24 +1,32 @@
 """The physics step: MuJoCo's timestep and the ground contact's time constant, declared or chosen by rule.
 
 How far a physics run is from converged was measured (``benchmarks/convergence.py``, the README's
-"Verdicts that hold"): the tracked hinge's RMS distance from a converged reference grows with the
-product of the timestep and the ground contact's time constant, and with the square of the driven
-wheels' spin rate,
+"Verdicts that hold"): under MuJoCo's ``implicitfast`` integrator the tracked hinge's RMS distance from a
+converged reference grows with the product of the timestep and the ground contact's time constant, and
+with the square of the driven wheels' spin rate,
 
     distance ≈ CREEP_M · timestep · time_constant · (v / r)²,
 
 with ``v`` the path's speed and ``r`` the driven wheels' radius. Halving either setting halves it;
 doubling the wheels' radius at the same speed quarters it; the bodies' masses, the casters, the floor's
-friction, MuJoCo's no-slip solver, the friction cone's impedance ratio and the contact's impedance
-(``solimp``) leave it where it is (measured on the fast rectangle). :data:`CREEP_M` is the largest ratio
-measured over VLTM's speed map at five settings.
+friction, MuJoCo's no-slip solver, the friction cone's impedance ratio and kind and the contact's impedance
+(``solimp``) leave it where it is (measured on the fast rectangle). Under the explicit ``Euler`` integrator
+the creep is mostly gone, and the law does not apply (:attr:`PhysicsStep.applies`).
+
+:data:`CREEP_M` bounds the measured ratio at every rung the rule takes on VLTM's speed map (at most 95
+there, ``benchmarks/convergence.json``). It is a fit, not a bound for every setting: the same file has
+rungs the rule does not take for a cell above it (141 for 2 ms at 0.8 m/s on the tightest corner, where
+the rule takes 0.25 ms; 131 for 0.5 ms at 0.1 m/s, where the distance is at the reference's own accuracy).
 
 ``physics.timestep_s = "auto"`` (the default) takes the coarsest rung of a ladder whose predicted distance
 is within :data:`TOLERANCE_M`: first 0.3's fixed 2 ms step with an 8 ms contact (where that is within the
 tolerance, a run is the same as it was, bit for bit), then 1 ms, 0.5 ms, … with the contact's time constant
 at two steps, the least MuJoCo keeps (``refsafe``), which for the same cost halves the distance again.
-Each step is the largest divisor of the control period at or under the rung's. A declared step is kept;
-:func:`coarser_than_rule` says when it is coarser than the rule's for the scenario.
+Each step is the largest divisor of the control period at or under the rung's, never under
+:data:`FINEST_S`. With a declared contact, ``"auto"`` takes the coarsest step of at most half of it that
+is within the tolerance with that contact. A declared step is kept; its ``"auto"`` contact is 8 ms (at least
+two steps) from the first rung's step up, else two steps (:func:`declared_contact`). :func:`warning` says
+when the step is over the tolerance.
 """
 
 from __future__ import annotations
@@ -26,11 +34,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-CREEP_M = 110.0  # [m] distance / (timestep · time constant · spin²): the largest measured
+CREEP_M = 110.0  # [m] distance / (timestep · time constant · spin²), fit to the rungs the rule takes
 TOLERANCE_M = 0.002  # [m] the rule's bound on the predicted distance from converged
 COARSE_S = (0.002, 0.008)  # [s] 0.3's fixed timestep and ground contact time constant: the first rung
 FINEST_S = 1e-4  # [s] the finest timestep a run may take (physics.timestep_s's bound)
 STEPS_PER_CONTACT = 2.0  # the finer rungs' time constant in timesteps (MuJoCo's refsafe least)
+LAW_INTEGRATOR = "implicitfast"  # the integrator the law is measured for
 
 
 @dataclass(frozen=True)
@@ -40,39 +49,51 @@ class PhysicsStep:
     Attributes:
         timestep_s: MuJoCo's timestep [s].
         ground_time_constant_s: the ground contact's time constant [s].
-        rule: ``"auto"`` (chosen by :func:`auto_step`), ``"declared"``, or ``"verify"`` (a verifying run's).
+        rule: ``"auto"`` (the timestep chosen by :func:`auto_step`), ``"declared"``, or ``"verify"``
+            (a verifying run's).
         wheel_spin_radps: the driven wheels' spin at the path's speed [rad/s].
+        integrator: MuJoCo's integrator (the law is measured for :data:`LAW_INTEGRATOR`).
     """
 
     timestep_s: float
     ground_time_constant_s: float
     rule: str
     wheel_spin_radps: float
+    integrator: str = LAW_INTEGRATOR
+
+    @property
+    def applies(self) -> bool:
+        """Whether the law's prediction applies (the integrator it was measured for)."""
+        return self.integrator == LAW_INTEGRATOR
 
     @property
     def predicted_m(self) -> float:
-        """The rule's predicted distance from converged [m]."""
+        """The rule's predicted distance from converged [m] (NaN where the law does not apply)."""
+        if not self.applies:
+            return math.nan
         return predicted_distance(self.timestep_s, self.ground_time_constant_s, self.wheel_spin_radps)
 
     @property
-    def within_tolerance(self) -> bool:
-        return self.predicted_m <= TOLERANCE_M
+    def within_tolerance(self) -> bool | None:
+        """Whether :attr:`predicted_m` ≤ :data:`TOLERANCE_M` (None where the law does not apply)."""
+        return self.predicted_m <= TOLERANCE_M if self.applies else None
 
-    def figures(self) -> dict[str, float | str | bool]:
+    def figures(self) -> dict[str, float | str | bool | None]:
         """The summary's ``physics_step`` block."""
         return {
             "timestep_s": self.timestep_s,
             "ground_time_constant_s": self.ground_time_constant_s,
             "rule": self.rule,
+            "integrator": self.integrator,
             "wheel_spin_radps": self.wheel_spin_radps,
-            "predicted_distance_m": self.predicted_m,
+            "predicted_distance_m": self.predicted_m if self.applies else None,
             "tolerance_m": TOLERANCE_M,
             "within_tolerance": self.within_tolerance,
         }
 
 
 def predicted_distance(timestep_s: float, time_constant_s: float, spin_radps: float) -> float:
-    """The rule's predicted distance from converged [m] (the module's law)."""
+    """The law's predicted distance from converged [m] (under :data:`LAW_INTEGRATOR`)."""
     return CREEP_M * timestep_s * time_constant_s * spin_radps**2
 
 
@@ -82,16 +103,32 @@ def divisor_at_most(step_s: float, period_s: float) -> float:
 
 
 def rungs(period_s: float) -> list[tuple[float, float]]:
-    """The ladder of (timestep, time constant), coarsest first, each timestep a divisor of the period."""
-    dt = divisor_at_most(COARSE_S[0], period_s)
-    out = [(dt, max(COARSE_S[1], STEPS_PER_CONTACT * dt))]
-    rung = COARSE_S[0] / 2
-    while rung >= FINEST_S * (1 - 1e-9):
+    """The ladder of (timestep, time constant), coarsest first: each timestep a divisor of the period and
+    at least :data:`FINEST_S`, each rung's product smaller than the one before. The first is 0.3's (its
+    2 ms step, or the period's largest divisor under it, with the 8 ms contact); the others halve the step
+    with a contact of two steps."""
+    out: list[tuple[float, float]] = []
+    rung = COARSE_S[0]
+    while True:
         dt = divisor_at_most(rung, period_s)
-        if dt < out[-1][0]:
-            out.append((dt, STEPS_PER_CONTACT * dt))
+        if dt < FINEST_S * (1 - 1e-9):
+            break
+        tc = max(COARSE_S[1], STEPS_PER_CONTACT * dt) if not out else STEPS_PER_CONTACT * dt
+        if not out or dt * tc < out[-1][0] * out[-1][1] * (1 - 1e-9):
+            out.append((dt, tc))
         rung /= 2
+    if not out:  # a control period under the finest step: the schema refuses it first
+        raise ValueError(f"a control period of {period_s:g} s has no timestep of at least {FINEST_S:g} s")
     return out
+
+
+def declared_contact(timestep_s: float, period_s: float) -> float:
+    """The ``"auto"`` contact of a declared timestep: the first rung's 8 ms (at least two steps) from the
+    first rung's step up, else two steps, as the ladder's finer rungs."""
+    first = rungs(period_s)[0][0]
+    if timestep_s >= first * (1 - 1e-9):
+        return max(COARSE_S[1], STEPS_PER_CONTACT * timestep_s)
+    return STEPS_PER_CONTACT * timestep_s
 
 
 def spin(speed_mps: float, wheel_radius_m: float) -> float:
@@ -99,27 +136,41 @@ def spin(speed_mps: float, wheel_radius_m: float) -> float:
     return abs(speed_mps) / wheel_radius_m
 
 
-def auto_step(spin_radps: float, period_s: float) -> PhysicsStep:
+def auto_step(
+    spin_radps: float, period_s: float, contact_s: float | None = None, integrator: str = LAW_INTEGRATOR
+) -> PhysicsStep:
     """The coarsest rung within :data:`TOLERANCE_M` at the driven wheels' ``spin_radps`` (the finest when
-    none is)."""
-    for dt, tc in rungs(period_s):
+    none is). With a declared ``contact_s``, the coarsest divisor step of at most half of it within the
+    tolerance with that contact (the finest such when none is)."""
+    if contact_s is None:
+        ladder = rungs(period_s)
+    else:
+        steps = sorted({dt for dt, _ in rungs(period_s) if dt <= contact_s / STEPS_PER_CONTACT * (1 + 1e-9)})
+        ladder = [(dt, contact_s) for dt in reversed(steps)]
+        if not ladder:
+            raise ValueError(f"a ground contact of {contact_s:g} s is under two of the finest steps")
+    for dt, tc in ladder:
         if predicted_distance(dt, tc, spin_radps) <= TOLERANCE_M:
             break
-    return PhysicsStep(dt, tc, "auto", spin_radps)
+    return PhysicsStep(dt, tc, "auto", spin_radps, integrator)
 
 
-def coarser_than_rule(step: PhysicsStep, period_s: float) -> str | None:
-    """What ``check`` says of a declared step coarser than the rule's and over the tolerance (or None)."""
-    if step.rule != "declared" or step.within_tolerance:
+def warning(step: PhysicsStep, period_s: float) -> str | None:
+    """What ``check`` says of a step over the tolerance (or None): a declared one coarser than the rule's,
+    or an ``"auto"`` one that is the finest the rule may take."""
+    if not step.applies or step.within_tolerance:
         return None
+    mine = f"{1e3 * step.timestep_s:g} ms with the ground contact at {1e3 * step.ground_time_constant_s:g} ms"
+    over = (
+        f"for the driven wheels' {step.wheel_spin_radps:.3g} rad/s: predicted "
+        f"{1e3 * step.predicted_m:.3g} mm from converged, against {1e3 * TOLERANCE_M:g} mm"
+    )
+    if step.rule != "declared":
+        return f'physics.timestep_s: "auto" takes its finest, {mine}, and is still over the tolerance {over}'
     auto = auto_step(step.wheel_spin_radps, period_s)
     if auto.timestep_s * auto.ground_time_constant_s >= step.timestep_s * step.ground_time_constant_s:
-        return None
+        return f"physics.timestep_s: {mine} is over the tolerance {over}"
     return (
-        f"physics.timestep_s: {1e3 * step.timestep_s:g} ms with the ground contact at "
-        f"{1e3 * step.ground_time_constant_s:g} ms is coarser than the rule's "
-        f"{1e3 * auto.timestep_s:g} ms with "
-        f'{1e3 * auto.ground_time_constant_s:g} ms ("auto") for the driven wheels\' '
-        f"{step.wheel_spin_radps:.3g} rad/s: predicted {1e3 * step.predicted_m:.3g} mm from converged, "
-        f"against {1e3 * TOLERANCE_M:g} mm"
+        f"physics.timestep_s: {mine} is coarser than the rule's {1e3 * auto.timestep_s:g} ms with "
+        f'{1e3 * auto.ground_time_constant_s:g} ms ("auto") {over}'
     )

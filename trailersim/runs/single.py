@@ -265,6 +265,13 @@ def format_table(result: ScenarioResult) -> str:
         )
         if s["reason"]:
             lines.append(f"  {s['reason']}")
+        step = s.get("physics_step")
+        if step:
+            lines.append(
+                f"  step {1e3 * step['timestep_s']:g} ms, "
+                f"ground contact {1e3 * step['ground_time_constant_s']:g} ms ({step['rule']}; "
+                f"predicted {1e3 * step['predicted_distance_m']:.2g} mm from converged)"
+            )
         check = s.get("verification")
         if check:
             verdict = "holds" if check["verdict_holds"] else f"does not hold ({check['disagrees']})"

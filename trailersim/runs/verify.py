@@ -47,7 +47,13 @@ def finer_scenario(sc: Scenario) -> Scenario:
     physics = dataclasses.replace(
         p, timestep_s=p.timestep_s / FINER, ground_time_constant_s=p.ground_time_constant_s / FINER
     )
-    return dataclasses.replace(sc, physics=physics, step_rule="verify")
+    step = dataclasses.replace(
+        sc.step,
+        timestep_s=physics.timestep_s,
+        ground_time_constant_s=physics.ground_time_constant_s,
+        rule="verify",
+    )
+    return dataclasses.replace(sc, physics=physics, chosen_step=step)
 
 
 def wanted(mode: str | None, figures: Mapping[str, Any]) -> bool:

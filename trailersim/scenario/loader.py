@@ -13,7 +13,7 @@ import hashlib
 import json
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path as FsPath
 from typing import Any
 
@@ -36,7 +36,7 @@ from trailersim.mjcf.params import (
     ModelParams,
     Patch,
 )
-from trailersim.mjcf.step import PhysicsStep, spin
+from trailersim.mjcf.step import PhysicsStep
 from trailersim.scenario.reader import ScenarioError, apply_overrides, read_toml_file
 from trailersim.scenario.schema import KEYS, Values, physics_step, read_values
 from trailersim.sensors.params import SensorParams
@@ -102,8 +102,9 @@ class Scenario:
         footprints: each body's rectangle on its axle, robot first (``[vehicle.robot]``,
             ``[vehicle.trailer]``).
         world: the walls, boxes, ramps, bumps and height field (``[world]``).
-        step_rule: how ``physics``'s timestep and ground contact were chosen: ``"auto"`` (by the rule,
-            :mod:`trailersim.mjcf.step`), ``"declared"``, or ``"verify"`` (a verifying run's).
+        chosen_step: the physics step the scenario chose and why (``"auto"`` by the rule of
+            :mod:`trailersim.mjcf.step`, ``"declared"``, or ``"verify"`` in a verifying run's); ``physics``
+            carries its settings (read it through :attr:`step`).
         fingerprint: a hash of every resolved key (defaults and overrides included, the seed too), a
             user controller's source and the trailersim version: two scenarios with equal
             fingerprints run the same experiment.
@@ -126,18 +127,26 @@ class Scenario:
     metrics: MetricsParams
     footprints: tuple[Footprint, ...]
     world: World
-    step_rule: str
+    chosen_step: PhysicsStep
     fingerprint: str
 
     @property
     def step(self) -> PhysicsStep:
-        """The physics step, why it is that, and the rule's prediction for it."""
-        speed = min(self.speed_mps, self.limits.v_max_mps)
-        return PhysicsStep(
-            self.physics.timestep_s,
-            self.physics.ground_time_constant_s,
-            self.step_rule,
-            spin(speed, self.physics.robot.wheel_radius_m),
+        """The physics step and why: :attr:`chosen_step` while ``physics`` still carries it, else (code that
+        replaced ``physics``'s settings) ``"declared"`` with ``physics``'s."""
+        p, chosen = self.physics, self.chosen_step
+        if (p.timestep_s, p.ground_time_constant_s, p.integrator) == (
+            chosen.timestep_s,
+            chosen.ground_time_constant_s,
+            chosen.integrator,
+        ):
+            return chosen
+        return replace(
+            chosen,
+            timestep_s=p.timestep_s,
+            ground_time_constant_s=p.ground_time_constant_s,
+            integrator=p.integrator,
+            rule="declared",
         )
 
     @property
@@ -332,7 +341,7 @@ def _build(source: str, v: Values, folder: FsPath) -> Scenario:
         ),
         footprints=footprints,
         world=world,
-        step_rule=step.rule,
+        chosen_step=step,
         fingerprint=fingerprint(v, _user_sources(v, folder), _data_digest(v, world)),
     )
     _check_world(source, sc)

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
 
 from trailersim.control import catalogue, user_code
@@ -35,7 +35,7 @@ from trailersim.mjcf.params import (
     CarBody,
     ModelParams,
 )
-from trailersim.mjcf.step import COARSE_S, FINEST_S, STEPS_PER_CONTACT, PhysicsStep, auto_step, spin
+from trailersim.mjcf.step import FINEST_S, STEPS_PER_CONTACT, PhysicsStep, auto_step, declared_contact, spin
 from trailersim.scenario.reader import ScenarioError, Table, bounds_text
 from trailersim.world.elements import ELEMENT_TYPES, GROUND_TYPES, OBSTACLE_TYPES
 from trailersim.world.terrain import MAX_CELLS, grid_shape
@@ -335,34 +335,39 @@ def _divides_period(timestep: float | str, values: Values) -> str | None:
 
 
 def physics_step(v: Values) -> PhysicsStep:
-    """The physics step of the values read: the rule's for ``"auto"``, else the declared one.
+    """The physics step of the values read: the rule's for an ``"auto"`` timestep (with a declared contact,
+    the coarsest step of at most half of it within the tolerance), else the declared one with its
+    ``"auto"`` contact (:func:`~trailersim.mjcf.step.declared_contact`).
 
-    The rule's speed is the fastest the plan may ask, ``min(path.speed_mps, limits.v_max_mps)``, on the
-    robot's (driven) wheels; a declared step with an ``"auto"`` time constant keeps 0.3's 8 ms contact
-    (at least two steps).
+    The rule's speed is ``min(path.speed_mps, limits.v_max_mps)``, on the robot's (driven) wheels.
     """
-    w = _spin(v)
+    w, period = _spin(v), 1.0 / v["controller.rate_hz"]
     dt, tc = v["physics.timestep_s"], v["physics.ground_time_constant_s"]
+    integrator = v["physics.integrator"]
     if dt == "auto":
-        auto = auto_step(w, 1.0 / v["controller.rate_hz"])
-        return auto if tc == "auto" else replace(auto, ground_time_constant_s=tc, rule="declared")
+        return auto_step(w, period, None if tc == "auto" else tc, integrator)
     if tc == "auto":
-        tc = max(COARSE_S[1], STEPS_PER_CONTACT * dt)
-    return PhysicsStep(dt, tc, "declared", w)
+        tc = declared_contact(dt, period)
+    return PhysicsStep(dt, tc, "declared", w, integrator)
 
 
 def _spin(v: Values) -> float:
-    """The driven wheels' spin at the fastest speed the plan may ask [rad/s]."""
+    """The driven wheels' spin at the path's speed, within the speed limit [rad/s]."""
     return spin(min(v["path.speed_mps"], v["limits.v_max_mps"]), v["vehicle.robot.wheel_radius_m"])
 
 
 def _two_steps(time_constant: float | str, values: Values) -> str | None:
-    step = values["physics.timestep_s"]
-    if step == "auto":
-        step = auto_step(_spin(values), 1.0 / values["controller.rate_hz"]).timestep_s
-    if isinstance(time_constant, str) or time_constant >= STEPS_PER_CONTACT * step * (1 - 1e-9):
+    if isinstance(time_constant, str):
         return None
-    return f"at least two timesteps, {STEPS_PER_CONTACT * step:g} s (MuJoCo would raise it there unasked)"
+    step = values["physics.timestep_s"]
+    if step == "auto":  # "auto" takes a step of at most half the contact, down to the finest
+        step = FINEST_S
+        expected = f"at least two of the finest timesteps, {STEPS_PER_CONTACT * step:g} s"
+    else:
+        expected = f"at least two timesteps, {STEPS_PER_CONTACT * step:g} s"
+    if time_constant >= STEPS_PER_CONTACT * step * (1 - 1e-9):
+        return None
+    return f"{expected} (MuJoCo would raise it there unasked)"
 
 
 def _words(key: Key) -> str:
@@ -1092,7 +1097,7 @@ KEYS: tuple[Key, ...] = (
         type="number",
         words=("auto",),
         doc='the ground contact\'s time constant (critically damped), at least two timesteps; "auto": the '
-        'rule\'s with an "auto" timestep, else 8 ms',
+        'rule\'s with an "auto" timestep; with a declared one 8 ms from 2 ms up, else two timesteps',
         default="auto",
         unit="s",
         gt=0.0,
@@ -1302,10 +1307,11 @@ def read_key(key: Key, table: Table, values: Values) -> Any:
         return None
     bounds = key.bounds(values)
     kind = key.type
-    if kind == "number" and key.words and table.value(leaf, default) in key.words:
-        value = table.value(leaf, default)
-    elif kind == "number" and key.words and isinstance(table.value(leaf, default), str):
-        raise table.error(leaf, f"a number{_range_text(bounds)} or {_words(key)}", table.value(leaf, default))
+    raw = table.value(leaf, default) if key.words else None
+    if key.words and isinstance(raw, str) and raw in key.words:
+        value = raw
+    elif key.words and (isinstance(raw, bool) or not isinstance(raw, int | float)):
+        raise table.error(leaf, f"a number{_range_text(bounds)} or {_words(key)}", raw)
     elif kind == "number":
         value = table.number(leaf, default, **bounds)
     elif kind == "integer":
