@@ -307,7 +307,9 @@ def test_workers_die_with_the_main_process(tmp_path):
     assert len(workers) >= 2, "the workers did not start"
     os.kill(main_proc.pid, signal.SIGKILL)
     main_proc.wait()
-    deadline = time.monotonic() + 10
+    # a worker still importing when the main process dies ends once its import is done (its initializer
+    # finds another parent): seconds here, more on a loaded machine (it took over 10 s once)
+    deadline = time.monotonic() + 60
     while time.monotonic() < deadline and any(_alive(p) for p in workers):
         time.sleep(0.1)
     assert not any(_alive(p) for p in workers), "orphaned workers"
