@@ -134,6 +134,13 @@ def test_a_declared_step_or_contact_is_kept_and_bad_ones_refused():
         euler.step.integrator == "Euler" and euler.step.within_tolerance is None
     )  # the law is implicitfast's
     assert euler.step.figures()["predicted_distance_m"] is None and rule.warning(euler.step, 0.02) is None
+    short = scenario_from_dict(
+        {**fast, "duration_s": 0.2, "physics": {"integrator": "Euler", "timestep_s": 0.002}}
+    )
+    printed = format_table(
+        ScenarioResult(scenario=short, runs={"physics": run_engine(short, "physics")}, summary={})
+    )
+    assert "step 2 ms, ground contact 8 ms (declared; Euler: the rule's law is implicitfast's)" in printed
 
 
 def test_check_names_the_step_and_warns_of_a_declared_one_coarser_than_the_rule(tmp_path, capsys):

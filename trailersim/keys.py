@@ -46,6 +46,12 @@ class Derived:
     fn: Callable[[Values], Any]
 
 
+def same_as(name: str) -> Derived:
+    """A default that is the value of the key ``name`` read before it (an estimator's belief that defaults
+    to what the sensors declare)."""
+    return Derived(name, lambda values: values[name])
+
+
 class Unmet(Exception):
     """Raised by a :class:`Derived` default that cannot be honoured; the message says what is expected."""
 

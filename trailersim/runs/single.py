@@ -267,10 +267,15 @@ def format_table(result: ScenarioResult) -> str:
             lines.append(f"  {s['reason']}")
         step = s.get("physics_step")
         if step:
+            predicted = step["predicted_distance_m"]
+            why = (
+                f"predicted {1e3 * predicted:.2g} mm from converged"
+                if predicted is not None
+                else f"{step['integrator']}: the rule's law is implicitfast's"
+            )
             lines.append(
                 f"  step {1e3 * step['timestep_s']:g} ms, "
-                f"ground contact {1e3 * step['ground_time_constant_s']:g} ms ({step['rule']}; "
-                f"predicted {1e3 * step['predicted_distance_m']:.2g} mm from converged)"
+                f"ground contact {1e3 * step['ground_time_constant_s']:g} ms ({step['rule']}; {why})"
             )
         check = s.get("verification")
         if check:

@@ -158,7 +158,7 @@ class Table:
             raise ScenarioError(f"{self.source}: {name}: unknown key{hint}")
 
 
-def bounds_text(gt, ge, lt, le) -> str:
+def bounds_text(gt=None, ge=None, lt=None, le=None) -> str:
     parts = []
     if gt is not None:
         parts.append(f"> {gt:g}")

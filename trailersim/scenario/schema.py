@@ -374,10 +374,6 @@ def _words(key: Key) -> str:
     return " or ".join(f'"{w}"' for w in key.words)
 
 
-def _range_text(bounds: dict[str, float]) -> str:
-    return bounds_text(bounds.get("gt"), bounds.get("ge"), bounds.get("lt"), bounds.get("le"))
-
-
 def _non_empty_segments(segments: list, values: Values) -> str | None:
     return None if segments else "a non-empty list of {line_m = ...} or {arc_radius_m, arc_angle_rad}"
 
@@ -1311,7 +1307,7 @@ def read_key(key: Key, table: Table, values: Values) -> Any:
     if key.words and isinstance(raw, str) and raw in key.words:
         value = raw
     elif key.words and (isinstance(raw, bool) or not isinstance(raw, int | float)):
-        raise table.error(leaf, f"a number{_range_text(bounds)} or {_words(key)}", raw)
+        raise table.error(leaf, f"a number{bounds_text(**bounds)} or {_words(key)}", raw)
     elif kind == "number":
         value = table.number(leaf, default, **bounds)
     elif kind == "integer":

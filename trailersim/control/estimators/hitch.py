@@ -25,7 +25,7 @@ import numpy as np
 from numba import njit
 
 from trailersim.control.estimators.small import congruence, gain, mat_mul_t, mat_vec
-from trailersim.keys import Derived, Key, Values
+from trailersim.keys import Derived, Key, Values, same_as
 from trailersim.kinematics.chain import Vehicle, velocities_into
 
 FD_STEP_RAD = 1e-7  # finite-difference step of the Kalman filter's Jacobian
@@ -531,7 +531,7 @@ HITCH_COMPLIANCE_S = Key(
     name="estimator.hitch_compliance_s",
     type="number",
     doc="the filter's lag of the potentiometer shafts behind the kingpins",
-    default=Derived("sensors.pot_compliance_s", lambda v: v["sensors.pot_compliance_s"]),
+    default=same_as("sensors.pot_compliance_s"),
     unit="s",
     ge=0.0,
     le=100.0,
@@ -541,7 +541,7 @@ HITCH_BACKLASH_DEG = Key(
     type="number",
     doc="the filter's dead band of the potentiometer couplers "
     "(how far the kingpin turns back before the shaft follows)",
-    default=Derived("sensors.pot_backlash_deg", lambda v: v["sensors.pot_backlash_deg"]),
+    default=same_as("sensors.pot_backlash_deg"),
     unit="deg",
     ge=0.0,
     le=90.0,
@@ -551,7 +551,7 @@ HITCH_LATENCY_S = Key(
     type="number",
     doc="how late the filter takes each reading to be: it updates its state of then and predicts again "
     "to now",
-    default=Derived("sensors.hitch_latency_s", lambda v: v["sensors.hitch_latency_s"]),
+    default=same_as("sensors.hitch_latency_s"),
     unit="s",
     ge=0.0,
     le=5.0,
