@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from trailersim.scenario import Scenario, scenario_from_dict
@@ -44,3 +45,17 @@ def defaults(**overrides) -> Scenario:
     schema stays the one place that holds the defaults.
     """
     return scenario_from_dict({}, overrides={k.replace("__", "."): v for k, v in overrides.items()})
+
+
+READING_COLUMNS = (
+    "phi_meas_",
+    "psi_cam_",
+)  # NaN where nothing was read (an unsensed hitch, a hidden trailer)
+
+
+def assert_finite_trace(trace) -> None:
+    """Every state, estimate and command of a trace is finite; a reading is finite or NaN (none), never
+    infinite."""
+    readings = np.array([c.startswith(READING_COLUMNS) for c in trace.columns])
+    assert np.all(np.isfinite(trace.data[:, ~readings]))
+    assert not np.any(np.isinf(trace.data[:, readings]))

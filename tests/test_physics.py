@@ -14,6 +14,7 @@ from trailersim.engines.physics import PhysicsPlant
 from trailersim.runs.single import run_engine, run_scenario
 from trailersim.scenario import load_scenario
 
+from .conftest import assert_finite_trace
 from .test_scenarios import assert_within_limits
 
 
@@ -55,7 +56,7 @@ def test_every_scenario_runs_in_both_engines(scenario_file):
     result = run_scenario(sc, ["kinematic", "physics"])
     for engine, run in result.runs.items():
         assert run.summary["status"] in ("ok", "jackknife"), (engine, run.summary["reason"])
-        assert np.all(np.isfinite(run.trace.data))
+        assert_finite_trace(run.trace)
     assert "comparison" in result.summary
 
 

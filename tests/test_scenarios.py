@@ -10,6 +10,8 @@ import pytest
 from trailersim.runs.single import run_engine, run_scenario
 from trailersim.scenario import load_scenario
 
+from .conftest import assert_finite_trace
+
 TOL = 1e-9  # [SI] float slack on limits enforced by clamping
 
 
@@ -26,7 +28,7 @@ def test_every_scenario_runs_within_limits(scenario_file):
     r = run_engine(sc, "kinematic")
     assert r.summary["status"] == "ok", r.summary["reason"]
     assert_within_limits(r.trace, sc.limits, sc.controller.period_s)
-    assert np.all(np.isfinite(r.trace.data))
+    assert_finite_trace(r.trace)
 
 
 def test_same_seed_gives_the_same_bytes(tmp_path):

@@ -24,10 +24,12 @@ from trailersim.engines.loop import ClosedLoop, Plant
 from trailersim.kinematics.reference import Reference, SpeedProfile, plan_speed_profile
 from trailersim.scenario import Scenario
 from trailersim.scenario.loader import scenario_start
+from trailersim.sensors.camera import Camera
 from trailersim.sensors.encoders import Encoders
 from trailersim.sensors.localisation import Localisation
 from trailersim.sensors.potentiometers import Potentiometers
 from trailersim.world.geometry import world_face
+from trailersim.world.records import footprint_array
 
 
 def plan(sc: Scenario) -> SpeedProfile:
@@ -69,6 +71,23 @@ def sensor_models(sc: Scenario) -> tuple[Potentiometers, Localisation, Encoders]
     )
 
 
+def camera_model(sc: Scenario) -> Camera:
+    """The rear camera (reading nothing unless ``sensors.hitch_sensor = "camera"``), on the fifth child of
+    the scenario seed (the other sensors' streams stay as they were)."""
+    s = sc.sensors
+    return Camera(
+        footprint_array(sc.footprints),
+        np.random.default_rng(np.random.SeedSequence(sc.seed).spawn(5)[4]),
+        sc.controller.period_s,
+        on=s.camera,
+        fov_deg=s.camera_fov_deg,
+        range_m=s.camera_range_m,
+        noise_deg_per_m=s.camera_noise_deg_per_m,
+        rate_hz=s.camera_rate_hz,
+        latency_s=s.camera_latency_s,
+    )
+
+
 def context_of(sc: Scenario, profile: SpeedProfile) -> Context:
     """What a controller's (or a user estimator's) factory is given."""
     c = sc.controller
@@ -81,6 +100,7 @@ def context_of(sc: Scenario, profile: SpeedProfile) -> Context:
         backward=c.backward,
         point_link_m=c.virtual_link_m,
         params=dict(c.params),
+        footprints=sc.footprints,
     )
 
 
@@ -158,4 +178,5 @@ def make_loop(
         hitch_stop_rad=sc.physics.hitch_stop_rad,
         lost_track_m=sc.metrics.lost_track_m,
         stall_s=sc.metrics.stall_s,
+        camera=camera_model(sc),
     )

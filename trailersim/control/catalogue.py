@@ -26,6 +26,7 @@ from typing import Any
 from trailersim.control import linear, lq_path, pursuit_lq, vltm
 from trailersim.control.estimators import hitch, pose
 from trailersim.keys import Key
+from trailersim.world.records import footprint_array
 
 DEG = math.pi / 180.0  # [rad/deg]
 # The kernel codes are compiled into the kernels (trailersim.jit_cache watches this file).
@@ -145,6 +146,9 @@ HITCH_ESTIMATORS: dict[str, Entry] = {
                 period_s=context.period_s,
                 latency_s=v["estimator.hitch_latency_s"],
                 range_rad=v["estimator.hitch_range_deg"] * DEG,
+                camera_noise_per_m=v["estimator.camera_noise_deg_per_m"] * DEG,
+                camera_latency_s=v["estimator.camera_latency_s"],
+                footprints=footprint_array(context.footprints),
             ),
             cls=hitch.HitchKalman,
             code=KALMAN,
@@ -158,6 +162,8 @@ HITCH_ESTIMATORS: dict[str, Entry] = {
                 hitch.BIAS_WALK_DEGPS,
                 hitch.HITCH_LATENCY_S,
                 hitch.HITCH_RANGE_DEG,
+                hitch.CAMERA_NOISE_DEG_PER_M,
+                hitch.CAMERA_LATENCY_S,
             ),
         ),
     )

@@ -27,6 +27,7 @@ from trailersim.kinematics.chain import Vehicle
 from trailersim.kinematics.limits import Limits
 from trailersim.kinematics.paths import Path
 from trailersim.kinematics.reference import SpeedProfile
+from trailersim.world.records import Footprint
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -45,6 +46,8 @@ class Context:
             (backward; forward: ahead of the robot's axle) [m].
         params: the scenario's ``[controller]`` keys other than the framework's
             (``kind``, ``direction``, ``rate_hz``, ``virtual_link_m``).
+        footprints: each body's rectangle on its axle, robot first (where a rear camera and the trailers'
+            markers sit); empty when not given.
     """
 
     vehicle: Vehicle
@@ -55,6 +58,7 @@ class Context:
     backward: bool
     point_link_m: float
     params: Mapping[str, Any]
+    footprints: tuple[Footprint, ...] = ()
 
 
 class Observation(NamedTuple):
@@ -84,15 +88,18 @@ class EstimatorObservation(NamedTuple):
 
     Attributes:
         t: time [s].
-        hitch_meas: the potentiometer readings ``φ_1..φ_n`` [rad].
+        hitch_meas: the potentiometer readings ``φ_1..φ_n`` [rad] (NaN: none this period).
         fix: the localisation fix ``(x0, y0, θ0)`` [m, m, rad] that arrived at this step, or None.
         odometry: the wheel odometry ``(v0, ω0)`` [m/s, rad/s] over the last period (None at ``t = 0``).
+        camera_meas: a rear camera's readings of each trailer's yaw relative to the robot,
+            ``ψ_i = φ_1 + … + φ_i`` [rad] (NaN: not seen, or no frame this period); None without a camera.
     """
 
     t: float
     hitch_meas: list[float]
     fix: tuple[float, float, float] | None
     odometry: tuple[float, float] | None
+    camera_meas: list[float] | None = None
 
 
 class Estimator(Protocol):

@@ -101,9 +101,10 @@ def control_kernel(part, rear, front, path, pose, phi, ref_x, ref_y, ref_psi, re
 
 
 @njit(cache=True, inline="always")
-def estimate_hitch(part, rear, front, v0, w0, dt, readings):
+def estimate_hitch(part, rear, front, v0, w0, dt, readings, camera):
     """The built-in hitch estimator's prediction under the robot's ``(v0, ω0)`` over ``dt`` [s], then its
-    update with the readings (user code: nothing here)."""
+    update with the potentiometer readings (and the camera's: the Kalman filter alone fuses them; user
+    code: nothing here)."""
     state = part.state
     if part.code == RAW_HITCH:
         raw_update(state, readings)
@@ -111,7 +112,7 @@ def estimate_hitch(part, rear, front, v0, w0, dt, readings):
         observer_predict(part.observer, state, rear, front, v0, w0, dt)
         observer_update(part.observer, state, readings)
     elif part.code == KALMAN:
-        kalman_step(part.kalman, state, rear, front, v0, w0, dt, readings)
+        kalman_step(part.kalman, state, rear, front, v0, w0, dt, readings, camera)
     elif part.code != PYTHON:
         raise ValueError("no built-in hitch estimator has this kernel code")
 

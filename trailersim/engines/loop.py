@@ -80,6 +80,7 @@ from trailersim.outcomes import (  # what a step's checks found (apply_kernel's 
     PLANT_DIVERGED,
     STALLED,
 )
+from trailersim.sensors.camera import Camera, CameraFace, camera_kernel
 from trailersim.sensors.encoders import EncoderFace, Encoders, odometry_kernel
 from trailersim.sensors.localisation import Localisation, LocFace, fix_kernel
 from trailersim.sensors.potentiometers import Potentiometers, PotFace, measure_kernel
@@ -184,12 +185,14 @@ class Readings(NamedTuple):
 
     Attributes:
         meas: the potentiometer readings ``φ_1..φ_n`` [rad], shape ``(n,)``.
+        cam: the rear camera's readings ``ψ_1..ψ_n`` [rad], shape ``(n,)`` (NaN: none).
         fix: the last localisation fix ``(x0, y0, θ0)``, shape ``(3,)``.
         due: ``(a fix arrived, odometry over the last period exists)`` as 1.0 / 0.0, shape ``(2,)``.
         odometry: the wheel odometry ``(v0, ω0)`` of the last period [m/s, rad/s], shape ``(2,)``.
     """
 
     meas: np.ndarray
+    cam: np.ndarray
     fix: np.ndarray
     due: np.ndarray
     odometry: np.ndarray
@@ -202,6 +205,7 @@ class Packed(NamedTuple):
     geometry: Geometry
     checks: Checks
     pot: PotFace
+    cam: CameraFace
     loc: LocFace
     enc: EncoderFace
     hitch: HitchPart
@@ -230,6 +234,7 @@ def observe_kernel(args):
     t = lstate[K] * dt
     sensed, wheels = args.buffers.sensed, args.buffers.wheels
     measure_kernel(args.pot, sensed[3:], rd.meas)
+    camera_kernel(args.cam, geo.rear, geo.front, sensed[3:], rd.cam)
     due = fix_kernel(args.loc, t, sensed[:3], rd.fix)
     odometry, ov, ow = odometry_kernel(args.enc, wheels, dt)
     rd.due[0], rd.due[1] = 1.0 if due else 0.0, 1.0 if odometry else 0.0
@@ -238,7 +243,7 @@ def observe_kernel(args):
     # EKF learns for it (1 otherwise)
     scales = args.pose.state.scales
     hv, hw = (ov, ow) if odometry else (lstate[LAST_V0], lstate[LAST_W0])
-    estimate_hitch(args.hitch, geo.rear, geo.front, hv * scales[0], hw * scales[1], dt, rd.meas)
+    estimate_hitch(args.hitch, geo.rear, geo.front, hv * scales[0], hw * scales[1], dt, rd.meas, rd.cam)
     estimate_pose(args.pose, odometry, ov, ow, dt, due, rd.fix)
     ref = args.ref
     obs[T] = t
@@ -276,6 +281,8 @@ def apply_kernel(args, v, w, ref_speed):
     row[lay.true : lay.true + n + 3] = true  # x0, y0, θ0, φ
     row[lay.phi_meas : lay.phi_meas + n] = args.readings.meas
     row[lay.phi_est : lay.phi_est + n] = args.hitch.state.phi
+    if lay.psi_cam >= 0:
+        row[lay.psi_cam : lay.psi_cam + n] = args.readings.cam
     row[lay.est_pose : lay.est_pose + 3] = args.pose.state.pose
     row[lay.v0_cmd], row[lay.w0_cmd] = v0, w0
     row[lay.saturated] = 1.0 if saturated else 0.0
@@ -377,6 +384,7 @@ class ClosedLoop:
         plant: the engine's plant.
         stack: estimators, controller, safety layer and reference.
         pots, loc, encoders: the sensor models.
+        camera: the rear camera (None: none).
         vehicle: link geometry.
         steps: control periods to run.
         point_link_m, backward: where the tracked point ``h`` lies (see
@@ -414,8 +422,11 @@ class ClosedLoop:
         lost_track_m: float,
         hitch_stop_rad: Sequence[float] = (),
         stall_s: float = math.inf,
+        camera: Camera | None = None,
     ) -> None:
         self.plant, self.stack = plant, stack
+        no_camera = Camera(np.zeros((vehicle.trailers + 1, 3)), np.random.default_rng(), 1.0, on=False)
+        self.camera = camera or no_camera
         self.pots, self.loc, self.encoders = pots, loc, encoders
         self.vehicle, self.steps = vehicle, steps
         self.link, self.backward = point_link_m, backward
@@ -430,14 +441,14 @@ class ClosedLoop:
         self.stall_steps = steps + 1 if math.isinf(stall_s) else max(1, round(stall_s / self.dt))
         n = vehicle.trailers
         car = stack.safety.limits.steering is not None
-        self.columns, self.layout = trace_layout(n, plant.extra_columns, car)
+        self.columns, self.layout = trace_layout(n, plant.extra_columns, car, self.camera.on)
         self.data = np.full((steps + 1, len(self.columns)), np.nan)
         self.buffers = Buffers(
             np.zeros(n + 3), np.zeros(n + 3), np.zeros(2), np.zeros(len(plant.extra_columns))
         )
         self.lstate = np.zeros(6)
         self._obs_buf = np.zeros(8)
-        self.readings = Readings(np.zeros(n), np.zeros(3), np.zeros(2), np.zeros(2))
+        self.readings = Readings(np.zeros(n), np.full(n, np.nan), np.zeros(3), np.zeros(2), np.zeros(2))
         # the estimators' states: a built-in's own, or where user code's estimates go
         self.hitch_state = getattr(stack.hitch, "state", None) or HitchState.zeros(n)
         self.pose_state = getattr(stack.pose, "state", None) or PoseState.initial()
@@ -448,6 +459,7 @@ class ClosedLoop:
         self._packed: Packed | None = None
         self._packed_for = None
         pots.reserve(steps + 1)  # every step's white noise drawn now: the kernels read it in order
+        self.camera.reserve(steps + 1)
         loc.reserve((steps + 1) * self.dt)
 
     @property
@@ -485,6 +497,7 @@ class ClosedLoop:
                 int(self.stall_steps),
             ),
             pot=self.pots.arrays,
+            cam=self.camera.arrays,
             loc=self.loc.arrays,
             enc=self.encoders.arrays,
             hitch=hitch_part(st.hitch, self.hitch_state),
@@ -518,6 +531,7 @@ class ClosedLoop:
                 hitch_meas=rd.meas.tolist(),
                 fix=tuple(rd.fix.tolist()) if rd.due[0] else None,
                 odometry=tuple(rd.odometry.tolist()) if rd.due[1] else None,
+                camera_meas=rd.cam.tolist() if self.camera.on else None,
             )
             if args.hitch.code == PYTHON:
                 self.hitch_state.phi[:] = self.stack.estimate_hitch(seen, n)
@@ -543,6 +557,7 @@ class ClosedLoop:
             packed is None
             or packed.pot.noise is not self.pots.noise.buf
             or packed.pot.drops is not self.pots.drops.buf
+            or packed.cam.noise is not self.camera.noise.buf
             or packed.loc.noise is not self.loc.noise.buf
             or self._packed_for is not self.stack.controller
         ):

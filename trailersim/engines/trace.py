@@ -25,6 +25,8 @@ class TraceLayout(NamedTuple):
         t, ref_x, ref_y, ref_speed, hinge_x, hinge_y, err_m: single columns.
         true: the true state ``x0, y0, θ0, φ_1..φ_n`` (``n + 3`` columns).
         phi_meas, phi_est: the readings and the estimates (``n`` columns each).
+        psi_cam: a rear camera's readings of each trailer's yaw relative to the robot (``n`` columns; −1:
+            no camera, no columns).
         est_pose: the pose estimate ``x̂0, ŷ0, θ̂0`` (3 columns).
         v0_cmd, w0_cmd: the command applied.
         saturated, speed_limited, rate_limited: the safety layer's flags (1.0 or 0.0).
@@ -46,6 +48,7 @@ class TraceLayout(NamedTuple):
     true: int
     phi_meas: int
     phi_est: int
+    psi_cam: int
     est_pose: int
     v0_cmd: int
     w0_cmd: int
@@ -60,10 +63,11 @@ class TraceLayout(NamedTuple):
 
 
 def trace_layout(
-    trailers: int, extra: tuple[str, ...] = (), car: bool = False
+    trailers: int, extra: tuple[str, ...] = (), car: bool = False, camera: bool = False
 ) -> tuple[tuple[str, ...], TraceLayout]:
     """The column names of a trace of ``trailers`` trailers with the plant's ``extra`` columns (and a
-    car-like tractor's steering columns, with ``car``), and their :class:`TraceLayout`."""
+    car-like tractor's steering columns, with ``car``; a rear camera's readings, with ``camera``), and
+    their :class:`TraceLayout`."""
     n = range(1, trailers + 1)
     blocks = {  # block name → its columns, in row order
         "t": ("t",),
@@ -76,6 +80,7 @@ def trace_layout(
         "true": ("x0", "y0", "theta0", *(f"phi_{i}" for i in n)),
         "phi_meas": tuple(f"phi_meas_{i}" for i in n),
         "phi_est": tuple(f"phi_est_{i}" for i in n),
+        "psi_cam": tuple(f"psi_cam_{i}" for i in n) if camera else (),
         "est_pose": ("est_x0", "est_y0", "est_theta0"),
         "v0_cmd": ("v0_cmd",),
         "w0_cmd": ("w0_cmd",),
@@ -93,9 +98,11 @@ def trace_layout(
     return tuple(columns), TraceLayout(**starts, trailers=trailers, width=len(columns))
 
 
-def trace_columns(trailers: int, extra: tuple[str, ...] = (), car: bool = False) -> tuple[str, ...]:
+def trace_columns(
+    trailers: int, extra: tuple[str, ...] = (), car: bool = False, camera: bool = False
+) -> tuple[str, ...]:
     """Column names of a trace (see :func:`trace_layout`)."""
-    return trace_layout(trailers, extra, car)[0]
+    return trace_layout(trailers, extra, car, camera)[0]
 
 
 class PhysicsColumn(NamedTuple):

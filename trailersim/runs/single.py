@@ -52,7 +52,8 @@ def run_engine(
     try:
         loop = make_loop(sc, engine, profile=profile)
     except PlantError as err:  # the physics plant could not be set up: a result, the other engine still runs
-        trace = Trace.empty(trace_columns(sc.vehicle.trailers), Status.DIVERGED, str(err))
+        columns = trace_columns(sc.vehicle.trailers, camera=sc.sensors.camera)
+        trace = Trace.empty(columns, Status.DIVERGED, str(err))
         figures = summary.engine_summary(
             trace, engine, settle_after_s=sc.metrics.settle_after_s, period_s=c.period_s, reference={}
         )
@@ -73,12 +74,32 @@ def run_engine(
     return EngineRun(engine=engine, trace=trace, summary=figures)
 
 
-def observable(sc: Scenario) -> list[bool]:
+def observable(sc: Scenario, trace: Trace | None = None) -> list[bool]:
     """Which hitch angles the declared sensing makes observable: a trailer's motion never reaches the
     bodies ahead of it, so φ_i is informed only by a sensor on hitch i or on one behind it; an angle behind
-    the last sensed hitch is the chain model run open loop (unstable reversing), never measured."""
-    sensed = _sensed(sc)
-    return [any(sensed[i:]) for i in range(len(sensed))]
+    the last sensed hitch is the chain model run open loop (unstable reversing), never measured. A rear
+    camera's reading of trailer j (``ψ_j = φ_1 + … + φ_j``) informs φ_1..φ_j: with ``trace``, a trailer
+    the camera saw in some frame of the run counts as sensed."""
+    informed = list(_sensed(sc))
+    if trace is not None and sc.sensors.camera and len(trace.data):
+        seen = ~np.isnan(trace.columns_like("psi_cam_"))
+        informed = [on or bool(seen[:, i].any()) for i, on in enumerate(informed)]
+    return [any(informed[i:]) for i in range(len(informed))]
+
+
+def camera_seen(sc: Scenario, trace: Trace) -> list[float] | None:
+    """The share of the camera's frames (those given during the run) in which it saw each trailer (None:
+    no camera)."""
+    s = sc.sensors
+    if not s.camera or not len(trace.data):
+        return None
+    period = sc.controller.period_s
+    every = round(1.0 / (s.camera_rate_hz * period)) if s.camera_rate_hz else 1
+    delay = round(s.camera_latency_s / period)
+    k = np.arange(len(trace.data))
+    frames = (k >= delay) & ((k - delay) % every == 0)
+    seen = ~np.isnan(trace.columns_like("psi_cam_")[frames])
+    return seen.mean(axis=0).tolist() if seen.shape[0] else [0.0] * sc.vehicle.trailers
 
 
 def _sensed(sc: Scenario) -> tuple[bool, ...]:
@@ -94,10 +115,13 @@ def _longest_run(mask: np.ndarray) -> int:
 def estimation_figures(sc: Scenario, trace: Trace) -> dict[str, Any]:
     """How the hitch estimate did against the true angles (``hitch_rms_rad``, ``hitch_max_rad``, per
     hitch), how the readings came (``reading_gap_max_s``: the longest run of periods without a reading on
-    a sensed hitch; ``missing_fraction``: the share of a sensed hitch's periods without one), and
-    ``observable``."""
+    a sensed hitch; ``missing_fraction``: the share of a sensed hitch's periods without one),
+    ``observable``, and with a rear camera ``camera_seen_fraction`` (per trailer, the share of frames that
+    saw it)."""
     n = sc.vehicle.trailers
-    figures: dict[str, Any] = {"observable": observable(sc)}
+    figures: dict[str, Any] = {"observable": observable(sc, trace)}
+    if sc.sensors.camera:
+        figures["camera_seen_fraction"] = camera_seen(sc, trace) if n else []
     if not len(trace.data) or n == 0:
         return {
             **figures,

@@ -85,7 +85,8 @@ def compile_step_part(part: str) -> float:
     start = time.perf_counter()
     if part == "hitch":  # as the loop's estimate_hitch calls them: an idle face, on a fresh state
         n, face, state = 2, hitch.idle_kalman(), hitch.HitchState.zeros(2)
-        hitch.kalman_step(face, state, np.zeros(n + 1), np.ones(n), 0.0, 0.0, 0.1, np.zeros(n))
+        z, zc = np.zeros(n), np.full(n, np.nan)
+        hitch.kalman_step(face, state, np.zeros(n + 1), np.ones(n), 0.0, 0.0, 0.1, z, zc)
         return time.perf_counter() - start
     if part == "pose":  # as the loop's estimate_pose calls them
         face, state = pose.idle_ekf(), pose.PoseState.initial()

@@ -312,6 +312,7 @@ def _build(source: str, v: Values, folder: FsPath) -> Scenario:
             hitch_dropout_burst_s=v["sensors.hitch_dropout_burst_s"],
             hitch_latency_s=v["sensors.hitch_latency_s"],
             hitch_rate_hz=v["sensors.hitch_rate_hz"] or 0.0,
+            **_camera_params(v),
         ),
         physics=ModelParams(
             vehicle=vehicle,
@@ -346,6 +347,14 @@ def _build(source: str, v: Values, folder: FsPath) -> Scenario:
     )
     _check_world(source, sc)
     return sc
+
+
+def _camera_params(v: Values) -> dict[str, Any]:
+    """The rear camera's fields of :class:`SensorParams` (none without it: the defaults stand)."""
+    if v["sensors.hitch_sensor"] != "camera":
+        return {}
+    keys = ("fov_deg", "range_m", "noise_deg_per_m", "rate_hz", "latency_s")
+    return {"camera": True, **{f"camera_{k}": v[f"sensors.camera_{k}"] for k in keys}}
 
 
 def _steering(v: Values) -> Steering | None:

@@ -98,7 +98,7 @@ def _log_fits(values: Values) -> tuple[str, Any] | None:
     duration, rate = values["duration_s"], values["controller.rate_hz"]
     rows = duration * rate
     n = values["vehicle.trailers"]
-    columns = trace_layout(n, physics_columns(n))[1].width
+    columns = trace_layout(n, physics_columns(n), camera=values["sensors.hitch_sensor"] == "camera")[1].width
     pots = (rows + 1) * n if values["sensors.pot_noise_deg"] else 0.0
     per_fix = (2 if values["sensors.loc_noise_m"] else 0) + (
         1 if values["sensors.loc_heading_noise_deg"] else 0
@@ -256,6 +256,7 @@ def gaps_declared(values: Values) -> str | None:
 def _fielded(values: Values) -> bool:
     return (
         gaps_declared(values) is not None
+        or values["sensors.hitch_sensor"] == "camera"
         or values["sensors.hitch_latency_s"] > 0.0
         or (values["sensors.hitch_range_deg"] is not None)
     )
@@ -265,6 +266,12 @@ def _estimator_copes(values: Values) -> tuple[str, Any] | None:
     """The raw readings cannot stand for a missing one; the observer corrects every angle towards its own
     sensor, so it needs one on every hitch."""
     kind = values["estimator.hitch"]
+    if kind in ("raw", "observer") and values["sensors.hitch_sensor"] == "camera":
+        return (
+            '"kalman": sensors.hitch_sensor = "camera" gives readings of the trailers\' yaw, which only the '
+            "Kalman filter fuses",
+            kind,
+        )
     gap = gaps_declared(values)
     if kind == "raw" and gap is not None:
         return (
@@ -927,12 +934,86 @@ KEYS: tuple[Key, ...] = (
         le=0.5,
     ),
     Key(
+        name="sensors.hitch_sensor",
+        type="choice",
+        doc="what reads the hitch angles: a potentiometer on each sensed hitch, or a rear camera on the "
+        "robot reading each trailer it sees (plus potentiometers where hitch_sensed says)",
+        default="potentiometer",
+        choices=("potentiometer", "camera"),
+    ),
+    Key(
         name="sensors.hitch_sensed",
         type="booleans",
         count="n",
-        doc="which hitches carry an angle sensor (an unsensed angle is the estimator's, from the chain "
-        "model)",
-        default=True,
+        doc="which hitches carry an angle sensor (a potentiometer; an unsensed angle is the estimator's, "
+        "from the chain model and the camera's view)",
+        default=Derived(
+            "true (every hitch) with potentiometers, false (none) with the camera",
+            lambda v: v["sensors.hitch_sensor"] == "potentiometer",
+        ),
+    ),
+    Key(
+        name="sensors.camera_fov_deg",
+        type="number",
+        doc="the rear camera's horizontal field of view",
+        default=120.0,
+        unit="deg",
+        gt=0.0,
+        le=180.0,
+        kinds=("camera",),
+        selector="hitch_sensor",
+    ),
+    Key(
+        name="sensors.camera_range_m",
+        type="number",
+        doc="the farthest trailer marker the camera reads",
+        default=20.0,
+        unit="m",
+        gt=0.0,
+        le=1000.0,
+        kinds=("camera",),
+        selector="hitch_sensor",
+    ),
+    Key(
+        name="sensors.camera_noise_deg_per_m",
+        type="number",
+        doc="the std of a camera reading of a trailer's yaw, per metre of its marker's distance",
+        default=0.5,
+        unit="deg/m",
+        ge=0.0,
+        le=90.0,
+        kinds=("camera",),
+        selector="hitch_sensor",
+    ),
+    Key(
+        name="sensors.camera_rate_hz",
+        type="number",
+        doc="camera frames per second (the control rate divided by a whole number)",
+        default=Derived(
+            "the fastest rate of at most 30 Hz that divides the control rate",
+            lambda v: v["controller.rate_hz"] / math.ceil(v["controller.rate_hz"] / 30.0 - 1e-9),
+        ),
+        unit="Hz",
+        gt=0.0,
+        le=10000.0,
+        check=_divides_rate,
+        kinds=("camera",),
+        selector="hitch_sensor",
+    ),
+    Key(
+        name="sensors.camera_latency_s",
+        type="number",
+        doc="a camera frame arrives this late (a whole number of control periods)",
+        default=Derived(
+            "0.05 s in whole control periods",
+            lambda v: round(0.05 * v["controller.rate_hz"]) / v["controller.rate_hz"],
+        ),
+        unit="s",
+        ge=0.0,
+        le=5.0,
+        check=_whole_periods,
+        kinds=("camera",),
+        selector="hitch_sensor",
     ),
     Key(
         name="sensors.hitch_range_deg",

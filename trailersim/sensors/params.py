@@ -28,6 +28,12 @@ class SensorParams:
         hitch_dropout_burst_s: the bursts' mean length [s].
         hitch_latency_s: how late a reading arrives [s] (whole control periods).
         hitch_rate_hz: readings per second (0: one per control period).
+        camera: a rear camera on the robot reads each trailer's yaw (:mod:`trailersim.sensors.camera`).
+        camera_fov_deg: its full field of view [deg].
+        camera_range_m: the farthest marker it reads [m].
+        camera_noise_deg_per_m: the std of a reading per metre of the marker's distance [deg/m].
+        camera_rate_hz: frames per second (0: one per control period).
+        camera_latency_s: how late a frame is given [s] (whole control periods).
     """
 
     pot_noise_rad: float
@@ -48,3 +54,9 @@ class SensorParams:
     hitch_dropout_burst_s: float = 0.2
     hitch_latency_s: float = 0.0
     hitch_rate_hz: float = 0.0
+    camera: bool = False
+    camera_fov_deg: float = 120.0
+    camera_range_m: float = 20.0
+    camera_noise_deg_per_m: float = 0.0
+    camera_rate_hz: float = 0.0
+    camera_latency_s: float = 0.0

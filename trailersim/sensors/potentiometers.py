@@ -28,6 +28,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from trailersim.sensors.latency import delay_kernel
 from trailersim.sensors.noise import NormalStream, draw
 from trailersim.sensors.params import SensorParams
 
@@ -145,12 +146,7 @@ def fielded_kernel(pot, phi, out):
                 pot.bursting[i] = 1.0 if z < pot.enter_z else 0.0
             if pot.bursting[i] != 0.0:
                 out[i] = np.nan
-    rows = pot.history.shape[0]
-    if rows > 1:  # kept for rows − 1 periods: the reading given is the one taken then (none before)
-        for i in range(n):
-            pot.history[k % rows, i] = out[i]
-        for i in range(n):
-            out[i] = pot.history[(k + 1) % rows, i] if k + 1 >= rows else np.nan
+    delay_kernel(pot.history, k, out)
 
 
 def _threshold(p: float) -> float:

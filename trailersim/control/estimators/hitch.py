@@ -26,7 +26,9 @@ from numba import njit
 
 from trailersim.control.estimators.small import congruence, gain, mat_mul_t, mat_vec
 from trailersim.keys import Derived, Key, Values, same_as
+from trailersim.kinematics.angles import wrap_pi
 from trailersim.kinematics.chain import Vehicle, velocities_into
+from trailersim.world.sight import sight_into
 
 FD_STEP_RAD = 1e-7  # finite-difference step of the Kalman filter's Jacobian
 
@@ -111,9 +113,15 @@ class KalmanFace(NamedTuple):
             when it was taken and predicts again to now (:func:`kalman_step`).
         edge: the sensors' readable range either way [rad]: a reading at its edge (saturated) says only
             that the angle is beyond, and is not taken as a reading (π: no edge).
-        xs, Ps, us: the replay's buffers over the last ``delay + 1`` periods: the predicted state and
-            covariance of each, and the input ``(v0, ω0)`` it was predicted with; ``ring`` (int64, ``(1,)``)
-            counts the periods.
+        cam_var_per_m2: a camera reading's error variance per square metre of the marker's distance
+            [rad²/m²] (:mod:`trailersim.sensors.camera`).
+        cam_delay: control periods a camera frame arrives late.
+        footprints: rows ``(width, front, rear)`` [m] per body 0..n, shape ``(n + 1, 3)``: where the camera
+            and the markers sit (the distance of each, for its variance).
+        xs, Ps, us: the replay's buffers over the last ``max(delay, cam_delay) + 1`` periods: the predicted
+            state and covariance of each, and the input ``(v0, ω0)`` it was predicted with; ``began``
+            whether the filter had started then (1.0); ``zs``, ``zcs`` the potentiometer and camera readings
+            taken in each (NaN: none, or not arrived yet); ``ring`` (int64, ``(1,)``) counts the periods.
     """
 
     lag: float
@@ -124,20 +132,50 @@ class KalmanFace(NamedTuple):
     half_play: float
     delay: int
     edge: float
+    cam_var_per_m2: float
+    cam_delay: int
+    footprints: np.ndarray
     xs: np.ndarray
     Ps: np.ndarray
     us: np.ndarray
+    began: np.ndarray
+    zs: np.ndarray
+    zcs: np.ndarray
     ring: np.ndarray
 
 
-def _replay_buffers(delay: int, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    rows = delay + 1
-    return np.zeros((rows, 4 * n)), np.zeros((rows, 3 * n, 3 * n)), np.zeros((rows, 2)), np.zeros(1, np.int64)
+CAM_VAR_FLOOR = math.radians(0.05) ** 2  # [rad²] the least variance a camera reading is given (as a pot's)
+
+
+def _replay_buffers(depth: int, n: int) -> dict[str, np.ndarray]:
+    rows = depth + 1
+    return {
+        "xs": np.zeros((rows, 4 * n)),
+        "Ps": np.zeros((rows, 3 * n, 3 * n)),
+        "us": np.zeros((rows, 2)),
+        "began": np.zeros(rows),
+        "zs": np.full((rows, n), np.nan),
+        "zcs": np.full((rows, n), np.nan),
+        "ring": np.zeros(1, np.int64),
+    }
 
 
 def idle_kalman() -> KalmanFace:
     """The EKF's face while another hitch estimator is chosen (never read)."""
-    return KalmanFace(1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0, math.pi, *_replay_buffers(0, 0))
+    return KalmanFace(
+        lag=1.0,
+        meas_var=0.0,
+        process_var=0.0,
+        bias_walk_var=0.0,
+        bias_prior_var=0.0,
+        half_play=0.0,
+        delay=0,
+        edge=math.pi,
+        cam_var_per_m2=0.0,
+        cam_delay=0,
+        footprints=np.zeros((0, 3)),
+        **_replay_buffers(0, 0),
+    )
 
 
 @njit(cache=True, inline="always")
@@ -180,7 +218,13 @@ def observer_update(face, state, z):
 @njit(cache=True)
 def kalman_predict(face, state, rear, front, v0, w0, dt):
     """:class:`HitchKalman`'s prediction over ``dt`` [s] under ``(v0, ω0)``: ``x ← f(x)``,
-    ``P ← F P Fᵀ + Q``."""
+    ``P ← F P Fᵀ + Q``.
+
+    An angle that no reading informs (behind the last sensed hitch, or a trailer out of the camera's
+    view) grows uncertain as the reversing chain model runs it open loop; its variance is capped at
+    :data:`UNREAD_VAR` (a hitch's physical spread), its row and column (and its shaft's) scaled down
+    together. Unbounded, a later reading would meet a covariance of many rad² and, with the chain's
+    angles periodic in 2π, throw the estimate whole turns away."""
     n = front.shape[0]
     if state.started[0] == 0.0 or n == 0:
         return
@@ -211,16 +255,26 @@ def kalman_predict(face, state, rear, front, v0, w0, dt):
         new[n + i, i] += qd * a
         new[n + i, n + i] += qd * (a * a)
         new[2 * n + i, 2 * n + i] += qb * 1.0
+    for i in range(n):  # an angle no reading informs is at most as uncertain as one never read
+        if new[i, i] > UNREAD_VAR:
+            c = math.sqrt(UNREAD_VAR / new[i, i])
+            for a in (i, n + i):  # the angle and its shaft, together (row and column: stays positive)
+                for j in range(3 * n):
+                    new[a, j] *= c
+                    new[j, a] *= c
     P[:, :] = new
 
 
 @njit(cache=True)
-def kalman_update(face, state, z):
-    """:class:`HitchKalman`'s update with the readings ``z`` (shape ``(n,)``) [rad]; the first initialises.
+def kalman_update(face, state, rear, front, z, zc):
+    """:class:`HitchKalman`'s update with the potentiometer readings ``z`` and the camera readings ``zc``
+    (shapes ``(n,)``) [rad]; the first reading initialises.
 
     A missing reading (NaN) has no row in the update: its angle is predicted, and learnt only through
     the chain's coupling to the angles that are read; an angle missing at the start starts at 0 with
-    the variance :data:`UNREAD_VAR`."""
+    the variance :data:`UNREAD_VAR`. A potentiometer reads its shaft plus its offset; the camera reads
+    trailer i's yaw relative to the robot, ``φ_1 + … + φ_i``, with a variance that grows with the
+    square of the marker's distance (from the estimate, :func:`~trailersim.world.sight.sight_into`)."""
     n = z.shape[0]
     x, P = state.x, state.P
     r2 = face.meas_var
@@ -230,8 +284,14 @@ def kalman_update(face, state, z):
         if z[i] == z[i]:
             rows[p] = i
             p += 1
+    cams = np.empty(n, dtype=np.int64)  # the trailers the camera read (none without the bodies' footprints)
+    q = 0
+    for i in range(n if face.footprints.shape[0] == n + 1 else 0):
+        if zc[i] == zc[i]:
+            cams[q] = i
+            q += 1
     if state.started[0] == 0.0:  # φ = s = z − b at the start, the couplers centred
-        if p == 0 and n > 0:
+        if p == 0 and q == 0 and n > 0:
             return  # nothing read yet: the train is taken as straight
         raw_update(state, z)
         x[n : 2 * n] = x[:n]
@@ -244,23 +304,49 @@ def kalman_update(face, state, z):
                 for a in (i, n + i):
                     for b in (i, n + i):
                         P[a, b] += UNREAD_VAR
+        if q == 0:
+            return
+        p = 0  # the potentiometers' readings made the start: the camera's rows follow
+    if p + q == 0:
         return
-    if p == 0:
-        return
-    # h = [0 I I] on the rows read: the reading is shaft plus offset. P hᵀ, h P hᵀ and h x are sums of
-    # two terms: loops
+    var = np.empty(p + q)  # each row's reading variance
+    var[:p] = r2
+    if q:
+        dist, seen = np.empty(n), np.empty(n)
+        sight_into(rear, front, face.footprints, x[:n], math.pi, math.inf, dist, seen)
+        for j in range(q):
+            var[p + j] = max(face.cam_var_per_m2 * dist[cams[j]] ** 2, CAM_VAR_FLOOR)
+    # h: [0 I I] on the potentiometer rows (shaft plus offset), [1 … 1 0 …] (the first i + 1 angles) on the
+    # camera's. P hᵀ, h P hᵀ and h x are sums: loops
     m = 3 * n
-    ph = np.empty((m, p))
+    t = p + q
+    ph = np.empty((m, t))
     for i in range(m):
         for j in range(p):
             ph[i, j] = P[i, n + rows[j]] + P[i, 2 * n + rows[j]]
-    s = np.empty((p, p))
-    innovation = np.empty(p)
+        for j in range(q):
+            acc = 0.0
+            for col in range(cams[j] + 1):
+                acc += P[i, col]
+            ph[i, p + j] = acc
+    s = np.empty((t, t))
+    innovation = np.empty(t)
     for i in range(p):
         ri = rows[i]
-        for j in range(p):
+        for j in range(t):
             s[i, j] = ph[n + ri, j] + ph[2 * n + ri, j] + (r2 if i == j else 0.0)
         innovation[i] = z[ri] - (x[n + ri] + x[2 * n + ri])
+    for i in range(p, t):
+        ci = cams[i - p]
+        predicted = 0.0
+        for col in range(ci + 1):
+            predicted += x[col]
+        for j in range(t):
+            acc = 0.0
+            for col in range(ci + 1):
+                acc += ph[col, j]
+            s[i, j] = acc + (var[i] if i == j else 0.0)
+        innovation[i] = wrap_pi(zc[ci] - predicted)
     k = gain(s, ph)  # K = P hᵀ S⁻¹
     x[:m] += mat_vec(k, innovation)
     ikh = np.eye(m)
@@ -268,20 +354,36 @@ def kalman_update(face, state, z):
         for j in range(p):
             ikh[i, n + rows[j]] -= k[i, j]
             ikh[i, 2 * n + rows[j]] -= k[i, j]
+        for j in range(q):
+            for col in range(cams[j] + 1):
+                ikh[i, col] -= k[i, p + j]
     new = congruence(ikh, P)
-    kk = mat_mul_t(k, k)
+    if q == 0:
+        kk = mat_mul_t(k, k)
+        for i in range(m):
+            for j in range(m):
+                P[i, j] = new[i, j] + r2 * kk[i, j]  # Joseph form: stays symmetric positive
+        return
+    scaled = np.empty((m, t))  # K R^½: R is diagonal
+    for i in range(m):
+        for j in range(t):
+            scaled[i, j] = k[i, j] * math.sqrt(var[j])
+    kk = mat_mul_t(scaled, scaled)
     for i in range(m):
         for j in range(m):
-            P[i, j] = new[i, j] + r2 * kk[i, j]  # Joseph form: stays symmetric positive
+            P[i, j] = new[i, j] + kk[i, j]
 
 
 @njit(cache=True)
-def kalman_step(face, state, rear, front, v0, w0, dt, z):
-    """:class:`HitchKalman`'s period: the prediction under ``(v0, ω0)``, then the update with the readings
-    ``z``. A reading at the sensors' edge is left out (censored); with a latency of ``face.delay`` periods
-    the readings were taken that long ago, so the update is made on the state predicted for then, and the
-    prediction is run again from there to now with the inputs of each period since (the state and
-    covariance of every period kept in ``face``'s buffers)."""
+def kalman_step(face, state, rear, front, v0, w0, dt, z, zc):
+    """:class:`HitchKalman`'s period: the prediction under ``(v0, ω0)``, then the update with the
+    potentiometer readings ``z`` and the camera readings ``zc``. A potentiometer reading at the sensors'
+    edge is left out (censored). With a latency (``face.delay`` periods for the potentiometers,
+    ``face.cam_delay`` for the camera) a reading was taken that long ago: it is kept with the period it
+    was taken in, and the filter goes back to its state predicted for the earliest period given a reading
+    now, updates it with every reading kept for that period, and predicts again to now, period by period
+    with the inputs of each and the readings kept for each (the state, covariance, input and readings of
+    every period kept in ``face``'s buffers)."""
     n = z.shape[0]
     if face.edge < math.pi:
         censored = z.copy()
@@ -289,33 +391,45 @@ def kalman_step(face, state, rear, front, v0, w0, dt, z):
             if abs(censored[i]) >= face.edge - 1e-12:
                 censored[i] = np.nan
         z = censored
-    d = face.delay
     kalman_predict(face, state, rear, front, v0, w0, dt)
-    if d == 0:
-        kalman_update(face, state, z)
+    rows = face.xs.shape[0]
+    if rows == 1:
+        kalman_update(face, state, rear, front, z, zc)
         return
-    rows = d + 1
     k = face.ring[0]
     face.ring[0] = k + 1
     slot = k % rows
     face.xs[slot, :] = state.x
     face.Ps[slot, :, :] = state.P
     face.us[slot, 0], face.us[slot, 1] = v0, w0
-    read = False
-    for i in range(n):
-        if z[i] == z[i]:
-            read = True
-    if k < d or not read:
+    face.began[slot] = state.started[0]
+    face.zs[slot, :] = np.nan
+    face.zcs[slot, :] = np.nan
+    first = k + 1  # the earliest period given a reading now
+    for source in range(2):
+        readings, delay = (z, face.delay) if source == 0 else (zc, face.cam_delay)
+        read = False
+        for i in range(n):
+            if readings[i] == readings[i]:
+                read = True
+        if read and k >= delay:
+            kept = face.zs if source == 0 else face.zcs
+            kept[(k - delay) % rows, :] = readings
+            first = min(first, k - delay)
+    if first > k:
         return  # nothing taken then (or nothing read): the prediction stands
-    back = (k - d) % rows
+    back = first % rows
     state.x[:] = face.xs[back]
     state.P[:, :] = face.Ps[back]
-    kalman_update(face, state, z)
-    for j in range(k - d + 1, k + 1):
+    state.started[0] = face.began[back]
+    kalman_update(face, state, rear, front, face.zs[back], face.zcs[back])
+    for j in range(first + 1, k + 1):
         s = j % rows
         kalman_predict(face, state, rear, front, face.us[s, 0], face.us[s, 1], dt)
         face.xs[s, :] = state.x
         face.Ps[s, :, :] = state.P
+        face.began[s] = state.started[0]
+        kalman_update(face, state, rear, front, face.zs[s], face.zcs[s])
 
 
 class HitchEstimatorBase:
@@ -341,7 +455,7 @@ class HitchEstimatorBase:
     def _predict(self, rear: np.ndarray, front: np.ndarray, v0: float, w0: float, dt: float) -> None:
         """The kernel of the prediction (nothing by default)."""
 
-    def _update(self, z: np.ndarray) -> None:
+    def _update(self, z: np.ndarray, zc: np.ndarray) -> None:
         raw_update(self.state, z)
 
     def predict(self, v0: float, w0: float, dt: float) -> None:
@@ -350,12 +464,15 @@ class HitchEstimatorBase:
             v = self.vehicle
             self._predict(v.rear, v.front, float(v0), float(w0), float(dt))
 
-    def update(self, readings: Sequence[float]) -> list[float]:
-        """Take the readings ``φ_1..φ_n`` [rad]; the first initialises. Returns ``φ̂``."""
+    def update(self, readings: Sequence[float], camera: Sequence[float] | None = None) -> list[float]:
+        """Take the readings ``φ_1..φ_n`` [rad] (NaN: none) and, where a camera reads, its ``ψ_1..ψ_n``
+        [rad] (the Kalman filter's alone: the others leave them); the first reading initialises. Returns
+        ``φ̂``."""
         if self.vehicle is None and not self.state.started[0]:  # a raw estimator made without the train
             self.n = len(readings)
             self.state = HitchState.zeros(self.n)
-        self._update(np.asarray(readings, dtype=float))
+        zc = np.full(len(readings), np.nan) if camera is None else np.asarray(camera, dtype=float)
+        self._update(np.asarray(readings, dtype=float), zc)
         return self.phi
 
 
@@ -390,7 +507,7 @@ class HitchObserver(HitchEstimatorBase):
     def _predict(self, rear, front, v0, w0, dt) -> None:
         observer_predict(self.face, self.state, rear, front, v0, w0, dt)
 
-    def _update(self, z: np.ndarray) -> None:
+    def _update(self, z: np.ndarray, zc: np.ndarray) -> None:
         observer_update(self.face, self.state, z)
 
 
@@ -405,7 +522,9 @@ class HitchKalman(HitchEstimatorBase):
     differences); the shaft follows the kingpin through the coupler's
     torsional compliance, ``s ← s + a (φ − s)`` with ``a = 1 − exp(−dt/τ)``
     (``τ = 0``: ``s = φ``); the offsets are constant up to a slow random walk.
-    Measurement: ``z = s + b + e``.
+    Measurement: ``z = s + b + e``; a rear camera's reading of trailer i is its yaw relative to the
+    robot, ``ψ_i = φ_1 + … + φ_i`` plus white noise of std ``camera_noise_per_m`` times the marker's
+    distance (:mod:`trailersim.sensors.camera`).
 
     With a dead band ``backlash`` (the coupler's play, a play operator), the
     shaft follows the coupler ``c`` instead of the kingpin: ``c`` moves only
@@ -439,6 +558,10 @@ class HitchKalman(HitchEstimatorBase):
         period_s: control period [s] (the step of the lag).
         latency_s: how late a reading arrives [s] (whole periods): replayed, see :func:`kalman_step`.
         range_rad: the sensors' readable range either way [rad]: a reading at its edge is left out.
+        camera_noise_per_m: a camera reading's std per metre of the marker's distance [rad/m].
+        camera_latency_s: how late a camera frame arrives [s] (whole periods): replayed as the readings.
+        footprints: rows ``(width, front, rear)`` [m] per body 0..n (where the camera and the markers sit);
+            empty without a camera.
     """
 
     def __init__(
@@ -454,10 +577,12 @@ class HitchKalman(HitchEstimatorBase):
         period_s: float = 0.01,
         latency_s: float = 0.0,
         range_rad: float = math.pi,
+        camera_noise_per_m: float = 0.0,
+        camera_latency_s: float = 0.0,
+        footprints: np.ndarray | None = None,
     ) -> None:
         super().__init__(vehicle)
-        delay = round(latency_s / period_s)
-        xs, ps, us, ring = _replay_buffers(delay, self.n)
+        delay, cam_delay = round(latency_s / period_s), round(camera_latency_s / period_s)
         self.face = KalmanFace(
             lag=1.0 - math.exp(-period_s / compliance_s) if compliance_s > 0 else 1.0,
             meas_var=meas_std**2,
@@ -467,17 +592,36 @@ class HitchKalman(HitchEstimatorBase):
             half_play=0.5 * backlash,
             delay=delay,
             edge=min(range_rad, math.pi),
-            xs=xs,
-            Ps=ps,
-            us=us,
-            ring=ring,
+            cam_var_per_m2=camera_noise_per_m**2,
+            cam_delay=cam_delay,
+            footprints=np.zeros((0, 3))
+            if footprints is None
+            else np.ascontiguousarray(footprints, dtype=float).reshape(-1, 3),
+            **_replay_buffers(max(delay, cam_delay), self.n),
         )
 
     def _predict(self, rear, front, v0, w0, dt) -> None:
         kalman_predict(self.face, self.state, rear, front, v0, w0, dt)
 
-    def _update(self, z: np.ndarray) -> None:
-        kalman_update(self.face, self.state, z)
+    def _update(self, z: np.ndarray, zc: np.ndarray) -> None:
+        v = self.vehicle
+        kalman_update(self.face, self.state, v.rear, v.front, z, zc)
+
+    def step(
+        self,
+        v0: float,
+        w0: float,
+        dt: float,
+        readings: Sequence[float],
+        camera: Sequence[float] | None = None,
+    ) -> list[float] | None:
+        """One period as the loop makes it (:func:`kalman_step`): :meth:`predict` under ``(v0, ω0)`` over
+        ``dt`` [s], then the update with the readings given now (NaN: none), late ones replayed from when
+        they were taken. Returns ``φ̂`` (None before the first reading)."""
+        v, z = self.vehicle, np.asarray(readings, dtype=float)
+        zc = np.full(z.shape[0], np.nan) if camera is None else np.asarray(camera, dtype=float)
+        kalman_step(self.face, self.state, v.rear, v.front, float(v0), float(w0), float(dt), z, zc)
+        return self.phi
 
     @property
     def bias(self) -> list[float] | None:
@@ -601,4 +745,30 @@ BIAS_WALK_DEGPS = Key(
     unit="deg/√s",
     ge=0.0,
     le=100.0,
+)
+CAMERA_NOISE_DEG_PER_M = Key(
+    name="estimator.camera_noise_deg_per_m",
+    type="number",
+    doc="the filter's std of a camera reading per metre of the marker's distance",
+    default=Derived(
+        "sensors.camera_noise_deg_per_m (with the camera)",
+        lambda v: v["sensors.camera_noise_deg_per_m"] if v["sensors.hitch_sensor"] == "camera" else 0.5,
+    ),
+    unit="deg/m",
+    ge=0.0,
+    le=90.0,
+)
+CAMERA_LATENCY_S = Key(
+    name="estimator.camera_latency_s",
+    type="number",
+    doc="how late the filter takes each camera frame to be: it updates its state of then and predicts "
+    "again to now",
+    default=Derived(
+        "sensors.camera_latency_s (with the camera)",
+        lambda v: v["sensors.camera_latency_s"] if v["sensors.hitch_sensor"] == "camera" else 0.0,
+    ),
+    unit="s",
+    ge=0.0,
+    le=5.0,
+    check=HITCH_LATENCY_S.check,
 )
