@@ -13,9 +13,10 @@ import pytest
 from trailersim.control.estimators.hitch import UNREAD_VAR, HitchKalman, rates_into
 from trailersim.kinematics.chain import Vehicle, axle_positions, headings_from_hitch, steady_circle
 from trailersim.runs.single import run_scenario
-from trailersim.scenario import ScenarioError, scenario_from_dict
+from trailersim.scenario import ScenarioError, load_scenario, scenario_from_dict
 from trailersim.sensors.camera import Camera
 from trailersim.world.geometry import footprint_rect
+from trailersim.world.records import footprint_array
 from trailersim.world.sight import VIEW_MAX_RAD, segment_crosses, sight_into
 
 PERIOD_S = 0.01
@@ -72,7 +73,8 @@ def test_each_trailer_hides_the_ones_behind_it_until_the_train_bends():
 
 def _sees_slowly(phi, fov_deg, range_m, margin=0.0) -> list[bool | None]:
     """The rules of :mod:`trailersim.world.sight` written out: positions from the chain's axle positions,
-    occlusion by sampling the line of sight; None where a test lies within ``margin`` of its edge."""
+    occlusion by any other trailer by sampling the line of sight; None where a test lies within
+    ``margin`` of its edge."""
     thetas = headings_from_hitch(0.0, phi)
     axles = axle_positions(VEHICLE, 0.0, 0.0, thetas)
     rects = [footprint_rect(*axles[i], thetas[i], *FOOTPRINTS[i]) for i in range(4)]
@@ -88,9 +90,10 @@ def _sees_slowly(phi, fov_deg, range_m, margin=0.0) -> list[bool | None]:
             range_m - dist,  # in range
             VIEW_MAX_RAD - math.acos(min(1.0, float(-d @ normal) / dist)),  # facing the camera
         ]
-        hidden = [_crosses_by_sampling(rects[j], cam, marker) for j in range(1, i)]
-        grown = [(*r[:2], r[2] + margin, r[3] + margin, r[4]) for r in rects[1:i]]
-        shrunk = [(*r[:2], r[2] - margin, r[3] - margin, r[4]) for r in rects[1:i]]
+        others = [rects[j] for j in range(1, 4) if j != i]  # every other trailer may hide it
+        hidden = [_crosses_by_sampling(r, cam, marker) for r in others]
+        grown = [(*r[:2], r[2] + margin, r[3] + margin, r[4]) for r in others]
+        shrunk = [(*r[:2], r[2] - margin, r[3] - margin, r[4]) for r in others]
         unsure = any(abs(x) < margin for x in slack) or any(
             _crosses_by_sampling(g, cam, marker) != _crosses_by_sampling(s, cam, marker)
             for g, s in zip(grown, shrunk, strict=True)
@@ -270,6 +273,28 @@ def test_the_summary_says_what_the_camera_saw_and_which_angles_it_leaves_unobser
     assert np.isnan(seen[:, 1:]).all()
 
 
+def test_a_semitrailer_overhanging_its_dolly_hides_the_dollys_marker():
+    """The truck's semitrailer reaches 1.5 m ahead of the dolly's axle, over the dolly's front: the camera
+    sees the semitrailer's marker, never the dolly's."""
+    sc = load_scenario("scenarios/truck_tractor_only.toml")
+    fp = footprint_array(sc.footprints)
+    for phi in ([0.0, 0.0], [0.3, 0.4], [-0.2, -0.5]):
+        dist, seen = np.empty(2), np.empty(2)
+        sight_into(sc.vehicle.rear, sc.vehicle.front, fp, np.array(phi), math.radians(60), 20.0, dist, seen)
+        assert seen.tolist() == [0.0, 1.0], phi
+
+
+def test_the_python_faces_refuse_what_they_cannot_honour():
+    """Camera readings given to a filter that does not know where the markers sit, and a frame rate the
+    control rate does not divide, are errors, not readings silently dropped or a division by zero."""
+    blind = HitchKalman(VEHICLE, meas_std=1e-3, process_std=1e-3, bias_prior_std=1e-4, bias_walk_std=0.0)
+    with pytest.raises(ValueError, match="footprints"):
+        blind.update([0.0, 0.0, 0.0], [0.0, np.nan, np.nan])
+    for rate in (30.0, 250.0):
+        with pytest.raises(ValueError, match="divided by a whole number"):
+            _camera(rate_hz=rate)
+
+
 @pytest.mark.parametrize(
     ("data", "message"),
     [
@@ -278,6 +303,11 @@ def test_the_summary_says_what_the_camera_saw_and_which_angles_it_leaves_unobser
         ({"sensors": {"camera_fov_deg": 90.0}}, "camera_fov_deg"),
         ({"sensors": {"hitch_sensor": "camera", "camera_rate_hz": 30.0}}, "camera_rate_hz"),
         ({"sensors": {"hitch_sensor": "camera", "camera_latency_s": 0.055}}, "camera_latency_s"),
+        ({"sensors": {"hitch_latency_s": 0.05}, "estimator": {"camera_latency_s": 0.05}}, "camera_latency_s"),
+        (
+            {"sensors": {"hitch_latency_s": 0.05}, "estimator": {"camera_noise_deg_per_m": 1.0}},
+            "camera_noise",
+        ),
     ],
 )
 def test_what_the_camera_cannot_be_is_refused_naming_the_key(data, message):
@@ -309,3 +339,16 @@ def test_an_angle_no_reading_informs_grows_uncertain_only_to_a_hitchs_spread():
     one_reading = math.radians(0.5) * 2.354  # [rad] the std of a reading of trailer 3
     assert abs(sum(kf.phi) - PHI_SS.sum()) < 3 * one_reading
     assert np.all(np.abs(kf.phi) < math.pi)
+
+
+def test_late_readings_taken_as_current_lag_as_the_latency_predicts():
+    """Without the replay, a filter given exact readings 10 periods late, as if current, follows the angle
+    of 10 periods before: its error is the angle's change over the latency (within a fifth of it)."""
+    steps, d = 300, 10
+    angles, inputs = _chain_truth(steps)
+    naive = _kalman()
+    for k in range(steps + 1):
+        naive.step(*inputs[k], PERIOD_S, angles[k - d] if k >= d else np.full(3, np.nan))
+    lag = angles[-1] - angles[-1 - d]  # what the latency predicts
+    assert np.abs(lag).max() > 1e-3
+    np.testing.assert_allclose(np.array(naive.phi) - angles[-1], -lag, atol=0.2 * np.abs(lag).max())

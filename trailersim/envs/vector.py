@@ -63,7 +63,9 @@ def _episode_bytes(sc) -> int:
     """An episode's memory: its preallocated log (rows × columns × 8 bytes) and a world's overhead."""
     from trailersim.engines.trace import trace_columns
 
-    columns = len(trace_columns(sc.vehicle.trailers, car=sc.physics.car is not None))
+    columns = len(
+        trace_columns(sc.vehicle.trailers, car=sc.physics.car is not None, camera=sc.sensors.camera)
+    )
     return (sc.control_steps + 1) * columns * 8 + WORLD_OVERHEAD_BYTES
 
 

@@ -89,7 +89,7 @@ def observable(sc: Scenario, trace: Trace | None = None) -> list[bool]:
 
 def camera_seen(sc: Scenario, trace: Trace) -> list[float] | None:
     """The share of the camera's frames (those given during the run) in which it saw each trailer (None:
-    no camera)."""
+    no camera, or no frame given)."""
     s = sc.sensors
     if not s.camera or not len(trace.data):
         return None
@@ -99,7 +99,7 @@ def camera_seen(sc: Scenario, trace: Trace) -> list[float] | None:
     k = np.arange(len(trace.data))
     frames = (k >= delay) & ((k - delay) % every == 0)
     seen = ~np.isnan(trace.columns_like("psi_cam_")[frames])
-    return seen.mean(axis=0).tolist() if seen.shape[0] else [0.0] * sc.vehicle.trailers
+    return seen.mean(axis=0).tolist() if seen.shape[0] else None  # no frame given yet: nothing to say
 
 
 def _sensed(sc: Scenario) -> tuple[bool, ...]:

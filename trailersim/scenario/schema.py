@@ -94,7 +94,7 @@ def _patches_fit(patches: list, values: Values) -> str | None:
 def _log_fits(values: Values) -> tuple[str, Any] | None:
     """What a run holds must fit in memory: the log (a row of floats per control step; the physics engine's
     is widest) and every white-noise draw made ahead (a potentiometer reading per trailer and step, two or
-    three per localisation fix)."""
+    three per localisation fix, one per trailer and camera frame)."""
     duration, rate = values["duration_s"], values["controller.rate_hz"]
     rows = duration * rate
     n = values["vehicle.trailers"]
@@ -104,7 +104,9 @@ def _log_fits(values: Values) -> tuple[str, Any] | None:
         1 if values["sensors.loc_heading_noise_deg"] else 0
     )
     fixes = (duration * values["sensors.loc_rate_hz"] + 2) * per_fix
-    held = rows * columns + pots + fixes
+    camera = values["sensors.hitch_sensor"] == "camera" and values["sensors.camera_noise_deg_per_m"]
+    frames = (duration * values["sensors.camera_rate_hz"] + 1) * n if camera else 0.0
+    held = rows * columns + pots + fixes + frames
     if held > MAX_LOG_VALUES:
         most = duration * MAX_LOG_VALUES / held
         return (

@@ -117,6 +117,11 @@ class Camera:
         self.range_m = range_m
         self.noise_per_m = math.radians(noise_deg_per_m)
         self.every = round(1.0 / (rate_hz * period_s)) if rate_hz else 1
+        if rate_hz and (self.every < 1 or abs(self.every * rate_hz * period_s - 1.0) > 1e-6):
+            raise ValueError(
+                f"camera rate {rate_hz:g} Hz: expected the control rate ({1.0 / period_s:g} Hz) divided by a "
+                "whole number"
+            )
         delay = round(latency_s / period_s)
         self.history, self.tick = np.full((delay + 1, self.trailers), np.nan), np.zeros(1, np.int64)
 

@@ -8,11 +8,12 @@ the trailer's yaw relative to the robot. A trailer is *seen* when its marker
   range,
 - faces the camera: the line of sight meets the board within :data:`VIEW_MAX_RAD` of head-on (a board seen
   edge-on cannot be read), and
-- is not hidden: the line of sight crosses none of the bodies between (the trailers ahead of it, as their
-  footprint rectangles).
+- is not hidden: the line of sight crosses no other trailer's footprint rectangle (the trailers ahead of
+  it; and one behind that overlaps it, as a semitrailer's front overhangs the dolly it sits on).
 
-So on a straight train only the first trailer is seen: each hides the ones behind it, which come into view
-only as the train bends. Everything is in the robot's frame, so it depends on the hitch angles alone.
+So on a straight train of separate trailers only the first is seen: each hides the ones behind it, which
+come into view only as the train bends. Everything is in the robot's frame, so it depends on the hitch
+angles alone.
 """
 
 from __future__ import annotations
@@ -82,9 +83,9 @@ def sight_into(rear, front, footprints, phi, fov_half_rad, range_m, dist, seen):
         bearing = math.atan2(dy, -dx)  # off the optical axis, which points straight back
         facing = -(dx * c + dy * s) / d if d > 0.0 else 1.0  # the board's normal against the line of sight
         visible = abs(bearing) <= fov_half_rad and d <= range_m and facing >= facing_min
-        for j in range(1, i):
+        for j in range(1, n + 1):
             if not visible:
                 break
-            if segment_crosses(rects[j], cam_x, cam_y, mx, my):
+            if j != i and segment_crosses(rects[j], cam_x, cam_y, mx, my):
                 visible = False
         seen[i - 1] = 1.0 if visible else 0.0

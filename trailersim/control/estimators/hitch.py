@@ -258,10 +258,10 @@ def kalman_predict(face, state, rear, front, v0, w0, dt):
     for i in range(n):  # an angle no reading informs is at most as uncertain as one never read
         if new[i, i] > UNREAD_VAR:
             c = math.sqrt(UNREAD_VAR / new[i, i])
-            for a in (i, n + i):  # the angle and its shaft, together (row and column: stays positive)
+            for row in (i, n + i):  # the angle and its shaft, together (row and column: stays positive)
                 for j in range(3 * n):
-                    new[a, j] *= c
-                    new[j, a] *= c
+                    new[row, j] *= c
+                    new[j, row] *= c
     P[:, :] = new
 
 
@@ -472,8 +472,20 @@ class HitchEstimatorBase:
             self.n = len(readings)
             self.state = HitchState.zeros(self.n)
         zc = np.full(len(readings), np.nan) if camera is None else np.asarray(camera, dtype=float)
+        self._check_camera(zc)
         self._update(np.asarray(readings, dtype=float), zc)
         return self.phi
+
+    def _check_camera(self, zc: np.ndarray) -> None:
+        """Camera readings need the bodies' footprints (where the camera and the markers sit)."""
+        face = self.face
+        if np.isfinite(zc).any() and (face is None or getattr(face, "footprints", np.zeros((0, 3))).shape[0]
+                                      != self.n + 1):  # fmt: skip
+            raise ValueError(
+                f"{type(self).__name__}: camera readings need the footprints of the robot and its {self.n} "
+                "trailers (HitchKalman(..., footprints=...), or Context.footprints); only the Kalman filter "
+                "fuses them"
+            )
 
 
 class RawHitch(HitchEstimatorBase):
@@ -620,6 +632,7 @@ class HitchKalman(HitchEstimatorBase):
         they were taken. Returns ``φ̂`` (None before the first reading)."""
         v, z = self.vehicle, np.asarray(readings, dtype=float)
         zc = np.full(z.shape[0], np.nan) if camera is None else np.asarray(camera, dtype=float)
+        self._check_camera(zc)
         kalman_step(self.face, self.state, v.rear, v.front, float(v0), float(w0), float(dt), z, zc)
         return self.phi
 
@@ -746,6 +759,15 @@ BIAS_WALK_DEGPS = Key(
     ge=0.0,
     le=100.0,
 )
+
+
+def _needs_camera(value: float, values: Values, unused: float) -> str | None:
+    """A camera setting of the filter means something only with the camera: without it, only its default."""
+    if values["sensors.hitch_sensor"] == "camera" or value == unused:
+        return None
+    return f'{unused:g} (the default) without a camera: declare sensors.hitch_sensor = "camera"'
+
+
 CAMERA_NOISE_DEG_PER_M = Key(
     name="estimator.camera_noise_deg_per_m",
     type="number",
@@ -757,6 +779,7 @@ CAMERA_NOISE_DEG_PER_M = Key(
     unit="deg/m",
     ge=0.0,
     le=90.0,
+    check=lambda value, v: _needs_camera(value, v, 0.5),
 )
 CAMERA_LATENCY_S = Key(
     name="estimator.camera_latency_s",
@@ -770,5 +793,5 @@ CAMERA_LATENCY_S = Key(
     unit="s",
     ge=0.0,
     le=5.0,
-    check=HITCH_LATENCY_S.check,
+    check=lambda value, v: _needs_camera(value, v, 0.0) or HITCH_LATENCY_S.check(value, v),
 )
