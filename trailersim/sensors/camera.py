@@ -3,7 +3,7 @@
 One camera on the robot's rear edge looks back at the train; each trailer carries a marker across its
 front edge. A frame comes every few control periods (the camera's frame rate) and is given whole control
 periods late (its latency). In a frame, each trailer the camera sees (:mod:`trailersim.world.sight`: within
-the field of view and range, its marker facing the camera, not hidden by the trailers ahead) reads as its
+the field of view and range, its marker facing the camera, not hidden by another trailer) reads as its
 yaw relative to the robot, ``ψ_i = θ_0 − θ_i = φ_1 + … + φ_i``, plus white noise whose std grows with the
 marker's distance (``noise_per_m · d``: a marker's pose is read worse the smaller it looks). A trailer not
 seen, a period without a frame, or a frame not yet arrived reads NaN. The hitch Kalman filter fuses these
