@@ -16,6 +16,7 @@ from trailersim.bench.scorecard import scorecard, wilson
 from trailersim.bench.suites import SUITES_DIR, VEHICLES, generate, read_suite
 from trailersim.bench.tasks import Goal, Task
 from trailersim.cli import main
+from trailersim.runs.single import run_scenario
 from trailersim.scenario import ScenarioError, scenario_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -267,3 +268,43 @@ def test_a_bad_controller_is_refused_and_leaves_no_task_files(tmp_path, capsys):
     )
     assert "--controllers: expected a built-in controller" in capsys.readouterr().err
     assert not [p for p in out.rglob("*") if p.is_file()]
+
+
+def _line(**metrics) -> dict:
+    """One trailer backed 1.5 m down a line at 0.1 m/s, with 15 s to spare."""
+    return {
+        "duration_s": 30.0,
+        "vehicle": {"trailers": 1},
+        "path": {"kind": "line", "start": [0.0, 0.0], "heading_rad": 0.0, "length_m": 1.5, "speed_mps": 0.1},
+        "metrics": metrics,
+    }
+
+
+@pytest.mark.parametrize("engine", ["kinematic", "physics"])
+def test_a_run_stops_at_its_goal_and_is_until_then_the_run_that_goes_on(engine):
+    goal = 0.002
+    full = run_scenario(scenario_from_dict(_line()), [engine]).runs[engine].trace
+    stopped = run_scenario(scenario_from_dict(_line(stop_at_goal_m=goal)), [engine]).runs[engine].trace
+    # the first row at which the reference stands on the path's end and the hinge is within the goal
+    ref = np.column_stack([full.column("ref_x"), full.column("ref_y")])
+    at_end = np.hypot(*(ref - [1.5, 0.0]).T) <= 1e-9
+    first = int(np.flatnonzero(at_end & (full.column("err_m") <= goal))[0])
+    assert 14.9 <= full.column("t")[first] < 20.0  # the reference took 15 s; the goal was met soon after
+    assert stopped.status.value == "ok" and full.status.value == "ok"
+    assert len(stopped.data) == first + 1
+    np.testing.assert_array_equal(stopped.data, full.data[: first + 1])  # until then, bit for bit
+    assert "goal" in stopped.reason and "metrics.stop_at_goal_m" in stopped.reason
+    row = {"status": "ok", "tracking.final_m": float(stopped.column("err_m")[-1]), "final.path_end_s": 15.0}
+    assert outcome(row, Goal("end", error_m=goal)) == "goal"
+
+
+def test_a_goal_at_the_end_of_a_closed_path_is_refused_naming_the_key():
+    with pytest.raises(ScenarioError, match=r"metrics\.stop_at_goal_m.*closed path"):
+        scenario_from_dict({"path": {"kind": "circle"}, "metrics": {"stop_at_goal_m": 0.05}})
+
+
+def test_every_task_with_a_goal_at_the_end_stops_there():
+    for name in ("tracks", "recover", "sensing"):
+        for task in generate(read_suite(SUITES_DIR / f"{name}.toml"), 2):
+            assert task.goal.kind == "end"
+            assert scenario_from_dict(task.scenario).metrics.stop_at_goal_m == task.goal.error_m

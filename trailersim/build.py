@@ -178,5 +178,6 @@ def make_loop(
         hitch_stop_rad=sc.physics.hitch_stop_rad,
         lost_track_m=sc.metrics.lost_track_m,
         stall_s=sc.metrics.stall_s,
+        goal_m=sc.metrics.stop_at_goal_m,
         camera=camera_model(sc),
     )

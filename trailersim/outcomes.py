@@ -19,3 +19,4 @@ PLANT_DIVERGED = 6  # the plant diverged over the period (a MuJoCo warning, a no
 COLLISION = 7  # a body touched an obstacle
 FOLD = 8  # two bodies that are not neighbours in the chain touched
 STALLED = 9  # the reference stood still short of the path's end for metrics.stall_s
+GOAL = 10  # the reference at the path's end and the tracked point within metrics.stop_at_goal_m of it

@@ -29,7 +29,8 @@ Every task is solvable by construction, with a stated margin:
   sensing: readings missing in bursts (a share up to ``dropout_prob``) and late (up to ``latency_s``).
 
 A task's ``duration_s`` is 1.25 times its path's length at its speed plus 15 s (a recovery 60 s): a
-controller that needs longer ends in ``timeout``.
+controller that needs longer ends in ``timeout``. A task whose goal is the path's end stops as soon as it
+is reached (``metrics.stop_at_goal_m``): the rest of its time would only hold the train still.
 """
 
 from __future__ import annotations
@@ -50,7 +51,7 @@ from trailersim.kinematics.chain import InfeasibleCircleError, steady_circle
 from trailersim.scenario import Scenario, ScenarioError, scenario_from_dict
 from trailersim.scenario.reader import read_toml_file
 
-GENERATORS = {"tracks": 1, "dock": 1, "recover": 1, "sensing": 2}  # each generator's version: bump it when
+GENERATORS = {"tracks": 2, "dock": 1, "recover": 2, "sensing": 3}  # each generator's version: bump it when
 # the generator draws differently (its suites' ids change with it)
 KINDS = tuple(GENERATORS)
 SUITES_DIR = Path(__file__).resolve().parents[2] / "suites"  # the repository's suite files
@@ -312,6 +313,13 @@ def arc_feasible(sc: Scenario, radius_m: float, margin: float) -> bool:
     return True
 
 
+def _ends_at_goal(task: Task) -> Task:
+    """A task whose goal is the path's end stops there (``metrics.stop_at_goal_m``): a run that reached it
+    would only hold still for the rest of its time."""
+    task.scenario.setdefault("metrics", {})["stop_at_goal_m"] = task.goal.error_m
+    return task
+
+
 TIME_FACTOR, SPARE_S = 1.25, 15.0  # a task's time: 1.25 × its length at its speed, plus 15 s
 
 
@@ -354,7 +362,7 @@ def _track(suite: Suite, vehicle: str, name: str, rng: np.random.Generator) -> T
         "segments": segments,
         "speed_mps": speed,
     }
-    return Task(name, vehicle, scenario, Goal("end", error_m=suite.knobs["goal_error_m"]))
+    return _ends_at_goal(Task(name, vehicle, scenario, Goal("end", error_m=suite.knobs["goal_error_m"])))
 
 
 def _sensing(suite: Suite, vehicle: str, name: str, rng: np.random.Generator) -> Task | None:
@@ -396,7 +404,7 @@ def _recover(suite: Suite, vehicle: str, name: str, rng: np.random.Generator) ->
         scenario_from_dict(scenario)  # a start the check refuses (a body on another) is drawn again
     except ScenarioError:
         return None
-    return Task(name, vehicle, scenario, Goal("end", error_m=k["goal_error_m"]))
+    return _ends_at_goal(Task(name, vehicle, scenario, Goal("end", error_m=k["goal_error_m"])))
 
 
 def _dock(suite: Suite, vehicle: str, name: str, rng: np.random.Generator) -> Task | None:

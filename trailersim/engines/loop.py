@@ -73,6 +73,7 @@ from trailersim.outcomes import (  # what a step's checks found (apply_kernel's 
     CONTINUE,
     DONE,
     FOLD,
+    GOAL,
     JACKKNIFE,
     LOST_TRACK,
     NONFINITE_COMMAND,
@@ -170,14 +171,16 @@ STOP_REACHED_RAD = 0.005  # [rad] a hitch this close to its stop has reached it
 
 class Checks(NamedTuple):
     """What ends a run: ``|φ_i|`` beyond ``hitch_max_rad`` [rad] or at its stop ``hitch_stop_rad[i]``
-    [rad] (within :data:`STOP_REACHED_RAD`), a hinge error beyond ``lost_track_m`` [m], or ``steps``
-    control periods done."""
+    [rad] (within :data:`STOP_REACHED_RAD`), a hinge error beyond ``lost_track_m`` [m], ``steps``
+    control periods done, or the goal: the reference at the path's end and the hinge within ``goal_m``
+    [m] of it (NaN: no goal ends the run)."""
 
     hitch_max_rad: float
     lost_track_m: float
     steps: int
     hitch_stop_rad: np.ndarray
     stall_steps: int
+    goal_m: float
 
 
 class Readings(NamedTuple):
@@ -305,6 +308,8 @@ def apply_kernel(args, v, w, ref_speed):
         return LOST_TRACK, v0, w0
     if lstate[STILL] >= checks.stall_steps:
         return STALLED, v0, w0
+    if not short and err <= checks.goal_m:  # never under NaN, nor on a closed path
+        return GOAL, v0, w0
     if k == checks.steps:
         return DONE, v0, w0
     if not (math.isfinite(v0) and math.isfinite(w0)):
@@ -422,6 +427,7 @@ class ClosedLoop:
         lost_track_m: float,
         hitch_stop_rad: Sequence[float] = (),
         stall_s: float = math.inf,
+        goal_m: float | None = None,
         camera: Camera | None = None,
     ) -> None:
         self.plant, self.stack = plant, stack
@@ -439,6 +445,7 @@ class ClosedLoop:
         self.hitch_stop_rad = stops
         self.dt = stack.period_s
         self.stall_steps = steps + 1 if math.isinf(stall_s) else max(1, round(stall_s / self.dt))
+        self.goal_m = math.nan if goal_m is None else float(goal_m)
         n = vehicle.trailers
         car = stack.safety.limits.steering is not None
         self.columns, self.layout = trace_layout(n, plant.extra_columns, car, self.camera.on)
@@ -495,6 +502,7 @@ class ClosedLoop:
                 int(self.steps),
                 self.hitch_stop_rad,
                 int(self.stall_steps),
+                float(self.goal_m),
             ),
             pot=self.pots.arrays,
             cam=self.camera.arrays,
@@ -672,6 +680,11 @@ class ClosedLoop:
                 f"the reference stood still for {self.stall_steps * self.dt:g} s (metrics.stall_s) at "
                 f"s = {ref.s:.2f} m of a {ref.path.length:.2f} m path, t = {t:.2f} s: the vehicle made no "
                 "progress"
+            )
+        elif what == GOAL:  # the run is ok: it ended early, at its goal
+            self.reason = (
+                f"goal: the path's end reached with the hinge {row[lay.err_m]:.3f} m from it "
+                f"(metrics.stop_at_goal_m {self.goal_m:g}) at t = {t:.2f} s"
             )
         elif what == NONFINITE_COMMAND:
             self.status, self.reason = Status.DIVERGED, f"non-finite command at t = {t:.2f} s"

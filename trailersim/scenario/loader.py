@@ -72,11 +72,14 @@ class MetricsParams:
         lost_track_m: hinge error beyond which the run stops as ``lost_track`` [m].
         stall_s: the reference standing still this long short of the path's end stops the run as
             ``stalled`` [s].
+        stop_at_goal_m: the run ends, ``ok``, once the reference has reached the path's end and the
+            hinge is within this distance of it [m] (None: it runs its whole duration).
     """
 
     settle_after_s: float
     lost_track_m: float
     stall_s: float = math.inf
+    stop_at_goal_m: float | None = None
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -339,6 +342,7 @@ def _build(source: str, v: Values, folder: FsPath) -> Scenario:
             settle_after_s=v["metrics.settle_after_s"],
             lost_track_m=v["metrics.lost_track_m"],
             stall_s=v["metrics.stall_s"],
+            stop_at_goal_m=v["metrics.stop_at_goal_m"],
         ),
         footprints=footprints,
         world=world,

@@ -397,6 +397,14 @@ REVERSING_ONLY = tuple(e.name for e in catalogue.CONTROLLERS.values() if e.backw
 INPUT_MAP = tuple(e.name for e in catalogue.CONTROLLERS.values() if e.input_map)
 
 
+def _open_path(value: float | None, values: Values) -> str | None:
+    """A goal at the path's end needs a path that ends: a closed one's reference never reaches it."""
+    closed = values["path.kind"] == "circle" or (values["path.kind"] == "polyline" and values["path.closed"])
+    if value is None or not closed:
+        return None
+    return "absent on a closed path (a circle, a closed polyline): its reference never reaches an end"
+
+
 def _reversing_controller(values: Values) -> tuple[str, Any] | None:
     kind = values["controller.kind"]
     if kind in REVERSING_ONLY and not _backward(values):
@@ -1298,6 +1306,17 @@ KEYS: tuple[Key, ...] = (
         unit="s",
         gt=0.0,
         le=1e6,
+    ),
+    Key(
+        name="metrics.stop_at_goal_m",
+        type="number",
+        doc='the run ends, "ok", once the reference has reached the path\'s end and the hinge is within this '
+        "distance of it (a benchmark's goal; absent: the run takes its whole duration_s)",
+        default=OPTIONAL,
+        unit="m",
+        gt=0.0,
+        le=1000.0,
+        check=lambda value, values: _open_path(value, values),
     ),
 )
 
