@@ -280,16 +280,17 @@ def _line(**metrics) -> dict:
     }
 
 
-@pytest.mark.parametrize("engine", ["kinematic", "physics"])
-def test_a_run_stops_at_its_goal_and_is_until_then_the_run_that_goes_on(engine):
-    goal = 0.002
+@pytest.mark.parametrize(("engine", "goal"), [("kinematic", 1e-5), ("physics", 5e-5)])
+def test_a_run_stops_at_its_goal_and_is_until_then_the_run_that_goes_on(engine, goal):
+    # goals finer than the hinge's error when the reference arrives (14 µm on paper, 0.13 mm on the body)
     full = run_scenario(scenario_from_dict(_line()), [engine]).runs[engine].trace
     stopped = run_scenario(scenario_from_dict(_line(stop_at_goal_m=goal)), [engine]).runs[engine].trace
     # the first row at which the reference stands on the path's end and the hinge is within the goal
     ref = np.column_stack([full.column("ref_x"), full.column("ref_y")])
-    at_end = np.hypot(*(ref - [1.5, 0.0]).T) <= 1e-9
+    at_end = np.hypot(*(ref - [1.5, 0.0]).T) < 1e-6  # (the reference slows to the end: within a µm)
+    arrival = int(np.flatnonzero(at_end)[0])
     first = int(np.flatnonzero(at_end & (full.column("err_m") <= goal))[0])
-    assert 14.9 <= full.column("t")[first] < 20.0  # the reference took 15 s; the goal was met soon after
+    assert arrival < first < len(full.data) - 100  # met after the reference arrived, over a second early
     assert stopped.status.value == "ok" and full.status.value == "ok"
     assert len(stopped.data) == first + 1
     np.testing.assert_array_equal(stopped.data, full.data[: first + 1])  # until then, bit for bit

@@ -66,7 +66,7 @@ from trailersim.kinematics.chain import (
     headings_into,
     point_kernel,
 )
-from trailersim.kinematics.reference import ReferenceFace, advance_kernel, bounds_kernel
+from trailersim.kinematics.reference import END_REACHED_M, ReferenceFace, advance_kernel, bounds_kernel
 from trailersim.kinematics.reference import point_kernel as ref_point
 from trailersim.outcomes import (  # what a step's checks found (apply_kernel's first result)
     COLLISION,
@@ -270,7 +270,9 @@ def apply_kernel(args, v, w, ref_speed):
     true, extra = args.buffers.true, args.buffers.extra
     lo, hi = obs[SPEED_LO], obs[SPEED_HI]
     speed = hi if not math.isfinite(ref_speed) else min(max(ref_speed, lo), hi)
-    short = args.ref.path.closed or args.ref.state[0] < args.ref.length_m  # the path's end not reached
+    s_now, closed = args.ref.state[0], args.ref.path.closed
+    short = closed or s_now < args.ref.length_m  # the path's end not reached
+    at_end = not closed and s_now > args.ref.length_m - END_REACHED_M  # as the summary's path_end_s
     lstate[STILL] = lstate[STILL] + 1 if speed == 0.0 and short else 0
     advance_kernel(args.ref, speed, dt)
     v0, w0, saturated, speed_limited, rate_limited, curvature_limited, steer = limit_kernel(args.safety, v, w)
@@ -308,7 +310,7 @@ def apply_kernel(args, v, w, ref_speed):
         return LOST_TRACK, v0, w0
     if lstate[STILL] >= checks.stall_steps:
         return STALLED, v0, w0
-    if not short and err <= checks.goal_m:  # never under NaN, nor on a closed path
+    if at_end and err <= checks.goal_m:  # never under NaN, nor on a closed path
         return GOAL, v0, w0
     if k == checks.steps:
         return DONE, v0, w0
@@ -683,7 +685,7 @@ class ClosedLoop:
             )
         elif what == GOAL:  # the run is ok: it ended early, at its goal
             self.reason = (
-                f"goal: the path's end reached with the hinge {row[lay.err_m]:.3f} m from it "
+                f"goal: the path's end reached with the hinge {row[lay.err_m] * 1e3:.3g} mm from it "
                 f"(metrics.stop_at_goal_m {self.goal_m:g}) at t = {t:.2f} s"
             )
         elif what == NONFINITE_COMMAND:

@@ -76,6 +76,9 @@ def bounds_kernel(ref, dt):
     return 0.0, min(cap_kernel(ref.grid, ref.cap, closed, state[0]), state[1] + ref.accel * dt)
 
 
+END_REACHED_M = 1e-6  # [m] a reference this close to an open path's end has reached it (it slows to reach it)
+
+
 @njit(cache=True, inline="always")
 def advance_kernel(ref, speed, dt):
     """:meth:`Reference.advance` of a :class:`ReferenceFace`."""

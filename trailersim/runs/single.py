@@ -22,7 +22,7 @@ from trailersim.engines import ENGINES, Engine, Status, primary_engine
 from trailersim.engines.loop import PlantError, run_closed_loop
 from trailersim.engines.trace import Trace, trace_columns
 from trailersim.kinematics.chain import axle_positions, headings_from_hitch
-from trailersim.kinematics.reference import SpeedProfile
+from trailersim.kinematics.reference import END_REACHED_M, SpeedProfile
 from trailersim.outputs import files, summary
 from trailersim.runs.verify import finer_scenario, verification, wanted
 from trailersim.scenario import Scenario
@@ -154,7 +154,8 @@ def final_figures(sc: Scenario, trace: Trace) -> dict[str, Any]:
     end = None
     if not sc.path.closed:
         ex, ey = sc.path.evaluate(sc.path.length)[:2]
-        there = np.nonzero(np.hypot(trace.column("ref_x") - ex, trace.column("ref_y") - ey) < 1e-6)[0]
+        off = np.hypot(trace.column("ref_x") - ex, trace.column("ref_y") - ey)
+        there = np.nonzero(off < END_REACHED_M)[0]
         end = float(trace.column("t")[there[0]]) if there.size else None
     return {"x_m": float(x), "y_m": float(y), "heading_rad": float(thetas[-1]), "path_end_s": end}
 
