@@ -9,16 +9,20 @@ VLTM on the PSR2, the scenario's controller on the truck):
   camera; its filter's process noise 0.3°/√s), with the potentiometers of ``truck_figure_eight.toml`` for
   comparison.
 
-Each cell: the status, the settled RMS of the hinge error, and the share of the camera's frames that saw
-each trailer (kinematic). The camera's noise is drawn from the seed, so the figures are exact on one
-machine (one draw: another seed gives another).
+Each cell: the status and the settled RMS of the hinge error, and the share of the camera's frames that
+saw each trailer (kinematic, the first seed). A noisy camera's run is one draw of its noise, so the rows
+with camera noise run ``--seeds`` seeds (the scenario's ``seed`` 0, 1, ...) and give how many ended ok,
+their median settled RMS and its range over the seeds, and the other endings' counts; the rows without
+camera noise are one run (their sensing is exact).
 
-    python benchmarks/camera_table.py [--workers 2]
+    python benchmarks/camera_table.py [--workers 2] [--seeds 5]
 """
 
 from __future__ import annotations
 
 import argparse
+import statistics
+from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
 
 CAMERA = {"sensors.hitch_sensor": "camera"}
@@ -40,26 +44,42 @@ ROWS = {  # the sensing: its scenario file and overrides
 STARTS = {"straight": {"initial.hitch_rad": 0.0}, "steady": {"initial.hitch_rad": 0.526}}
 
 
-def _jobs() -> list[tuple[str, str]]:
+def _cells() -> list[tuple[str, str]]:
     return [
         (row, start) for row, (f, _) in ROWS.items() for start in (STARTS if f == CIRCLE else ["straight"])
     ]
+
+
+def _noisy(row: str) -> bool:
+    """Whether the row's camera draws noise (its runs are draws: several seeds)."""
+    from trailersim.scenario import load_scenario
+
+    scenario, overrides = ROWS[row]
+    s = load_scenario(scenario, overrides).sensors
+    return bool(s.camera and s.camera_noise_deg_per_m)
 
 
 def _run(job):
     from trailersim.runs.single import run_scenario
     from trailersim.scenario import load_scenario
 
-    row, start = job
+    row, start, seed = job
     scenario, overrides = ROWS[row]
-    sc = load_scenario(scenario, overrides | (STARTS[start] if scenario == CIRCLE else {}))
+    sc = load_scenario(scenario, overrides | (STARTS[start] if scenario == CIRCLE else {}) | {"seed": seed})
     return job, {e: r.summary for e, r in run_scenario(sc, ["kinematic", "physics"]).runs.items()}
 
 
-def _cell(s) -> str:
-    rms = s["tracking"]["settled_rms_m"]
-    status = s["status"].replace("_", " ")
-    return status if rms is None or s["status"] != "ok" else f"{status} {1000 * rms:.1f} mm"
+def _cell(runs: list[dict]) -> str:
+    """One run: its status and settled RMS; several seeds: ok k/n with the median and range, then the rest."""
+    ok = [1000 * s["tracking"]["settled_rms_m"] for s in runs if s["status"] == "ok"]
+    if len(runs) == 1:
+        return f"ok {ok[0]:.1f} mm" if ok else runs[0]["status"].replace("_", " ")
+    n, parts = len(runs), []
+    if ok:
+        parts.append(f"ok {len(ok)}/{n}, {statistics.median(ok):.1f} mm ({min(ok):.1f}–{max(ok):.1f})")
+    ends = Counter(s["status"] for s in runs if s["status"] != "ok")
+    parts += [f"{status.replace('_', ' ')} {k}/{n}" for status, k in sorted(ends.items())]
+    return "; ".join(parts)
 
 
 def main() -> int:
@@ -67,18 +87,21 @@ def main() -> int:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--seeds", type=int, default=5, help="seeds of each row with camera noise")
     args = parser.parse_args()
+    seeds = {row: range(args.seeds if _noisy(row) else 1) for row in ROWS}
+    jobs = [(row, start, seed) for row, start in _cells() for seed in seeds[row]]
     with ProcessPoolExecutor(args.workers) as pool:
-        results = dict(pool.map(_run, _jobs()))
+        results = dict(pool.map(_run, jobs))
     print("| sensing | start | kinematic · physics | camera saw (per trailer) | observable |")
     print("|---|---|---|---|---|")
-    for row, start in _jobs():
-        runs = results[(row, start)]
-        est = runs["kinematic"]["estimation"]
+    for row, start in _cells():
+        runs = [results[(row, start, seed)] for seed in seeds[row]]
+        est = runs[0]["kinematic"]["estimation"]
         saw = est.get("camera_seen_fraction")
         saw = "–" if saw is None else " / ".join(f"{100 * x:.0f} %" for x in saw)
         observable = "".join("✓" if o else "✗" for o in est["observable"])
-        cells = (row, start, " · ".join(_cell(runs[e]) for e in ("kinematic", "physics")))
+        cells = (row, start, " · ".join(_cell([r[e] for r in runs]) for e in ("kinematic", "physics")))
         print("| " + " | ".join((*cells, saw, observable)) + " |")
     return 0
 
