@@ -99,11 +99,8 @@ def test_the_repository_scenarios_at_their_speeds_keep_the_old_step_and_only_the
         assert sc.step.rule == "auto" and sc.step.within_tolerance
         if (sc.physics.timestep_s, sc.physics.ground_time_constant_s) != (0.002, 0.008):
             moved.add(path.stem)
-    assert moved == {
-        "truck_bay",
-        "truck_figure_eight",
-        "truck_tractor_only",
-    }  # 1 m/s on 0.5 m wheels: 2 rad/s
+    # the trucks: 1 m/s on 0.5 m wheels, 2 rad/s
+    assert moved == {"truck_bay", "truck_figure_eight", "truck_tractor_only"}
     truck = load_scenario(ROOT / "scenarios" / "truck_bay.toml")
     assert (truck.physics.timestep_s, truck.physics.ground_time_constant_s) == (0.001, 0.002)
 
