@@ -24,7 +24,8 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-# (label, timestep [s], ground contact time constant [s]); the last is the reference; None: the rule's
+# (label, timestep [s], ground contact time constant [s][, integrator]); the last is the reference; None:
+# the rule's; the integrator is the scenario's (implicitfast) unless named
 SETTINGS = [
     ("2 ms, 8 ms (0.3's default)", 0.002, 0.008),
     ("1 ms, 8 ms", 0.001, 0.008),
@@ -34,6 +35,9 @@ SETTINGS = [
     ("1 ms, 2 ms", 0.001, 0.002),
     ("0.5 ms, 1 ms", 0.0005, 0.001),
     ('"auto" (the rule\'s, per cell)', None, None),
+    ("Euler 2 ms, 8 ms", 0.002, 0.008, "Euler"),
+    ("Euler 1 ms, 2 ms", 0.001, 0.002, "Euler"),
+    ("Euler 0.5 ms, 1 ms", 0.0005, 0.001, "Euler"),
     ("0.125 ms, 0.25 ms (reference)", 0.000125, 0.00025),
 ]
 
@@ -47,11 +51,13 @@ def _one(task):
     if duration:
         overrides["duration_s"] = duration
     sc = load_scenario(scenario, overrides)
-    _, dt, tc = setting
+    _, dt, tc, *integrator = setting
     if dt is not None:
         sc = dataclasses.replace(
             sc, physics=dataclasses.replace(sc.physics, timestep_s=dt, ground_time_constant_s=tc)
         )
+    if integrator:
+        sc = dataclasses.replace(sc, physics=dataclasses.replace(sc.physics, integrator=integrator[0]))
     start = time.process_time()
     run = run_engine(sc, "physics")
     cpu = time.process_time() - start
@@ -64,6 +70,7 @@ def _one(task):
         "cpu_s": cpu,
         "timestep_s": sc.physics.timestep_s,
         "ground_time_constant_s": sc.physics.ground_time_constant_s,
+        "integrator": sc.physics.integrator,
         "hinge": np.column_stack([trace.column("hinge_x"), trace.column("hinge_y")]).tolist(),
     }
 
@@ -98,7 +105,7 @@ def main() -> None:
     figures = []
     for i, s in enumerate(specs):
         r_hinge = np.array(by[i, ref]["hinge"])
-        for j, (label, _, _) in enumerate(settings):
+        for j, (label, *_) in enumerate(settings):
             r = by[i, j]
             h = np.array(r["hinge"])
             n = min(len(h), len(r_hinge))
@@ -110,6 +117,7 @@ def main() -> None:
                     "setting": label,
                     "timestep_s": r["timestep_s"],
                     "ground_time_constant_s": r["ground_time_constant_s"],
+                    "integrator": r["integrator"],
                     "status": r["status"],
                     "settled_rms_m": r["settled_rms_m"],
                     "max_m": r["max_m"],
@@ -120,7 +128,7 @@ def main() -> None:
             )
     speeds = sorted({f["speed_mps"] for f in figures})
     radii = sorted({f["corner_radius_m"] for f in figures})
-    for label, _, _ in settings:
+    for label, *_ in settings:
         print(f"\n{label}: hinge RMS distance from the reference [mm] (status when not ok)")
         print("radius  " + "  ".join(f"{v:>8g}" for v in speeds))
         for rad in radii:
@@ -138,7 +146,7 @@ def main() -> None:
         f["sim_time_s"] for f in figures if f["setting"] == settings[0][0]
     )
     print(f"\ncost: CPU seconds per simulated second (against {settings[0][0]})")
-    for label, _, _ in settings:
+    for label, *_ in settings:
         mine = [f for f in figures if f["setting"] == label]
         per = sum(f["cpu_s"] for f in mine) / sum(f["sim_time_s"] for f in mine)
         print(f"  {label:<28} {per:.4f}  ({per / base:.2f}x)")
