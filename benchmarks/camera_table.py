@@ -70,16 +70,19 @@ def _run(job):
 
 
 def _cell(runs: list[dict]) -> str:
-    """One run: its status and settled RMS; several seeds: ok k/n with the median and range, then the rest."""
-    ok = [1000 * s["tracking"]["settled_rms_m"] for s in runs if s["status"] == "ok"]
+    """One run: its status and settled RMS; several seeds: "ok k/n:" with the median and range of the settled
+    RMS (a run ok but never settled counts as ok, without a figure), then the other endings by count."""
+    ok = [s["tracking"]["settled_rms_m"] for s in runs if s["status"] == "ok"]
+    mm = sorted(1000 * r for r in ok if r is not None)
     if len(runs) == 1:
-        return f"ok {ok[0]:.1f} mm" if ok else runs[0]["status"].replace("_", " ")
+        return (f"ok {mm[0]:.1f} mm" if mm else "ok") if ok else runs[0]["status"].replace("_", " ")
     n, parts = len(runs), []
     if ok:
-        parts.append(f"ok {len(ok)}/{n}, {statistics.median(ok):.1f} mm ({min(ok):.1f}–{max(ok):.1f})")
+        spread = f" ({mm[0]:.1f}–{mm[-1]:.1f})" if len(mm) > 1 else ""
+        parts.append(f"ok {len(ok)}/{n}" + (f": {statistics.median(mm):.1f} mm{spread}" if mm else ""))
     ends = Counter(s["status"] for s in runs if s["status"] != "ok")
-    parts += [f"{status.replace('_', ' ')} {k}/{n}" for status, k in sorted(ends.items())]
-    return "; ".join(parts)
+    parts += [f"{status.replace('_', ' ')} {k}/{n}" for status, k in ends.most_common()]
+    return ", ".join(parts)
 
 
 def main() -> int:

@@ -16,7 +16,9 @@ from trailersim.bench.scorecard import scorecard, wilson
 from trailersim.bench.suites import SUITES_DIR, VEHICLES, generate, read_suite
 from trailersim.bench.tasks import Goal, Task
 from trailersim.cli import main
+from trailersim.outputs.tables import flatten
 from trailersim.runs.single import run_scenario
+from trailersim.runs.verify import holds
 from trailersim.scenario import ScenarioError, scenario_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -282,30 +284,105 @@ def _line(**metrics) -> dict:
 
 @pytest.mark.parametrize(("engine", "goal"), [("kinematic", 1e-5), ("physics", 5e-5)])
 def test_a_run_stops_at_its_goal_and_is_until_then_the_run_that_goes_on(engine, goal):
-    # goals finer than the hinge's error when the reference arrives (14 µm on paper, 0.13 mm on the body)
-    full = run_scenario(scenario_from_dict(_line()), [engine]).runs[engine].trace
-    stopped = run_scenario(scenario_from_dict(_line(stop_at_goal_m=goal)), [engine]).runs[engine].trace
+    # goals finer than the tracked point's error when the reference arrives (14 µm on paper, 0.13 mm on
+    # the body), so that both conditions decide
+    full = run_scenario(scenario_from_dict(_line()), [engine]).runs[engine]
+    run = run_scenario(scenario_from_dict(_line(stop_at_goal_m=goal)), [engine]).runs[engine]
+    trace, stopped = full.trace, run.trace
     # the first row at which the reference stands on the path's end and the hinge is within the goal
-    ref = np.column_stack([full.column("ref_x"), full.column("ref_y")])
+    ref = np.column_stack([trace.column("ref_x"), trace.column("ref_y")])
     at_end = np.hypot(*(ref - [1.5, 0.0]).T) < 1e-6  # (the reference slows to the end: within a µm)
     arrival = int(np.flatnonzero(at_end)[0])
-    first = int(np.flatnonzero(at_end & (full.column("err_m") <= goal))[0])
-    assert arrival < first < len(full.data) - 100  # met after the reference arrived, over a second early
-    assert stopped.status.value == "ok" and full.status.value == "ok"
+    first = int(np.flatnonzero(at_end & (trace.column("err_m") <= goal))[0])
+    assert arrival < first < len(trace.data) - 100  # met after the reference arrived, over a second early
+    assert stopped.status.value == "ok" and trace.status.value == "ok"
     assert len(stopped.data) == first + 1
-    np.testing.assert_array_equal(stopped.data, full.data[: first + 1])  # until then, bit for bit
-    assert "goal" in stopped.reason and "metrics.stop_at_goal_m" in stopped.reason
-    row = {"status": "ok", "tracking.final_m": float(stopped.column("err_m")[-1]), "final.path_end_s": 15.0}
-    assert outcome(row, Goal("end", error_m=goal)) == "goal"
+    np.testing.assert_array_equal(stopped.data, trace.data[: first + 1])  # until then, bit for bit
+    assert "metrics.stop_at_goal_m" in stopped.reason
+    assert run.summary["final"]["stopped_at_goal"] and not full.summary["final"]["stopped_at_goal"]
+    assert (
+        run.summary["final"]["path_end_s"]
+        == full.summary["final"]["path_end_s"]
+        == trace.column("t")[arrival]
+    )
+    rows = []
+    for summary in (run.summary, full.summary):
+        rows.append({})
+        flatten("", summary, rows[-1])
+    # the bench's outcome from the summaries as the batch tables have them: a goal either way here
+    assert [outcome(row, Goal("end", error_m=goal)) for row in rows] == ["goal", "goal"]
+    # a goal the run never meets: the same run to its end, a timeout
+    never = run_scenario(scenario_from_dict(_line(stop_at_goal_m=1e-12)), [engine]).runs[engine]
+    np.testing.assert_array_equal(never.trace.data, trace.data)
+    flat: dict = {}
+    flatten("", never.summary, flat)
+    assert (
+        outcome(flat, Goal("end", error_m=1e-12)) == "timeout"
+        and not never.summary["final"]["stopped_at_goal"]
+    )
 
 
-def test_a_goal_at_the_end_of_a_closed_path_is_refused_naming_the_key():
-    with pytest.raises(ScenarioError, match=r"metrics\.stop_at_goal_m.*closed path"):
-        scenario_from_dict({"path": {"kind": "circle"}, "metrics": {"stop_at_goal_m": 0.05}})
+def test_a_verdict_does_not_hold_where_one_run_stopped_at_its_goal_and_the_other_did_not():
+    summary = (
+        run_scenario(scenario_from_dict(_line(stop_at_goal_m=0.001)), ["kinematic"]).runs["kinematic"].summary
+    )
+    missed = json.loads(json.dumps(summary))
+    missed["final"]["stopped_at_goal"] = False
+    assert holds(summary, summary) == []
+    assert any("goal" in part for part in holds(summary, missed))
 
 
-def test_every_task_with_a_goal_at_the_end_stops_there():
-    for name in ("tracks", "recover", "sensing"):
+def test_the_summary_finds_the_end_of_a_path_that_ends_where_it_starts():
+    """A closed loop of segments declared open (a figure-eight's shape): at its end at the first row too."""
+    loop = {"kind": "segments", "start": [0.0, 0.0], "heading_rad": 0.0, "speed_mps": 0.1}
+    loop["segments"] = [{"arc_radius_m": 1.5, "arc_angle_rad": 2 * math.pi}]
+    data = {"duration_s": 120.0, "vehicle": {"trailers": 1}, "path": loop}
+    trace = run_scenario(scenario_from_dict(data), ["kinematic"]).runs["kinematic"]
+    t = trace.trace.column("t")
+    ref = np.column_stack([trace.trace.column("ref_x"), trace.trace.column("ref_y")])
+    away = np.flatnonzero(np.hypot(*ref.T) >= 1e-6)
+    assert away.size and away[0] == 1  # it leaves its start (and end) at once
+    assert trace.summary["final"]["path_end_s"] == t[away[-1] + 1] > 0.9 * 2 * math.pi * 1.5 / 0.1
+
+
+@pytest.mark.parametrize(
+    ("data", "message"),
+    [
+        ({"path": {"kind": "circle"}}, r"metrics\.stop_at_goal_m.*closed path"),
+        (
+            {"path": {"kind": "polyline", "points": [[0, 0], [3, 0], [3, 3]], "closed": True}},
+            r"metrics\.stop_at_goal_m.*closed path",
+        ),
+        (
+            {"path": {"kind": "line"}, "metrics": {"lost_track_m": 0.5}},
+            r"metrics\.stop_at_goal_m.*lost_track_m",
+        ),
+    ],
+)
+def test_a_goal_that_cannot_stop_a_run_is_refused_naming_the_key(data, message):
+    data = json.loads(json.dumps(data))
+    data.setdefault("metrics", {})["stop_at_goal_m"] = 0.5
+    with pytest.raises(ScenarioError, match=message):
+        scenario_from_dict(data)
+
+
+def test_an_environment_refuses_a_run_that_would_stop_at_its_goal():
+    import gymnasium
+
+    import trailersim.envs
+
+    with pytest.raises(ValueError, match=r"metrics\.stop_at_goal_m"):
+        gymnasium.make(trailersim.envs.ENV_ID_V1, scenario=_line(stop_at_goal_m=0.01))
+
+
+def test_every_task_with_a_goal_at_the_end_stops_there_and_settles_over_the_drives_second_half():
+    for name in ("tracks", "recover", "sensing", "dock"):
         for task in generate(read_suite(SUITES_DIR / f"{name}.toml"), 2):
-            assert task.goal.kind == "end"
-            assert scenario_from_dict(task.scenario).metrics.stop_at_goal_m == task.goal.error_m
+            sc = scenario_from_dict(task.scenario)
+            if task.goal.kind == "pose":  # the dock's goal is a pose: it runs its time
+                assert sc.metrics.stop_at_goal_m is None and name == "dock"
+                continue
+            assert sc.metrics.stop_at_goal_m == task.goal.error_m and name != "dock"
+            drive = sc.path.length / task.scenario["path"]["speed_mps"]
+            assert sc.metrics.settle_after_s == pytest.approx(drive / 2, abs=0.05)
+            assert drive < sc.duration_s

@@ -313,10 +313,14 @@ def arc_feasible(sc: Scenario, radius_m: float, margin: float) -> bool:
     return True
 
 
-def _ends_at_goal(task: Task) -> Task:
+def _ends_at_goal(task: Task, drive_s: float) -> Task:
     """A task whose goal is the path's end stops there (``metrics.stop_at_goal_m``): a run that reached it
-    would only hold still for the rest of its time."""
-    task.scenario.setdefault("metrics", {})["stop_at_goal_m"] = task.goal.error_m
+    would only hold still for the rest of its time. Its figures count as settled over the second half of
+    the drive (``drive_s``: the path's length at its speed), not the second half of ``duration_s``, which
+    ends after the goal."""
+    metrics = task.scenario.setdefault("metrics", {})
+    metrics["stop_at_goal_m"] = task.goal.error_m
+    metrics["settle_after_s"] = round(drive_s / 2, 1)
     return task
 
 
@@ -362,7 +366,8 @@ def _track(suite: Suite, vehicle: str, name: str, rng: np.random.Generator) -> T
         "segments": segments,
         "speed_mps": speed,
     }
-    return _ends_at_goal(Task(name, vehicle, scenario, Goal("end", error_m=suite.knobs["goal_error_m"])))
+    goal = Goal("end", error_m=suite.knobs["goal_error_m"])
+    return _ends_at_goal(Task(name, vehicle, scenario, goal), _length(segments) / speed)
 
 
 def _sensing(suite: Suite, vehicle: str, name: str, rng: np.random.Generator) -> Task | None:
@@ -404,7 +409,8 @@ def _recover(suite: Suite, vehicle: str, name: str, rng: np.random.Generator) ->
         scenario_from_dict(scenario)  # a start the check refuses (a body on another) is drawn again
     except ScenarioError:
         return None
-    return _ends_at_goal(Task(name, vehicle, scenario, Goal("end", error_m=k["goal_error_m"])))
+    goal = Goal("end", error_m=k["goal_error_m"])
+    return _ends_at_goal(Task(name, vehicle, scenario, goal), k["line_m"] / speed)
 
 
 def _dock(suite: Suite, vehicle: str, name: str, rng: np.random.Generator) -> Task | None:

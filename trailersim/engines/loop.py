@@ -167,12 +167,13 @@ class Geometry(NamedTuple):
 
 
 STOP_REACHED_RAD = 0.005  # [rad] a hitch this close to its stop has reached it
+GOAL_REASON = "goal: "  # how the reason of a run that stopped at its goal begins
 
 
 class Checks(NamedTuple):
     """What ends a run: ``|φ_i|`` beyond ``hitch_max_rad`` [rad] or at its stop ``hitch_stop_rad[i]``
     [rad] (within :data:`STOP_REACHED_RAD`), a hinge error beyond ``lost_track_m`` [m], ``steps``
-    control periods done, or the goal: the reference at the path's end and the hinge within ``goal_m``
+    control periods done, or the goal: the reference at the path's end and the tracked point within ``goal_m``
     [m] of it (NaN: no goal ends the run)."""
 
     hitch_max_rad: float
@@ -685,8 +686,8 @@ class ClosedLoop:
             )
         elif what == GOAL:  # the run is ok: it ended early, at its goal
             self.reason = (
-                f"goal: the path's end reached with the hinge {row[lay.err_m] * 1e3:.3g} mm from it "
-                f"(metrics.stop_at_goal_m {self.goal_m:g}) at t = {t:.2f} s"
+                f"{GOAL_REASON}the path's end reached with the tracked point {row[lay.err_m] * 1e3:.3g} mm "
+                f"from it (metrics.stop_at_goal_m {self.goal_m:g}) at t = {t:.2f} s"
             )
         elif what == NONFINITE_COMMAND:
             self.status, self.reason = Status.DIVERGED, f"non-finite command at t = {t:.2f} s"

@@ -1,4 +1,5 @@
-"""What both environments share: drawing the episode now off-screen (``render_mode="rgb_array"``) and closing.
+"""What both environments share: drawing the episode now off-screen (``render_mode="rgb_array"``), closing,
+and what an episode's scenario may not declare.
 
 A subclass sets ``render_mode``, ``_size = (width, height)`` [px], ``scenario`` and ``_renderer = None``,
 and says which loop is running now (:meth:`TrailerEnvBase._live_loop`, None before the first reset).
@@ -9,6 +10,8 @@ from __future__ import annotations
 from typing import Any
 
 import gymnasium as gym
+
+from trailersim.scenario import Scenario
 
 
 class TrailerEnvBase(gym.Env):
@@ -41,3 +44,15 @@ class TrailerEnvBase(gym.Env):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+
+
+def episode_scenario(sc: Scenario) -> Scenario:
+    """``sc`` for an environment's episode: its episodes end on a failure or at ``duration_s``, so a run that
+    stops at its goal (``metrics.stop_at_goal_m``), which is neither, is refused (ValueError)."""
+    if sc.metrics.stop_at_goal_m is not None:
+        raise ValueError(
+            f"{sc.source or 'scenario'}: metrics.stop_at_goal_m: expected it absent in an environment (its "
+            "episodes end on a failure, terminated, or at duration_s, truncated), got "
+            f"{sc.metrics.stop_at_goal_m:g}"
+        )
+    return sc

@@ -44,7 +44,8 @@ changed the action; ``failure = failure_cost`` on the step that ends the run
 physically.
 
 **Termination** on ``jackknife``, ``lost_track`` and ``diverged``
-(``info["status"]``, ``info["reason"]``); **truncation** at ``duration_s``.
+(``info["status"]``, ``info["reason"]``); **truncation** at ``duration_s`` (a scenario that would stop at
+its goal, ``metrics.stop_at_goal_m``, is refused).
 ``reset(seed=...)`` seeds the sensor noise (the scenario's seed is replaced by the
 seed modulo 2**63) and the random start. An action that is not two finite numbers
 is refused (``ValueError``): a NaN never reaches the plant or the reward. The
@@ -68,7 +69,7 @@ from gymnasium import spaces
 from trailersim.build import initial_configuration, make_loop, plan
 from trailersim.engines import Engine, Status
 from trailersim.engines.loop import ClosedLoop
-from trailersim.envs.base import TrailerEnvBase
+from trailersim.envs.base import TrailerEnvBase, episode_scenario
 from trailersim.envs.layout import parts
 from trailersim.kinematics.chain import headings_from_hitch
 from trailersim.scenario import Scenario, read_toml_file, scenario_from_dict
@@ -175,8 +176,10 @@ class TrailerTrackingEnv(TrailerEnvBase):
         return self._plant
 
     def _load(self, overrides: Mapping[str, Any]) -> Scenario:
-        return scenario_from_dict(
-            self._raw, source=self._source, stem=self._stem, folder=self._folder, overrides=overrides
+        return episode_scenario(
+            scenario_from_dict(
+                self._raw, source=self._source, stem=self._stem, folder=self._folder, overrides=overrides
+            )
         )
 
     # -- the Gymnasium API -------------------------------------------------------------------------

@@ -70,7 +70,8 @@ so one large error cannot dominate a return; the costs scale the pay rather than
 they can never make a step negative (which would again make ending early pay).
 
 **Episodes** end (``terminated``) on a physical failure and are truncated at the scenario's
-``duration_s`` (the default scenario: 60 s, ``max_episode_steps = 600`` in the spec). The last agent
+``duration_s`` (the default scenario: 60 s, ``max_episode_steps = 600`` in the spec); a scenario that
+would stop at its goal (``metrics.stop_at_goal_m``) is refused. The last agent
 step moves time like every other; ``info`` has ``t``, ``status``, ``reason``, ``err_m`` (the true error
 now, from ``reset`` on), ``reward_terms`` and ``periods``.
 
@@ -98,7 +99,7 @@ from trailersim.build import make_loop, plan
 from trailersim.engines import Engine, Status
 from trailersim.engines.kinematic import KinematicPlant
 from trailersim.engines.loop import CONTINUE, ClosedLoop
-from trailersim.envs.base import TrailerEnvBase
+from trailersim.envs.base import TrailerEnvBase, episode_scenario
 from trailersim.envs.kernels import (
     kinematic_agent_step,
     observation_kernel,
@@ -401,7 +402,8 @@ class TrailerTrackingV1Env(TrailerEnvBase):
 
     def _load(self, source, overrides: Mapping[str, Any]) -> Scenario:
         raw, name, folder, stem = source
-        return scenario_from_dict(raw, source=name, stem=stem, folder=folder, overrides=overrides)
+        sc = scenario_from_dict(raw, source=name, stem=stem, folder=folder, overrides=overrides)
+        return episode_scenario(sc)
 
     @staticmethod
     def _check_start(start: Mapping[str, Any]) -> None:

@@ -19,7 +19,7 @@ import numpy as np
 
 from trailersim.build import make_loop, plan
 from trailersim.engines import ENGINES, Engine, Status, primary_engine
-from trailersim.engines.loop import PlantError, run_closed_loop
+from trailersim.engines.loop import GOAL_REASON, PlantError, run_closed_loop
 from trailersim.engines.trace import Trace, trace_columns
 from trailersim.kinematics.chain import axle_positions, headings_from_hitch
 from trailersim.kinematics.reference import END_REACHED_M, SpeedProfile
@@ -144,20 +144,33 @@ def estimation_figures(sc: Scenario, trace: Trace) -> dict[str, Any]:
 
 def final_figures(sc: Scenario, trace: Trace) -> dict[str, Any]:
     """Where the run ended: the last trailer's axle (the robot's without trailers) as ``x_m``, ``y_m``,
-    ``heading_rad`` (its true pose at the last row), and ``path_end_s``, when the reference reached the end
-    of an open path (None: it never did, or the path is closed)."""
+    ``heading_rad`` (its true pose at the last row), ``path_end_s``, when the reference reached the end
+    of an open path (None: it never did, or the path is closed), and ``stopped_at_goal``, whether the run
+    ended there at its goal (``metrics.stop_at_goal_m``).
+
+    The reference stays at an open path's end once there, so it reached it at the first row of the last
+    stretch of rows within :data:`END_REACHED_M` of the end: a path that ends where it starts (a
+    figure-eight) is at its end at the first row too."""
+    at_goal = trace.reason.startswith(GOAL_REASON)
     if not len(trace.data):
-        return {"x_m": None, "y_m": None, "heading_rad": None, "path_end_s": None}
+        return {"x_m": None, "y_m": None, "heading_rad": None, "path_end_s": None, "stopped_at_goal": at_goal}
     phi = trace.columns_like("phi_")[-1]
     thetas = headings_from_hitch(float(trace.column("theta0")[-1]), phi)
     x, y = axle_positions(sc.vehicle, trace.column("x0")[-1], trace.column("y0")[-1], thetas)[-1]
     end = None
     if not sc.path.closed:
         ex, ey = sc.path.evaluate(sc.path.length)[:2]
-        off = np.hypot(trace.column("ref_x") - ex, trace.column("ref_y") - ey)
-        there = np.nonzero(off < END_REACHED_M)[0]
-        end = float(trace.column("t")[there[0]]) if there.size else None
-    return {"x_m": float(x), "y_m": float(y), "heading_rad": float(thetas[-1]), "path_end_s": end}
+        near = np.hypot(trace.column("ref_x") - ex, trace.column("ref_y") - ey) < END_REACHED_M
+        if near[-1]:
+            away = np.flatnonzero(~near)
+            end = float(trace.column("t")[away[-1] + 1 if away.size else 0])
+    return {
+        "x_m": float(x),
+        "y_m": float(y),
+        "heading_rad": float(thetas[-1]),
+        "path_end_s": end,
+        "stopped_at_goal": at_goal,
+    }
 
 
 def world_summary(sc: Scenario, engine: Engine, trace: Trace) -> dict[str, Any]:

@@ -80,6 +80,10 @@ def holds(coarse: Mapping[str, Any], fine: Mapping[str, Any]) -> list[str]:
     parts = []
     if coarse["status"] != fine["status"]:
         parts.append(f"status {coarse['status']} against {fine['status']}")
+    goal_c, goal_f = (bool(s.get("final", {}).get("stopped_at_goal")) for s in (coarse, fine))
+    if goal_c != goal_f:  # both ok, but one stopped at its goal and the other did not reach it
+        parts.append(f"{'stopped' if goal_c else 'did not stop'} at the goal against "
+                     f"{'stopped' if goal_f else 'did not stop'}")  # fmt: skip
     t_c, t_f = float(coarse["sim_time_s"]), float(fine["sim_time_s"])
     if abs(t_c - t_f) > max(END_TOL_S, REL_TOL * max(t_c, t_f)):
         parts.append(f"ended at {t_c:.2f} s against {t_f:.2f} s")

@@ -73,7 +73,7 @@ class MetricsParams:
         stall_s: the reference standing still this long short of the path's end stops the run as
             ``stalled`` [s].
         stop_at_goal_m: the run ends, ``ok``, once the reference has reached the path's end and the
-            hinge is within this distance of it [m] (None: it runs its whole duration).
+            tracked point is within this distance of it [m] (None: it runs its whole duration).
     """
 
     settle_after_s: float

@@ -400,9 +400,13 @@ INPUT_MAP = tuple(e.name for e in catalogue.CONTROLLERS.values() if e.input_map)
 def _open_path(value: float | None, values: Values) -> str | None:
     """A goal at the path's end needs a path that ends: a closed one's reference never reaches it."""
     closed = values["path.kind"] == "circle" or (values["path.kind"] == "polyline" and values["path.closed"])
-    if value is None or not closed:
+    if value is None:
         return None
-    return "absent on a closed path (a circle, a closed polyline): its reference never reaches an end"
+    if closed:
+        return "absent on a closed path (a circle, a closed polyline): its reference never reaches an end"
+    if value >= values["metrics.lost_track_m"]:
+        return f"under metrics.lost_track_m ({values['metrics.lost_track_m']:g} m), which ends the run first"
+    return None
 
 
 def _reversing_controller(values: Values) -> tuple[str, Any] | None:
@@ -1310,8 +1314,8 @@ KEYS: tuple[Key, ...] = (
     Key(
         name="metrics.stop_at_goal_m",
         type="number",
-        doc='the run ends, "ok", once the reference has reached the path\'s end and the hinge is within this '
-        "distance of it (a benchmark's goal; absent: the run takes its whole duration_s)",
+        doc='the run ends, "ok", once the reference has reached the path\'s end and the tracked point is '
+        "within this distance of it (a benchmark's goal; absent: the run takes its whole duration_s)",
         default=OPTIONAL,
         unit="m",
         gt=0.0,
