@@ -15,6 +15,7 @@ from trailersim.bench.outcomes import OUTCOMES, outcome
 from trailersim.bench.scorecard import scorecard, wilson
 from trailersim.bench.suites import SUITES_DIR, VEHICLES, generate, read_suite
 from trailersim.bench.tasks import Goal, Task
+from trailersim.build import plan
 from trailersim.cli import main
 from trailersim.outputs.tables import flatten
 from trailersim.runs.single import run_scenario
@@ -44,9 +45,11 @@ def _steady(rear, front, radius, link):
     return r, [math.atan(rear[i - 1] / r[i - 1]) + math.atan(front[i - 1] / r[i]) for i in range(1, n + 1)]
 
 
-def test_every_track_arc_is_feasible_with_the_stated_margin():
-    suite = read_suite(SUITES_DIR / "tracks.toml")
-    margin = suite.knobs["margin"]
+@pytest.mark.parametrize("name", ["tracks", "tracks_hard"])
+def test_every_track_arc_is_feasible_with_the_stated_margin(name):
+    suite = read_suite(SUITES_DIR / f"{name}.toml")
+    assert suite.kind == "tracks"
+    margin, (fewest, most) = suite.knobs["margin"], suite.knobs["arcs"]
     tasks = generate(suite, 10)
     assert {t.vehicle for t in tasks} == {"psr2", "car"} and len(tasks) == 20
     for task in tasks:
@@ -54,7 +57,7 @@ def test_every_track_arc_is_feasible_with_the_stated_margin():
         rear, front = sc.vehicle.hitch_rear_m, sc.vehicle.hitch_front_m
         car = task.scenario["vehicle"].get("robot", {})
         arcs = [s for s in task.scenario["path"]["segments"] if "arc_radius_m" in s]
-        assert 2 <= len(arcs) <= 3
+        assert fewest <= len(arcs) <= most
         for arc in arcs:
             radii, phi = _steady(rear, front, arc["arc_radius_m"], rear[-1])
             assert max(phi) <= sc.limits.hitch_max_rad / margin
@@ -376,7 +379,7 @@ def test_an_environment_refuses_a_run_that_would_stop_at_its_goal():
 
 
 def test_every_task_with_a_goal_at_the_end_stops_there_and_settles_over_the_drives_second_half():
-    for name in ("tracks", "recover", "sensing", "dock"):
+    for name in ("tracks", "tracks_hard", "recover", "sensing", "dock"):
         for task in generate(read_suite(SUITES_DIR / f"{name}.toml"), 2):
             sc = scenario_from_dict(task.scenario)
             if task.goal.kind == "pose":  # the dock's goal is a pose: it runs its time
@@ -384,5 +387,9 @@ def test_every_task_with_a_goal_at_the_end_stops_there_and_settles_over_the_driv
                 continue
             assert sc.metrics.stop_at_goal_m == task.goal.error_m and name != "dock"
             drive = sc.path.length / task.scenario["path"]["speed_mps"]
+            if (
+                name != "recover"
+            ):  # a track's reference is planned slower through its arcs: its time is the plan's
+                drive = max(drive, plan(sc).planned_duration_s)
             assert sc.metrics.settle_after_s == pytest.approx(drive / 2, abs=0.05)
-            assert drive < sc.duration_s
+            assert sc.duration_s >= 1.25 * drive  # time for the planned reference to finish, with a margin

@@ -28,8 +28,10 @@ Every task is solvable by construction, with a stated margin:
   bias and backlash, noisy localisation at 10 Hz), a bias drawn per task and hitch, and fielded hitch
   sensing: readings missing in bursts (a share up to ``dropout_prob``) and late (up to ``latency_s``).
 
-A task's ``duration_s`` is 1.25 times its path's length at its speed plus 15 s (a recovery 60 s): a
-controller that needs longer ends in ``timeout``. A task whose goal is the path's end stops as soon as it
+A task's ``duration_s`` is 1.25 times its drive plus 15 s (a recovery 60 s): the drive is its path's length
+at its speed, or, for a track, the reference's planned time where that is longer (the plan slows it
+through tight arcs, under the hitch-angle and rate limits). A controller that needs longer ends in
+``timeout``. A task whose goal is the path's end stops as soon as it
 is reached (``metrics.stop_at_goal_m``): the rest of its time would only hold the train still.
 """
 
@@ -47,11 +49,12 @@ import numpy as np
 
 from trailersim.bench.tasks import Goal, Task
 from trailersim.bench.witness import bay_walls, witness_docks
+from trailersim.build import plan
 from trailersim.kinematics.chain import InfeasibleCircleError, steady_circle
 from trailersim.scenario import Scenario, ScenarioError, scenario_from_dict
 from trailersim.scenario.reader import read_toml_file
 
-GENERATORS = {"tracks": 2, "dock": 1, "recover": 2, "sensing": 3}  # each generator's version: bump it when
+GENERATORS = {"tracks": 3, "dock": 1, "recover": 2, "sensing": 4}  # each generator's version: bump it when
 # the generator draws differently (its suites' ids change with it)
 KINDS = tuple(GENERATORS)
 SUITES_DIR = Path(__file__).resolve().parents[2] / "suites"  # the repository's suite files
@@ -324,7 +327,7 @@ def _ends_at_goal(task: Task, drive_s: float) -> Task:
     return task
 
 
-TIME_FACTOR, SPARE_S = 1.25, 15.0  # a task's time: 1.25 × its length at its speed, plus 15 s
+TIME_FACTOR, SPARE_S = 1.25, 15.0  # a task's time: 1.25 × its drive, plus 15 s
 
 
 def _duration(length_m: float, speed: float, extra_s: float = SPARE_S) -> float:
@@ -366,8 +369,12 @@ def _track(suite: Suite, vehicle: str, name: str, rng: np.random.Generator) -> T
         "segments": segments,
         "speed_mps": speed,
     }
+    # the reference's own plan slows it through tight arcs (the hitch-angle and rate limits): the task's
+    # time is the plan's, where that is longer than the path at its speed
+    drive = max(_length(segments) / speed, plan(scenario_from_dict(scenario)).planned_duration_s)
+    scenario["duration_s"] = _duration(drive * speed, speed)
     goal = Goal("end", error_m=suite.knobs["goal_error_m"])
-    return _ends_at_goal(Task(name, vehicle, scenario, goal), _length(segments) / speed)
+    return _ends_at_goal(Task(name, vehicle, scenario, goal), drive)
 
 
 def _sensing(suite: Suite, vehicle: str, name: str, rng: np.random.Generator) -> Task | None:
