@@ -31,8 +31,8 @@ Every task is solvable by construction, with a stated margin:
 A task's ``duration_s`` is 1.25 times its drive plus 15 s (a recovery 60 s): the drive is its path's length
 at its speed, or, for a track, the reference's planned time where that is longer (the plan slows it
 through tight arcs, under the hitch-angle and rate limits). A controller that needs longer ends in
-``timeout``. A task whose goal is the path's end stops as soon as it
-is reached (``metrics.stop_at_goal_m``): the rest of its time would only hold the train still.
+``timeout``. A task whose goal is the path's end stops as soon as it is reached
+(``metrics.stop_at_goal_m``): the rest of its time would only hold the train still.
 """
 
 from __future__ import annotations
@@ -319,8 +319,8 @@ def arc_feasible(sc: Scenario, radius_m: float, margin: float) -> bool:
 def _ends_at_goal(task: Task, drive_s: float) -> Task:
     """A task whose goal is the path's end stops there (``metrics.stop_at_goal_m``): a run that reached it
     would only hold still for the rest of its time. Its figures count as settled over the second half of
-    the drive (``drive_s``: the path's length at its speed), not the second half of ``duration_s``, which
-    ends after the goal."""
+    the drive (``drive_s`` [s]: the path's length at its speed, or a track's planned time where longer),
+    not the second half of ``duration_s``, which ends after the goal."""
     metrics = task.scenario.setdefault("metrics", {})
     metrics["stop_at_goal_m"] = task.goal.error_m
     metrics["settle_after_s"] = round(drive_s / 2, 1)

@@ -434,8 +434,9 @@ class ClosedLoop:
         camera: Camera | None = None,
     ) -> None:
         self.plant, self.stack = plant, stack
-        no_camera = Camera(np.zeros((vehicle.trailers + 1, 3)), np.random.default_rng(), 1.0, on=False)
-        self.camera = camera or no_camera
+        if camera is None:  # one that reads nothing
+            camera = Camera(np.zeros((vehicle.trailers + 1, 3)), np.random.default_rng(), 1.0, on=False)
+        self.camera = camera
         self.pots, self.loc, self.encoders = pots, loc, encoders
         self.vehicle, self.steps = vehicle, steps
         self.link, self.backward = point_link_m, backward

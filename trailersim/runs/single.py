@@ -26,6 +26,7 @@ from trailersim.kinematics.reference import END_REACHED_M, SpeedProfile
 from trailersim.outputs import files, summary
 from trailersim.runs.verify import finer_scenario, verification, wanted
 from trailersim.scenario import Scenario
+from trailersim.sensors.camera import frame_timing
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -93,9 +94,7 @@ def camera_seen(sc: Scenario, trace: Trace) -> list[float] | None:
     s = sc.sensors
     if not s.camera or not len(trace.data):
         return None
-    period = sc.controller.period_s
-    every = round(1.0 / (s.camera_rate_hz * period)) if s.camera_rate_hz else 1
-    delay = round(s.camera_latency_s / period)
+    every, delay = frame_timing(s.camera_rate_hz, s.camera_latency_s, sc.controller.period_s)
     k = np.arange(len(trace.data))
     frames = (k >= delay) & ((k - delay) % every == 0)
     seen = ~np.isnan(trace.columns_like("psi_cam_")[frames])

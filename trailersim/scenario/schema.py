@@ -399,10 +399,9 @@ INPUT_MAP = tuple(e.name for e in catalogue.CONTROLLERS.values() if e.input_map)
 
 def _open_path(value: float | None, values: Values) -> str | None:
     """A goal at the path's end needs a path that ends: a closed one's reference never reaches it."""
-    closed = values["path.kind"] == "circle" or (values["path.kind"] == "polyline" and values["path.closed"])
     if value is None:
         return None
-    if closed:
+    if values["path.kind"] == "circle" or (values["path.kind"] == "polyline" and values["path.closed"]):
         return "absent on a closed path (a circle, a closed polyline): its reference never reaches an end"
     if value >= values["metrics.lost_track_m"]:
         return f"under metrics.lost_track_m ({values['metrics.lost_track_m']:g} m), which ends the run first"
@@ -1320,7 +1319,7 @@ KEYS: tuple[Key, ...] = (
         unit="m",
         gt=0.0,
         le=1000.0,
-        check=lambda value, values: _open_path(value, values),
+        check=_open_path,
     ),
 )
 

@@ -80,6 +80,12 @@ def camera_kernel(cam, rear, front, phi, out):
     delay_kernel(cam.history, k, out)
 
 
+def frame_timing(rate_hz: float, latency_s: float, period_s: float) -> tuple[int, int]:
+    """A camera's control periods between frames (``rate_hz`` 0: every period) and how many periods late a
+    frame is given."""
+    return (round(1.0 / (rate_hz * period_s)) if rate_hz else 1), round(latency_s / period_s)
+
+
 class Camera:
     """The rear camera's model (see the module).
 
@@ -116,13 +122,12 @@ class Camera:
         self.fov_half = 0.5 * math.radians(fov_deg)
         self.range_m = range_m
         self.noise_per_m = math.radians(noise_deg_per_m)
-        self.every = round(1.0 / (rate_hz * period_s)) if rate_hz else 1
+        self.every, delay = frame_timing(rate_hz, latency_s, period_s)
         if rate_hz and (self.every < 1 or abs(self.every * rate_hz * period_s - 1.0) > 1e-6):
             raise ValueError(
                 f"camera rate {rate_hz:g} Hz: expected the control rate ({1.0 / period_s:g} Hz) divided by a "
                 "whole number"
             )
-        delay = round(latency_s / period_s)
         self.history, self.tick = np.full((delay + 1, self.trailers), np.nan), np.zeros(1, np.int64)
 
     @property

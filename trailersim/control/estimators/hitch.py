@@ -761,6 +761,14 @@ BIAS_WALK_DEGPS = Key(
 )
 
 
+def _with_camera(sensor_key: str, unused: float) -> Derived:
+    """A filter setting's default: the camera's own ``sensor_key``, or ``unused`` without a camera."""
+    return Derived(
+        f"{sensor_key} (with the camera)",
+        lambda v: v[sensor_key] if v["sensors.hitch_sensor"] == "camera" else unused,
+    )
+
+
 def _needs_camera(value: float, values: Values, unused: float) -> str | None:
     """A camera setting of the filter means something only with the camera: without it, only its default."""
     if values["sensors.hitch_sensor"] == "camera" or value == unused:
@@ -772,10 +780,7 @@ CAMERA_NOISE_DEG_PER_M = Key(
     name="estimator.camera_noise_deg_per_m",
     type="number",
     doc="the filter's std of a camera reading per metre of the marker's distance",
-    default=Derived(
-        "sensors.camera_noise_deg_per_m (with the camera)",
-        lambda v: v["sensors.camera_noise_deg_per_m"] if v["sensors.hitch_sensor"] == "camera" else 0.5,
-    ),
+    default=_with_camera("sensors.camera_noise_deg_per_m", 0.5),
     unit="deg/m",
     ge=0.0,
     le=90.0,
@@ -786,10 +791,7 @@ CAMERA_LATENCY_S = Key(
     type="number",
     doc="how late the filter takes each camera frame to be: it updates its state of then and predicts "
     "again to now",
-    default=Derived(
-        "sensors.camera_latency_s (with the camera)",
-        lambda v: v["sensors.camera_latency_s"] if v["sensors.hitch_sensor"] == "camera" else 0.0,
-    ),
+    default=_with_camera("sensors.camera_latency_s", 0.0),
     unit="s",
     ge=0.0,
     le=5.0,
