@@ -1,19 +1,22 @@
-"""A baseline that learns: PPO (stable-baselines3, default hyperparameters) on TrailerTracking-v1.
+"""A baseline that learns: PPO (stable-baselines3, default hyperparameters) on TrailerTracking-v2.
 
-Trains ``MlpPolicy`` with SB3's defaults on the v1 environment (its default options: the one-trailer
-line, random starts, ``action_repeat`` 10), then runs the trained policy (deterministic) and VLTM
-through the same environment (residual mode, zero action) from the same 20 random starts, and
-writes into ``--out``:
+Trains ``MlpPolicy`` with SB3's defaults on the environment (``--env``, v2 by default; its default
+options: the line, random starts, ``action_repeat`` 10) on the kinematic engine, then runs the trained
+policy (deterministic) and VLTM through the same environment (residual mode, zero action) from the same
+20 random starts, in both engines, on the ideal sensors and under the paper's sensor error
+(potentiometer noise, bias and backlash, a 16-bit converter, localisation noise at 10 Hz), and writes
+into ``--out``:
 
 - ``ppo.zip``: the policy (``examples/ppo_controller.py`` runs it as a controller in a league);
 - ``curve.csv`` and ``curve.png``: the learning curve (each episode's return and status against the
   environment steps);
-- ``result.json``: the success rates (episodes ending ``ok``) and the mean returns of the policy and of
-  VLTM, the steps, the wall time and the versions.
+- ``result.json``: per controller, engine and sensing, the share of episodes ending ``ok``, the mean
+  return and the settled hinge error (each episode's RMS of the true error from half its time on; the
+  median over the starts with its quartiles), the steps, the wall time and the versions.
 
 Needs the ``rl`` extra (``pip install "trailersim[rl]"``; the CPU build of torch is enough).
 
-    python benchmarks/train_ppo.py --out out/ppo_1 [--trailers 1] [--steps 2000000] [--residual]
+    python benchmarks/train_ppo.py --out out/ppo_1 [--trailers 1] [--steps 2000000] [--residual] [--env v2]
 """
 
 from __future__ import annotations
@@ -28,30 +31,52 @@ import gymnasium
 import numpy as np
 
 import trailersim.envs
+from trailersim.bench.suites import PAPER_SENSORS
 from trailersim.envs.v1 import DEFAULT_SCENARIO
 
 EVAL_STARTS = 20
 EVAL_SEED = 10_000  # the evaluation's starts are drawn from seeds EVAL_SEED..EVAL_SEED + 19
+PAPER_BIAS_DEG = (1.0, -1.0, 0.5)  # scenarios/circle_pot_error.toml's, one per hitch (repeated past three)
+ENV_IDS = {"v1": trailersim.envs.ENV_ID_V1, "v2": trailersim.envs.ENV_ID_V2}
 
 
 def scenario_of(trailers: int) -> dict:
     return {**DEFAULT_SCENARIO, "name": f"line_{trailers}_trailers", "vehicle": {"trailers": trailers}}
 
 
-def evaluate(env, act) -> tuple[float, float, list[str]]:
-    """Success rate and mean return of ``act(obs) -> action`` from the evaluation's starts."""
-    statuses, returns = [], []
+def paper_sensors(trailers: int) -> dict:
+    """The paper's sensor error as a reset's overrides."""
+    bias = [PAPER_BIAS_DEG[i % len(PAPER_BIAS_DEG)] for i in range(trailers)]
+    return {**{f"sensors.{k}": v for k, v in PAPER_SENSORS.items()}, "sensors.pot_bias_deg": bias}
+
+
+def evaluate(env, act, overrides=None) -> dict:
+    """``act(obs) -> action`` from the evaluation's starts: the share ending ``ok``, the mean return, and
+    the settled hinge error (each episode's RMS of the true error from half its time on) [mm]: the median
+    over the starts and its quartiles."""
+    statuses, returns, settled = [], [], []
+    options = {"overrides": overrides} if overrides else None
     for i in range(EVAL_STARTS):
-        obs, _ = env.reset(seed=EVAL_SEED + i)
-        total = 0.0
+        obs, _ = env.reset(seed=EVAL_SEED + i, options=options)
+        total, errs = 0.0, []
         while True:
             obs, reward, terminated, truncated, info = env.step(act(obs))
             total += reward
+            errs.append(info["err_m"])
             if terminated or truncated:
                 break
         statuses.append(info["status"])
         returns.append(total)
-    return statuses.count("ok") / EVAL_STARTS, float(np.mean(returns)), statuses
+        tail = np.array(errs[len(errs) // 2 :])
+        settled.append(1e3 * float(np.sqrt(np.mean(tail**2))) if info["status"] == "ok" else float("nan"))
+    ok = np.array(settled)[np.isfinite(settled)]
+    quartiles = np.percentile(ok, [25, 50, 75]).tolist() if ok.size else [float("nan")] * 3
+    return {
+        "success": statuses.count("ok") / EVAL_STARTS,
+        "mean_return": float(np.mean(returns)),
+        "settled_rms_mm": {"median": quartiles[1], "q25": quartiles[0], "q75": quartiles[2]},
+        "statuses": statuses,
+    }
 
 
 def main() -> None:
@@ -61,6 +86,7 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=2_000_000)
     ap.add_argument("--residual", action="store_true", help="the action corrects VLTM (residual mode)")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--env", choices=sorted(ENV_IDS), default="v2", help="the environment's version")
     args = ap.parse_args()
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback
@@ -77,7 +103,8 @@ def main() -> None:
                     rows.append((self.num_timesteps, float(info["episode"]["r"]), info["status"]))
             return True
 
-    env = Monitor(gymnasium.make(trailersim.envs.ENV_ID_V1, **kwargs), info_keywords=("status",))
+    env_id = ENV_IDS[args.env]
+    env = Monitor(gymnasium.make(env_id, **kwargs), info_keywords=("status",))
     model = PPO("MlpPolicy", env, seed=args.seed, verbose=0)
     start = time.perf_counter()
     model.learn(total_timesteps=args.steps, callback=Curve(), progress_bar=_has_rich())
@@ -88,27 +115,43 @@ def main() -> None:
         writer.writerow(["steps", "return", "status"])
         writer.writerows(rows)
 
-    test = gymnasium.make(trailersim.envs.ENV_ID_V1, **kwargs)
-    ppo_ok, ppo_return, ppo_statuses = evaluate(test, lambda o: model.predict(o, deterministic=True)[0])
-    vltm = gymnasium.make(trailersim.envs.ENV_ID_V1, **{**kwargs, "residual": True})
-    vltm_ok, vltm_return, vltm_statuses = evaluate(vltm, lambda o: np.zeros(2, np.float32))
+    policies = {
+        "ppo": (kwargs, lambda o: model.predict(o, deterministic=True)[0]),
+        "vltm": ({**kwargs, "residual": True}, lambda o: np.zeros(2, np.float32)),
+    }
+    sensing = {"ideal": None, "paper": paper_sensors(args.trailers)}
+    figures: dict = {}
+    for name, (kw, act) in policies.items():
+        for engine in ("kinematic", "physics"):
+            test = gymnasium.make(env_id, engine=engine, **kw)
+            for label, overrides in sensing.items():
+                figures.setdefault(name, {}).setdefault(engine, {})[label] = evaluate(test, act, overrides)
+            test.close()
     result = {
+        "env": env_id,
         "trailers": args.trailers,
         "residual": args.residual,
         "steps": args.steps,
         "wall_time_s": wall,
         "episodes": len(rows),
-        "ppo": {"success": ppo_ok, "mean_return": ppo_return, "statuses": ppo_statuses},
-        "vltm": {"success": vltm_ok, "mean_return": vltm_return, "statuses": vltm_statuses},
+        **figures,
         "versions": _versions(),
     }
     (args.out / "result.json").write_text(json.dumps(result, indent=2) + "\n")
-    plot_curve(rows, args.out / "curve.png", args, vltm_return)
+    plot_curve(rows, args.out / "curve.png", args, figures["vltm"]["kinematic"]["ideal"]["mean_return"])
     print(
-        f"{args.trailers} trailer(s){' (residual)' if args.residual else ''}, {args.steps} steps in "
-        f"{wall / 60:.1f} min: PPO {ppo_ok:.0%} ok (mean return {ppo_return:.1f}), "
-        f"VLTM {vltm_ok:.0%} ok ({vltm_return:.1f}) from {EVAL_STARTS} random starts"
+        f"{env_id}, {args.trailers} trailer(s){' (residual)' if args.residual else ''}, {args.steps} steps "
+        f"in {wall / 60:.1f} min; {EVAL_STARTS} random starts (trained on the kinematic engine):"
     )
+    print("controller  engine     sensors  ok    mean return  settled RMS mm, median [quartiles]")
+    for name, engines in figures.items():
+        for engine, by in engines.items():
+            for label, f in by.items():
+                q = f["settled_rms_mm"]
+                print(
+                    f"{name:10s}  {engine:9s}  {label:7s}  {f['success']:4.0%}  {f['mean_return']:11.1f}  "
+                    f"{q['median']:.3f} [{q['q25']:.3f}, {q['q75']:.3f}]"
+                )
 
 
 def _versions() -> dict[str, str]:
@@ -154,7 +197,8 @@ def plot_curve(rows, path: Path, args, vltm_return: float) -> None:
     ax.axhline(vltm_return, color="tab:green", ls="--", label="VLTM through the env")
     ax.set(xlabel="environment steps", ylabel="episode return")
     ax.set_title(
-        f"PPO on TrailerTracking-v1, {args.trailers} trailer(s){' (residual)' if args.residual else ''}"
+        f"PPO on {ENV_IDS[args.env].split('/')[1]}, {args.trailers} trailer(s)"
+        f"{' (residual)' if args.residual else ''}"
     )
     ax.legend(fontsize=8, loc="lower right")
     fig.savefig(path, dpi=110)

@@ -1,13 +1,15 @@
 """A trained PPO policy (``benchmarks/train_ppo.py``) as a trailersim controller, for runs and leagues.
 
-The policy was trained on ``TrailerTracking-v1``; here it sees the same observation
-(:func:`trailersim.envs.v1.observation_of`, from the controller's view of each step) and its action is
-held for ``action_repeat`` control periods, as in the environment. Needs the ``rl`` extra.
+The policy was trained on ``TrailerTracking-v2`` (or v1: ``observation_scales = "limits"``); here it sees
+the same observation (:func:`trailersim.envs.v1.observation_of`, from the controller's view of each
+step, scaled as the environment scales it) and its action is held for ``action_repeat`` control periods,
+as in the environment. Needs the ``rl`` extra.
 
     [controller]
     kind = "ppo_controller.py:make"
     policy = "out/ppo_1/ppo.zip"      # relative to the working folder (the default)
     duration_s = 60.0                 # the episode the policy was trained on: its time_left (the default)
+    observation_scales = "spread"     # v2's (the default); "limits" for a policy trained on v1
 
 ``trailersim compare examples/ppo_line.toml --controllers vltm,ppo_controller.py:make`` puts it in a
 league (the file's path is relative to the scenario's folder). There the scenario's ``[controller]``
@@ -23,6 +25,9 @@ from types import SimpleNamespace
 import numpy as np
 
 from trailersim.control.protocol import Context, Observation
+from trailersim.envs.kernels import observation_sizes
+from trailersim.envs.layout import parts
+from trailersim.envs.scales import squash_for
 from trailersim.envs.v1 import DEFAULT_REPEAT, observation_of
 
 LOOKAHEAD_M = (0.25, 0.5, 1.0, 2.0)  # the environment's default
@@ -32,7 +37,9 @@ LOST_TRACK_M = 1.0  # the scenarios' default metrics.lost_track_m
 class PolicyController:
     """Acts as the policy would in the environment: the same observation, the same action repeat."""
 
-    def __init__(self, context: Context, policy: str, duration_s: float, action_repeat: int) -> None:
+    def __init__(
+        self, context: Context, policy: str, duration_s: float, action_repeat: int, observation_scales: str
+    ) -> None:
         from stable_baselines3 import PPO
 
         self.model = PPO.load(policy, device="cpu")
@@ -52,6 +59,8 @@ class PolicyController:
             lim.v_max_mps,
             lim.w_max_radps,
         )
+        structure, _ = parts(observation_sizes(context.vehicle.trailers, len(LOOKAHEAD_M)))
+        self.squash = squash_for(observation_scales, structure, self.scales, LOOKAHEAD_M)
         self.duration_s, self.repeat = duration_s, action_repeat
         self.steps = 0
         self.action = np.zeros(2)
@@ -72,7 +81,7 @@ class PolicyController:
                 LOOKAHEAD_M,
                 self.scales,
             )
-            self.action, _ = self.model.predict(seen.astype(np.float32), deterministic=True)
+            self.action, _ = self.model.predict(self.squash(seen).astype(np.float32), deterministic=True)
         self.steps += 1
         a = np.clip(self.action, -1.0, 1.0)
         v, w = float(a[0]) * self.limits.v_max_mps, float(a[1]) * self.limits.w_max_radps
@@ -90,4 +99,5 @@ def make(context: Context) -> PolicyController:
         policy=str(params.get("policy", os.environ.get("TRAILERSIM_PPO_POLICY", "out/ppo_1/ppo.zip"))),
         duration_s=float(params.get("duration_s", 60.0)),
         action_repeat=int(params.get("action_repeat", DEFAULT_REPEAT)),
+        observation_scales=str(params.get("observation_scales", "spread")),
     )

@@ -3,8 +3,9 @@
 The single environment calls it with one world's numbers, the native vector environment with arrays of
 every world's; the operations are the same, in the same order, so both give the same bits.
 
-- ``tracking`` = ``1 − min(err / error_scale_m, 1)`` (0 when the error is not finite): the true hinge
-  error against the scale;
+- ``tracking`` = ``1 − min(err / error_scale_m, 1)`` (v1), or with an ``error_floor_m`` (v2)
+  ``1 − min(log(1 + err / floor) / log(1 + error_scale_m / floor), 1)``, 0 when the error is not finite:
+  the true hinge error against the scale;
 - ``smoothness`` = ``w_smooth · min(½ (Δv0² + Δω0²), 1)``, each change of the command over the step
   measured against what the rate limits allow in that time;
 - ``saturation`` = ``w_sat ·`` the share of the step's periods the safety layer changed;
@@ -14,6 +15,7 @@ every world's; the operations are the same, in the same order, so both give the 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 
 import numpy as np
@@ -32,6 +34,7 @@ def reward_terms(
     period_s: float,
     weights: Mapping[str, float],
     error_scale_m: float,
+    error_floor_m: float | None = None,
 ) -> dict[str, np.ndarray]:
     """The reward's terms of a step (or of N steps: arrays).
 
@@ -43,13 +46,19 @@ def reward_terms(
         limits: the rate limits the changes are measured against; period_s: the control period [s].
         weights: ``smoothness`` and ``saturation``.
         error_scale_m: the error at which tracking pays nothing [m].
+        error_floor_m: None for v1's linear tracking term, or the error [m] below which v2's logarithmic
+            one is about linear: every doubling of a larger error costs the same share of the pay.
     """
     err, cmd, last_cmd = np.asarray(err, dtype=float), np.asarray(cmd), np.asarray(last_cmd)
     tau = np.maximum(periods, 1) * period_s
     dv = (cmd[..., 0] - last_cmd[..., 0]) / (limits.dv_max_mps2 * tau)
     dw = (cmd[..., 1] - last_cmd[..., 1]) / (limits.dw_max_radps2 * tau)
     with np.errstate(invalid="ignore"):  # a non-finite error pays nothing, below
-        tracking = np.where(np.isfinite(err), 1.0 - np.minimum(err / error_scale_m, 1.0), 0.0)
+        if error_floor_m is None:
+            cost = err / error_scale_m
+        else:
+            cost = np.log1p(err / error_floor_m) / math.log1p(error_scale_m / error_floor_m)
+        tracking = np.where(np.isfinite(err), 1.0 - np.minimum(cost, 1.0), 0.0)
     return {
         "tracking": tracking,
         "smoothness": weights["smoothness"] * np.minimum(0.5 * (dv * dv + dw * dw), 1.0),

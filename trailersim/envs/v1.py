@@ -108,6 +108,7 @@ from trailersim.envs.kernels import (
 )
 from trailersim.envs.layout import parts
 from trailersim.envs.reward import reward, reward_terms
+from trailersim.envs.scales import SCALINGS, squash_for
 from trailersim.scenario import Scenario, read_toml_file, scenario_from_dict
 
 DEFAULT_SCENARIO: dict[str, Any] = {  # one trailer reversing along a 10 m line at the paper's speed
@@ -279,6 +280,8 @@ class TrailerTrackingV1Env(TrailerEnvBase):
         residual_scale: float = 0.25,
         lookahead_m: Sequence[float] = (0.25, 0.5, 1.0, 2.0),
         error_scale_m: float = 0.5,
+        error_floor_m: float | None = None,
+        observation_scales: str = "limits",
         smoothness_weight: float = 0.1,
         saturation_weight: float = 0.1,
         start: Mapping[str, tuple[float, float]] | None = None,
@@ -301,6 +304,15 @@ class TrailerTrackingV1Env(TrailerEnvBase):
                 f"error_scale_m and residual_scale: expected finite numbers > 0 (residual_scale <= "
                 f"{MAX_RESIDUAL_SCALE:g}), got {error_scale_m!r} and {residual_scale!r}"
             )
+        if error_floor_m is not None and not (0 < error_floor_m < error_scale_m):
+            raise ValueError(
+                f"error_floor_m: expected None or a number > 0 and < error_scale_m ({error_scale_m!r}), got "
+                f"{error_floor_m!r}"
+            )
+        if observation_scales not in SCALINGS:
+            raise ValueError(
+                f"observation_scales: expected one of {', '.join(SCALINGS)}, got {observation_scales!r}"
+            )
         ahead = list(lookahead_m)
         if not (1 <= len(ahead) <= MAX_LOOKAHEADS and all(0 < float(d) <= MAX_LOOKAHEAD_M for d in ahead)):
             raise ValueError(
@@ -313,6 +325,8 @@ class TrailerTrackingV1Env(TrailerEnvBase):
         self.residual, self.residual_scale = bool(residual), float(residual_scale)
         self.lookahead_m = np.array([float(d) for d in lookahead_m], dtype=float)
         self.error_scale_m = float(error_scale_m)
+        self.error_floor_m = None if error_floor_m is None else float(error_floor_m)
+        self.observation_scales = observation_scales
         self.weights = {"smoothness": float(smoothness_weight), "saturation": float(saturation_weight)}
         self.start = dict(DEFAULT_START if start is None else start)
         self._check_start(self.start)
@@ -361,19 +375,23 @@ class TrailerTrackingV1Env(TrailerEnvBase):
             low[part], high[part] = (
                 (-bound, bound) if bound is not None else (0.0, 2.0 if name == "speed" else 1.0)
             )
-        self.observation_space = spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
-        self._obs = np.zeros(at)  # the kernel's output
+        self._obs = np.zeros(at)  # the kernel's output: v1's scales
         lim = sc.limits
         ahead = float(self.lookahead_m.max(initial=0.0)) + sc.metrics.lost_track_m
         self.scales = np.array(
             [lim.hitch_max_rad, sc.metrics.lost_track_m, ahead, lim.v_max_mps, lim.w_max_radps]
         )
+        self.squash = squash_for(
+            self.observation_scales, self.observation_structure, self.scales, self.lookahead_m
+        )
+        low, high = self.squash(low), self.squash(high)
+        self.observation_space = spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
         self.gain = (
             (self.residual_scale * lim.v_max_mps, self.residual_scale * lim.w_max_radps)
             if self.residual
             else (lim.v_max_mps, lim.w_max_radps)
         )
-        self.jump_bounds = self._jump_bounds(sc, ahead, profile)
+        self.jump_bounds = self.squash.jump(self._jump_bounds(sc, ahead, profile))
 
     def _jump_bounds(self, sc: Scenario, ahead: float, profile: Any) -> np.ndarray:
         """The most each observation component can move in one agent step (see the module's text)."""
@@ -385,7 +403,7 @@ class TrailerTrackingV1Env(TrailerEnvBase):
         s_max = float(np.max(profile.speed_mps))
         kappa = max((abs(p.curvature) for p in sc.path.pieces), default=0.0)
         lost = sc.metrics.lost_track_m
-        out = np.empty(self.observation_space.shape)
+        out = np.empty(self._obs.shape)
         st = self.observation_structure
         out[st["hitch"]] = (rates[:-1] + rates[1:]) * tau / lim.hitch_max_rad
         out[st["error"]] = (v_point + s_max * (1.0 + kappa * lost)) * tau / lost
@@ -522,6 +540,7 @@ class TrailerTrackingV1Env(TrailerEnvBase):
             period_s=sc.controller.period_s,
             weights=self.weights,
             error_scale_m=self.error_scale_m,
+            error_floor_m=self.error_floor_m,
         )
         self._last_cmd = loop.last_cmd
         terminated = loop.done and loop.status is not Status.OK
@@ -534,8 +553,13 @@ class TrailerTrackingV1Env(TrailerEnvBase):
         )
 
     def _observation(self) -> np.ndarray:
+        return self.present(self._obs)
+
+    def present(self, raw: np.ndarray) -> np.ndarray:
+        """The kernel's observation (v1's scales; one world's or ``(N, d)``) as the agent sees it: scaled
+        (:mod:`trailersim.envs.scales`), within the space's bounds, float32."""
         space = self.observation_space
-        return np.clip(self._obs, space.low, space.high).astype(np.float32)
+        return np.clip(self.squash(raw), space.low, space.high).astype(np.float32)
 
     def _info(self, err: float, terms: dict[str, float], periods: int) -> dict[str, Any]:
         loop = self.current.loop

@@ -317,8 +317,7 @@ class TrailerTrackingVectorEnv(gym.vector.VectorEnv):
             self._obs,
             result,
         )
-        space = self.single_observation_space
-        obs = np.clip(self._obs, space.low, space.high).astype(np.float32)
+        obs = first.present(self._obs)
         what = result[:, WHAT]
         done = active & (what != CONTINUE)
         status = np.full(n, Status.OK.value, dtype=object)
@@ -341,6 +340,7 @@ class TrailerTrackingVectorEnv(gym.vector.VectorEnv):
             period_s=sc.controller.period_s,
             weights=first.weights,
             error_scale_m=first.error_scale_m,
+            error_floor_m=first.error_floor_m,
         )
         rewards = reward(terms, terminated)
         rewards[~active] = 0.0

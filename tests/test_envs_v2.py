@@ -1,0 +1,248 @@
+"""TrailerTracking-v2: v1's task with a reward that sees millimetres and observations scaled by their spread.
+
+The references are written out here from the documented formulas (``trailersim/envs/reward.py``,
+``trailersim/envs/scales.py``), not taken from the code under test.
+"""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import trailersim.envs
+from trailersim.envs.reward import reward_terms
+from trailersim.envs.v1 import DEFAULT_SCENARIO, TrailerTrackingV1Env
+from trailersim.kinematics.limits import Limits
+
+ID = trailersim.envs.ENV_ID_V2
+SHORT = {**DEFAULT_SCENARIO, "duration_s": 8.0}
+FLOOR, SCALE = 0.001, 0.5  # v2's error floor and the error that earns nothing [m]
+
+
+def v2(**kwargs) -> TrailerTrackingV1Env:
+    return gymnasium.make(ID, **kwargs).unwrapped
+
+
+def _tracking(err: float) -> float:
+    """v2's tracking term, from its documented formula."""
+    return max(0.0, 1.0 - math.log(1.0 + err / FLOOR) / math.log(1.0 + SCALE / FLOOR))
+
+
+def test_the_api_checker_passes_and_the_spec_holds_v2s_settings():
+    env = gymnasium.make(ID, scenario=SHORT)
+    check_env(env.unwrapped)
+    assert env.spec.max_episode_steps == 600
+    assert env.unwrapped.error_floor_m == FLOOR and env.unwrapped.observation_scales == "spread"
+    v1 = gymnasium.make(trailersim.envs.ENV_ID_V1).unwrapped
+    assert v1.error_floor_m is None and v1.observation_scales == "limits"  # v1 is kept as it was
+
+
+def test_the_tracking_term_tells_millimetres_from_centimetres():
+    """At known errors the term is the formula's; a millimetre against 8 mm moves it by a quarter of the
+    pay (v1's linear term: by 1.4 %), and an error of the scale or more, or not finite, pays nothing."""
+    lim = Limits(v_max_mps=0.1, w_max_radps=0.1, dv_max_mps2=0.1, dw_max_radps2=0.1, hitch_max_rad=1.2)
+    errs = np.array([0.0, 1.5e-5, 0.001, 0.002, 0.008, 0.2, 0.5, 0.9, np.nan, np.inf])
+    n = errs.size
+    kw = dict(limits=lim, period_s=0.01, weights={"smoothness": 0.1, "saturation": 0.1}, error_scale_m=SCALE)
+    zeros = np.zeros((n, 2))
+    got = reward_terms(errs, zeros, zeros, np.zeros(n), np.full(n, 10), error_floor_m=FLOOR, **kw)
+    want = [_tracking(e) if math.isfinite(e) else 0.0 for e in errs]
+    np.testing.assert_allclose(got["tracking"], want, rtol=1e-12, atol=1e-15)
+    assert got["tracking"][2] == pytest.approx(1 - math.log(2) / math.log(501), rel=1e-12)
+    assert got["tracking"][2] - got["tracking"][4] > 0.2
+    linear = reward_terms(errs, zeros, zeros, np.zeros(n), np.full(n, 10), **kw)["tracking"]
+    assert linear[2] - linear[4] < 0.015
+    assert np.all(np.diff(got["tracking"][:7]) < 0)  # strictly less pay for more error, up to the scale
+
+
+def test_every_step_pays_the_documented_reward_of_its_true_error():
+    """Random actions, then full reverse and full turn (which loses the track): each step's tracking term
+    is the formula's of its true error (info's ``err_m``), the reward its product with the costs, 0 on the
+    failing step."""
+    env = v2()
+    rng = np.random.default_rng(3)
+    policies = [lambda: rng.uniform(-1, 1, 2).astype(np.float32), lambda: np.array([-1.0, 1.0], np.float32)]
+    failed = 0
+    for seed, policy in enumerate(policies):
+        env.reset(seed=seed)
+        while True:
+            _, r, terminated, truncated, info = env.step(policy())
+            t = info["reward_terms"]
+            assert t["tracking"] == pytest.approx(_tracking(info["err_m"]), rel=1e-12, abs=1e-15)
+            paid = 0.0 if terminated else t["tracking"] * (1 - t["smoothness"] - t["saturation"])
+            assert r == pytest.approx(paid, abs=1e-15) and 0.0 <= r <= 1.0
+            if terminated or truncated:
+                failed += terminated
+                break
+    assert failed >= 1 and r == 0.0  # the last episode, which failed
+
+
+def _expected_v2(raw: np.ndarray, env: TrailerTrackingV1Env) -> np.ndarray:
+    """v2's observation from v1's values, part by part as ``trailersim/envs/scales.py`` documents it."""
+    st, (hitch_max, lost, ahead, _, _) = env.observation_structure, env.scales
+    out = raw.copy()
+    for i in range(st["hitch"].start, st["hitch"].stop):
+        out[i] = math.asinh(raw[i] * hitch_max / 0.05)
+    for i in range(st["error"].start, st["error"].stop):
+        out[i] = math.asinh(raw[i] * lost / 0.01)
+    h = st["heading"].start
+    out[h] = math.asinh(raw[h] / 0.05)
+    out[h + 1] = math.asinh((raw[h + 1] - 1.0) / (0.05**2 / 2))
+    for j, d in enumerate(env.lookahead_m):
+        a = st["ahead"].start + 2 * j
+        out[a] = math.asinh((raw[a] * ahead - d) / 0.01)  # along: the point ahead less (d, 0) [m]
+        out[a + 1] = math.asinh(raw[a + 1] * ahead / (0.05 * d))
+    space = env.observation_space
+    return np.clip(out, space.low, space.high).astype(np.float32)
+
+
+def test_the_observation_is_v1s_through_the_documented_scales():
+    """The same seed and actions in v1 and v2: the kernels' values are v1's in both (the same bits), and
+    v2's observation is each part's signed logarithm written out in the test; bounds and jumps scale."""
+    one = gymnasium.make(trailersim.envs.ENV_ID_V1, scenario={**SHORT, "vehicle": {"trailers": 2}}).unwrapped
+    two = v2(scenario={**SHORT, "vehicle": {"trailers": 2}})
+    one.reset(seed=5)
+    b, _ = two.reset(seed=5)
+    rng = np.random.default_rng(5)
+    for step in range(40):
+        np.testing.assert_array_equal(one._obs, two._obs)
+        np.testing.assert_allclose(b, _expected_v2(one._obs, two), rtol=2e-6, atol=2e-6)
+        if step == 0:
+            np.testing.assert_allclose(
+                two.observation_space.high, _expected_v2(one.observation_space.high.astype(float), two)
+            )
+        act = rng.uniform(-1, 1, 2).astype(np.float32)
+        _, _, ta, _, _ = one.step(act)
+        b, _, tb, _, _ = two.step(act)
+        assert ta == tb
+        if ta:
+            break
+
+
+def test_vltm_sees_each_scaled_part_at_a_spread_of_order_one():
+    """The issue v2 answers: under v1's scales VLTM's along-path error spread 0.003 and the heading's cosine
+    0.006; under v2's every scaled part's spread (over VLTM's episodes from random starts) is 0.1 to 2."""
+    env = v2(residual=True)
+    rows = []
+    for seed in range(4):
+        obs, _ = env.reset(seed=seed)
+        while True:
+            obs, _, terminated, truncated, _ = env.step(np.zeros(2, np.float32))
+            rows.append(obs)
+            if terminated or truncated:
+                assert not terminated
+                break
+    spread = np.array(rows).std(axis=0)
+    st = env.observation_structure
+    for name in ("hitch", "error", "heading", "ahead"):
+        assert np.all((spread[st[name]] > 0.1) & (spread[st[name]] < 2.0)), (name, spread[st[name]])
+
+
+def test_the_observation_has_no_jump_beyond_its_bound_along_a_vltm_episode():
+    """v1's test on v2: round a bend, each component moves by at most its jump bound per agent step."""
+    circle = {
+        "duration_s": 40.0,
+        "vehicle": {"trailers": 3},
+        "path": {"kind": "circle", "center": [0.0, 0.0], "radius_m": 2.0, "speed_mps": 0.1},
+    }
+    env = v2(scenario=circle, residual=True, start={})
+    obs, _ = env.reset(seed=0)
+    seen = [obs]
+    while True:
+        obs, _, terminated, truncated, _ = env.step(np.zeros(2, np.float32))
+        seen.append(obs)
+        if terminated or truncated:
+            assert not terminated
+            break
+    seen = np.array(seen, dtype=np.float64)
+    jumps = np.abs(np.diff(seen, axis=0)).max(axis=0)
+    assert np.all(jumps <= env.jump_bounds + 1e-5), {
+        name: (jumps[p].max(), env.jump_bounds[p].max()) for name, p in env.observation_structure.items()
+    }
+    assert np.all((seen >= env.observation_space.low) & (seen <= env.observation_space.high))
+
+
+def test_the_vector_env_equals_n_single_v2_envs_step_for_step():
+    n = 3
+    native = gymnasium.make_vec(ID, num_envs=n, vectorization_mode="vector_entry_point", scenario=SHORT)
+    sync = gymnasium.make_vec(ID, num_envs=n, vectorization_mode="sync", scenario=SHORT)
+    assert native.envs[0].observation_scales == "spread"
+    a, _ = native.reset(seed=7)
+    b, _ = sync.reset(seed=7)
+    np.testing.assert_array_equal(a, b)
+    rng = np.random.default_rng(7)
+    ended = 0
+    for _ in range(150):
+        act = rng.uniform(-1, 1, (n, 2)).astype(np.float32)
+        ra, rb = native.step(act), sync.step(act)
+        for x, y in zip(ra[:4], rb[:4], strict=True):
+            np.testing.assert_array_equal(x, y)
+        ended += int(ra[2].sum() + ra[3].sum())
+    assert ended >= n
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"error_floor_m": 0.0}, "error_floor_m"),
+        ({"error_floor_m": 0.6}, "error_floor_m"),
+        ({"error_floor_m": math.nan}, "error_floor_m"),
+        ({"observation_scales": "unit"}, "observation_scales"),
+    ],
+)
+def test_bad_settings_are_refused(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        TrailerTrackingV1Env(scenario=SHORT, **kwargs)
+
+
+def test_the_ppo_example_controller_sees_what_the_environment_shows(monkeypatch, tmp_path):
+    """``examples/ppo_controller.py`` runs a policy outside the environment, rebuilding its observation from
+    a controller's view: with a stand-in policy that records what it is shown and holds one action, its
+    observations along a run equal v2's along the same episode (the last-command part aside: the example
+    keeps the command it asked for, the environment the one the safety layer passed)."""
+    import sys
+    import types
+    from pathlib import Path
+
+    from trailersim.runs.single import run_engine
+    from trailersim.scenario import scenario_from_dict
+
+    action = np.array([-0.6, 0.05], np.float32)
+    shown: list[np.ndarray] = []
+
+    class Policy:
+        @staticmethod
+        def load(path, device):
+            return Policy()
+
+        def predict(self, obs, deterministic):
+            shown.append(obs.copy())
+            return action, None
+
+    monkeypatch.setitem(sys.modules, "stable_baselines3", types.SimpleNamespace(PPO=Policy))
+    repo = Path(__file__).resolve().parent.parent
+    raw = {
+        **SHORT,
+        "vehicle": {"trailers": 2},
+        "initial": {"lateral_offset_m": 0.1},
+        "controller": {"kind": "examples/ppo_controller.py:make", "duration_s": SHORT["duration_s"]},
+    }
+    sc = scenario_from_dict(raw, source="test", stem="ppo", folder=repo)
+    assert run_engine(sc, "kinematic").summary["status"] == "ok"
+
+    env = v2(scenario={k: v for k, v in raw.items() if k != "controller"}, start={})
+    obs, _ = env.reset(seed=0)
+    seen = [obs]
+    while True:
+        obs, _, terminated, truncated, _ = env.step(action)
+        seen.append(obs)
+        if terminated or truncated:
+            break
+    keep = np.ones(obs.size, dtype=bool)
+    keep[env.observation_structure["command"]] = False
+    assert len(shown) >= len(seen) - 1 > 50
+    np.testing.assert_allclose(np.array(shown)[: len(seen) - 1, keep], np.array(seen)[:-1, keep], atol=2e-5)
