@@ -25,20 +25,21 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 # (label, timestep [s], ground contact time constant [s][, integrator]); the last is the reference; None:
-# the rule's; the integrator is the scenario's (implicitfast) unless named
+# the rule's (for the integrator named, else the scenario's "auto")
 SETTINGS = [
-    ("2 ms, 8 ms (0.3's default)", 0.002, 0.008),
-    ("1 ms, 8 ms", 0.001, 0.008),
-    ("1 ms, 4 ms", 0.001, 0.004),
-    ("0.5 ms, 8 ms", 0.0005, 0.008),
-    ("0.5 ms, 2 ms (--verify's of 2 ms)", 0.0005, 0.002),
-    ("1 ms, 2 ms", 0.001, 0.002),
-    ("0.5 ms, 1 ms", 0.0005, 0.001),
+    ("2 ms, 8 ms (0.3's default)", 0.002, 0.008, "implicitfast"),
+    ("1 ms, 8 ms", 0.001, 0.008, "implicitfast"),
+    ("1 ms, 4 ms", 0.001, 0.004, "implicitfast"),
+    ("0.5 ms, 8 ms", 0.0005, 0.008, "implicitfast"),
+    ("0.5 ms, 2 ms (--verify's of 2 ms)", 0.0005, 0.002, "implicitfast"),
+    ("1 ms, 2 ms", 0.001, 0.002, "implicitfast"),
+    ("0.5 ms, 1 ms", 0.0005, 0.001, "implicitfast"),
     ('"auto" (the rule\'s, per cell)', None, None),
     ("Euler 2 ms, 8 ms", 0.002, 0.008, "Euler"),
     ("Euler 1 ms, 2 ms", 0.001, 0.002, "Euler"),
     ("Euler 0.5 ms, 1 ms", 0.0005, 0.001, "Euler"),
-    ("0.125 ms, 0.25 ms (reference)", 0.000125, 0.00025),
+    ('implicitfast "auto" (0.4-dev\'s rule)', None, None, "implicitfast"),
+    ("0.125 ms, 0.25 ms (reference)", 0.000125, 0.00025, "implicitfast"),
 ]
 
 
@@ -52,12 +53,15 @@ def _one(task):
         overrides["duration_s"] = duration
     sc = load_scenario(scenario, overrides)
     _, dt, tc, *integrator = setting
-    if dt is not None:
+    if dt is None and integrator:  # the rule's step for that integrator
+        sc = load_scenario(scenario, {**overrides, "physics.integrator": integrator[0]})
+    elif dt is not None:
         sc = dataclasses.replace(
-            sc, physics=dataclasses.replace(sc.physics, timestep_s=dt, ground_time_constant_s=tc)
+            sc,
+            physics=dataclasses.replace(
+                sc.physics, timestep_s=dt, ground_time_constant_s=tc, integrator=integrator[0]
+            ),
         )
-    if integrator:
-        sc = dataclasses.replace(sc, physics=dataclasses.replace(sc.physics, integrator=integrator[0]))
     start = time.process_time()
     run = run_engine(sc, "physics")
     cpu = time.process_time() - start

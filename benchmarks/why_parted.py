@@ -5,7 +5,8 @@ floor friction 1), 60 s: the kinematic engine, then the physics engine at 0.3's 
 8 ms ground contact, with the masses halved and doubled, swivel casters, more floor friction, a stiffer
 ground contact, a finer timestep, both with a larger ``impratio``, MuJoCo's no-slip solver, a harder
 contact impedance (``solimp``), driven wheels of twice the radius, MuJoCo's Euler and RK4 integrators and
-the pyramidal friction cone, and last the step ``"auto"`` takes.
+the pyramidal friction cone, and last the steps ``"auto"`` takes (under a declared ``implicitfast``, and the
+default: ``Euler`` on the finer rungs).
 Prints each run's status, largest error and dynamics figures (the README's table).
 
     python benchmarks/why_parted.py
@@ -35,6 +36,9 @@ COARSE = {"physics.timestep_s": 0.002}  # 0.3's fixed step (its contact: 8 ms)
 def main() -> None:
     base = load_scenario(ROOT / "scenarios" / "rectangle.toml", {**FAST, **COARSE})
     auto = load_scenario(ROOT / "scenarios" / "rectangle.toml", FAST)
+    implicit = load_scenario(
+        ROOT / "scenarios" / "rectangle.toml", {**FAST, "physics.integrator": "implicitfast"}
+    )
     p = base.physics
     kin = run_engine(base, "kinematic").summary
     print(f"kinematic: {kin['status']}, max error {1e3 * kin['tracking']['max_m']:.1f} mm")
@@ -65,10 +69,14 @@ def main() -> None:
         ("integrator Euler", dc.replace(p, integrator="Euler"), None),
         ("integrator RK4", dc.replace(p, integrator="RK4"), None),
         ("friction cone pyramidal", dc.replace(p, cone="pyramidal"), None),
-        (
-            f'"auto": {1e3 * auto.physics.timestep_s:g} ms, {1e3 * auto.physics.ground_time_constant_s:g} ms',
-            auto.physics,
-            None,
+        *(
+            (
+                f'"auto" ({label}): {sc.physics.integrator}, {1e3 * sc.physics.timestep_s:g} ms, '
+                f"{1e3 * sc.physics.ground_time_constant_s:g} ms",
+                sc.physics,
+                None,
+            )
+            for label, sc in (("implicitfast declared", implicit), ("the default", auto))
         ),
     ]
     for name, params, solref in variants:

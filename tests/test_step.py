@@ -19,7 +19,6 @@ import pytest
 from trailersim.cli import main
 from trailersim.mjcf import step as rule
 from trailersim.outputs.summary import hinge_distances
-from trailersim.runs import verify
 from trailersim.runs.single import ScenarioResult, format_table, run_engine
 from trailersim.scenario import ScenarioError, load_scenario, scenario_from_dict
 
@@ -59,9 +58,12 @@ def test_every_rung_divides_the_control_period_and_keeps_two_steps_of_contact(ra
         ]
 
 
-def _slow_choice(spin: float, period: float) -> tuple[float, float]:
+def _slow_choice(spin: float, period: float, integrator: str = "implicitfast") -> tuple[float, float, str]:
     """The rule written out: every step a period's divisor k = 1, 2, ... gives at or under 2 ms and at least
-    0.1 ms, with 8 ms at the coarsest and two steps after, halving from 2 ms; the first within 2 mm."""
+    0.1 ms, with 8 ms at the coarsest and two steps after, halving from 2 ms; the first within 2 mm by
+    implicitfast's law (110 m · step · contact · spin²). With the "auto" integrator: the coarsest rung under
+    implicitfast where that is within 2 mm, else the finer rungs under Euler by its law (0.1 mm + 75 mm ·
+    step · spin; the coarsest rung with two steps of contact where there is no finer one)."""
     candidates, rung = [], 0.002
     while rung >= 1e-4:
         k = 1
@@ -73,22 +75,32 @@ def _slow_choice(spin: float, period: float) -> tuple[float, float]:
             if not candidates or dt * tc < candidates[-1][0] * candidates[-1][1] * (1 - 1e-9):
                 candidates.append((dt, tc))
         rung /= 2
+    if integrator == "auto":
+        dt, tc = candidates[0]
+        if 110.0 * dt * tc * spin**2 <= 0.002:
+            return dt, tc, "implicitfast"
+        finer = candidates[1:] or [(dt, 2 * dt)]
+        for dt, tc in finer:
+            if 1e-4 + 0.075 * dt * spin <= 0.002:
+                return dt, tc, "Euler"
+        return (*finer[-1], "Euler")
     for dt, tc in candidates:
         if 110.0 * dt * tc * spin**2 <= 0.002:
-            return dt, tc
-    return candidates[-1]
+            return dt, tc, integrator
+    return (*candidates[-1], integrator)
 
 
-@pytest.mark.parametrize("spin", [0.0, 0.3, 1.0, 1.07, 2.0, 5.0, 8.0, 12.0, 30.0, 1e3])
+@pytest.mark.parametrize("integrator", ["auto", "implicitfast"])
+@pytest.mark.parametrize("spin", [0.0, 0.3, 1.0, 1.07, 1.08, 2.0, 5.0, 8.0, 12.0, 30.0, 60.0, 1e3])
 @pytest.mark.parametrize("rate_hz", [50.0, 30.0, 10000.0])
-def test_auto_takes_the_coarsest_rung_within_the_tolerance(spin, rate_hz):
-    chosen = rule.auto_step(spin, 1.0 / rate_hz)
-    assert (chosen.timestep_s, chosen.ground_time_constant_s) == pytest.approx(
-        _slow_choice(spin, 1.0 / rate_hz)
-    )
-    assert chosen.within_tolerance == (
-        110.0 * chosen.timestep_s * chosen.ground_time_constant_s * spin**2 <= 0.002
-    )
+def test_auto_takes_the_coarsest_rung_within_the_tolerance(spin, rate_hz, integrator):
+    chosen = rule.auto_step(spin, 1.0 / rate_hz, integrator=integrator)
+    dt, tc, kind = _slow_choice(spin, 1.0 / rate_hz, integrator)
+    assert (chosen.timestep_s, chosen.ground_time_constant_s) == pytest.approx((dt, tc))
+    assert chosen.integrator == kind
+    law = 110.0 * dt * tc * spin**2 if kind == "implicitfast" else 1e-4 + 0.075 * dt * spin
+    assert chosen.predicted_m == pytest.approx(law, rel=1e-12, abs=1e-18)
+    assert chosen.within_tolerance == (law <= 0.002)
 
 
 def test_the_repository_scenarios_at_their_speeds_keep_the_old_step_and_only_the_trucks_move():
@@ -99,10 +111,12 @@ def test_the_repository_scenarios_at_their_speeds_keep_the_old_step_and_only_the
         assert sc.step.rule == "auto" and sc.step.within_tolerance
         if (sc.physics.timestep_s, sc.physics.ground_time_constant_s) != (0.002, 0.008):
             moved.add(path.stem)
-    # the trucks: 1 m/s on 0.5 m wheels, 2 rad/s
+        assert (sc.physics.integrator == "implicitfast") == (path.stem not in moved)
+    # the trucks: 1 m/s on 0.5 m wheels, 2 rad/s: Euler's first rung
     assert moved == {"truck_bay", "truck_figure_eight", "truck_tractor_only"}
     truck = load_scenario(ROOT / "scenarios" / "truck_bay.toml")
     assert (truck.physics.timestep_s, truck.physics.ground_time_constant_s) == (0.001, 0.002)
+    assert truck.physics.integrator == "Euler" and truck.step.within_tolerance
 
 
 def test_a_declared_step_or_contact_is_kept_and_bad_ones_refused():
@@ -130,10 +144,12 @@ def test_a_declared_step_or_contact_is_kept_and_bad_ones_refused():
         scenario_from_dict({"physics": {"timestep_s": 0.001, "ground_time_constant_s": 0.0015}})
     with pytest.raises(ScenarioError, match=r"expected at least two of the finest timesteps, 0\.0002 s"):
         scenario_from_dict({"physics": {"ground_time_constant_s": 0.00015}})
+    sc = scenario_from_dict({**fast, "physics": {"timestep_s": 0.001}})  # a declared step: implicitfast
+    assert sc.physics.integrator == "implicitfast" and sc.step.rule == "declared"
     euler = scenario_from_dict({**fast, "physics": {"integrator": "Euler", "timestep_s": 0.002}})
     assert (
         euler.step.integrator == "Euler" and euler.step.within_tolerance is None
-    )  # the law is implicitfast's
+    )  # Euler's law is measured with a contact of two steps
     assert euler.step.figures()["predicted_distance_m"] is None and rule.warning(euler.step, 0.02) is None
     short = scenario_from_dict(
         {**fast, "duration_s": 0.2, "physics": {"integrator": "Euler", "timestep_s": 0.002}}
@@ -141,7 +157,7 @@ def test_a_declared_step_or_contact_is_kept_and_bad_ones_refused():
     printed = format_table(
         ScenarioResult(scenario=short, runs={"physics": run_engine(short, "physics")}, summary={})
     )
-    assert "step 2 ms, ground contact 8 ms (declared; Euler: the rule's law is implicitfast's)" in printed
+    assert "step 2 ms, ground contact 8 ms, Euler (declared; no law measured for this integrator" in printed
 
 
 def test_check_names_the_step_and_warns_of_a_declared_one_coarser_than_the_rule(tmp_path, capsys):
@@ -152,11 +168,8 @@ def test_check_names_the_step_and_warns_of_a_declared_one_coarser_than_the_rule(
     )
     assert main(["check", str(fast)]) == 0
     out = capsys.readouterr()
-    assert (
-        "physics step 0.5 ms, ground contact 1 ms (auto, implicitfast)" in out.out
-        and "warning" not in out.err
-    )
-    fast.write_text(fast.read_text(encoding="utf-8") + "\n[physics]\ntimestep_s = 0.002\n")
+    assert "physics step 1 ms, ground contact 2 ms (auto, Euler)" in out.out and "warning" not in out.err
+    fast.write_text(fast.read_text(encoding="utf-8") + "\n[physics]\ntimestep_s = 0.002\n")  # implicitfast
     assert main(["check", str(fast)]) == 0
     err = capsys.readouterr().err
     assert (
@@ -171,19 +184,28 @@ def test_check_names_the_step_and_warns_of_a_declared_one_coarser_than_the_rule(
 
 
 def test_the_rule_s_step_is_within_its_tolerance_of_a_finer_run_where_the_old_step_is_not():
-    auto = load_scenario(ROOT / "scenarios" / "rectangle.toml", FAST)
-    coarse = load_scenario(ROOT / "scenarios" / "rectangle.toml", {**FAST, "physics.timestep_s": 0.002})
+    """0.5 m/s: the rule's Euler at 1 ms and its implicitfast at 0.5 ms (a declared implicitfast) are within
+    2 mm of a converged run (implicitfast at 0.125 ms with 0.25 ms), 0.3's fixed step is not."""
+    rectangle = ROOT / "scenarios" / "rectangle.toml"
+    auto = load_scenario(rectangle, FAST)
+    assert (auto.physics.integrator, auto.physics.timestep_s) == ("Euler", 0.001)
+    coarse = load_scenario(rectangle, {**FAST, "physics.timestep_s": 0.002})
     assert auto.step.timestep_s < coarse.step.timestep_s and not coarse.step.within_tolerance
-    reference = run_engine(verify.finer_scenario(auto), "physics").trace  # four times finer again
-    euler = load_scenario(
-        ROOT / "scenarios" / "rectangle.toml",
-        {**FAST, "physics.timestep_s": 0.002, "physics.integrator": "Euler"},
+    implicit = load_scenario(rectangle, {**FAST, "physics.integrator": "implicitfast"})
+    assert (implicit.physics.timestep_s, implicit.step.rule) == (0.0005, "auto")
+    converged = load_scenario(
+        rectangle, {**FAST, "physics.timestep_s": 0.000125, "physics.integrator": "implicitfast"}
     )
+    assert converged.physics.ground_time_constant_s == 0.00025
+    reference = run_engine(converged, "physics").trace
+    euler = load_scenario(rectangle, {**FAST, "physics.timestep_s": 0.002, "physics.integrator": "Euler"})
     assert euler.physics.integrator == "Euler"
     runs = {sc.step.rule: run_engine(sc, "physics") for sc in (auto, coarse)}
     runs["euler"] = run_engine(euler, "physics")
+    runs["implicitfast"] = run_engine(implicit, "physics")
     distance = {k: math.sqrt(np.mean(hinge_distances(r.trace, reference) ** 2)) for k, r in runs.items()}
     assert distance["auto"] <= rule.TOLERANCE_M < distance["declared"]
+    assert distance["implicitfast"] <= rule.TOLERANCE_M and distance["auto"] <= auto.step.predicted_m
     # the creep is implicitfast's: explicit Euler at the coarse step is as close as the rule's fine one
     assert distance["euler"] <= rule.TOLERANCE_M
     assert distance["declared"] <= coarse.step.predicted_m  # and under what the law predicts for it here
@@ -209,11 +231,26 @@ def test_the_published_convergence_measurement_bears_the_rule_out():
         assert (auto["timestep_s"], auto["ground_time_constant_s"]) == pytest.approx(
             (chosen.timestep_s, chosen.ground_time_constant_s)
         )
+        assert auto["integrator"] == chosen.integrator
         assert auto["status"] == "ok" and auto["hinge_rms_diff_from_reference_m"] <= rule.TOLERANCE_M
         for f in rows:
-            taken = (f["timestep_s"], f["ground_time_constant_s"]) == pytest.approx(
-                (chosen.timestep_s, chosen.ground_time_constant_s)
-            )
+            taken = f["integrator"] == chosen.integrator and (
+                f["timestep_s"],
+                f["ground_time_constant_s"],
+            ) == pytest.approx((chosen.timestep_s, chosen.ground_time_constant_s))
             if taken:
-                predicted = rule.predicted_distance(f["timestep_s"], f["ground_time_constant_s"], spin)
-                assert f["hinge_rms_diff_from_reference_m"] <= predicted
+                assert f["hinge_rms_diff_from_reference_m"] <= chosen.predicted_m
+
+
+def test_check_says_when_the_rule_predicts_beyond_the_spins_it_was_measured_at(tmp_path, capsys):
+    """The laws were fit up to 12 rad/s (1.2 m/s on the PSR2's 0.1 m wheels): at 4 m/s the step is within
+    its predicted tolerance, and ``check`` says the prediction is an extrapolation; at 1.2 m/s it does not."""
+    line = '[path]\nkind = "line"\nstart = [0.0, 0.0]\nheading_rad = 0.0\nlength_m = 10.0\nspeed_mps = {v}\n'
+    for speed, warned in ((4.0, True), (1.2, False)):
+        f = tmp_path / f"line_{speed:g}.toml"
+        f.write_text("duration_s = 10.0\n" + line.format(v=speed) + "[limits]\nv_max_mps = 5.0\n")
+        assert main(["check", str(f)]) == 0
+        err = capsys.readouterr().err
+        assert ("beyond the 12 rad/s the step's law was measured at" in err) == warned, err
+        sc = load_scenario(f)
+        assert sc.step.within_tolerance and sc.physics.integrator == "Euler"

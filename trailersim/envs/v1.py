@@ -1,7 +1,9 @@
-"""``trailersim/TrailerTracking-v1``: reversing a train as an RL task that an agent can learn.
+"""``trailersim/TrailerTracking-v1`` and ``-v2``: reversing a train as an RL task that an agent can learn.
 
 It keeps v0's loop (the sensors, estimators and safety layer of ``trailersim run``) and changes what an
-agent sees, what it is paid and how long it acts for. v0 stays as it was, for reproducibility.
+agent sees, what it is paid and how long it acts for. v0 stays as it was, for reproducibility. v2 is this
+class with two settings of its own (``trailersim.envs.V2_KWARGS``): a tracking term that tells a
+millimetre from a centimetre, and the observation's parts scaled by their spread; v1 has the defaults.
 
 =======================  ==========================  =================================================
 argument                 default                     meaning
@@ -13,6 +15,11 @@ argument                 default                     meaning
 ``residual_scale``       0.25                        the residual's full scale, a share of the limits
 ``lookahead_m``          ``(0.25, 0.5, 1, 2)``       path points ahead of the reference [m]
 ``error_scale_m``        0.5                         [m] an error this large earns nothing
+``error_floor_m``        None (v2: 0.001)            [m] None: tracking linear in the error; a floor:
+                                                     logarithmic, about linear under it (v2)
+``observation_scales``   ``"limits"`` (v2:           ``"limits"``: each part over a limit; ``"spread"``:
+                         ``"spread"``)               the tracking parts through a signed logarithm of
+                                                     their spread (:mod:`trailersim.envs.scales`)
 ``smoothness_weight``    0.1                         share of the reward a full-rate command change costs
 ``saturation_weight``    0.1                         share of the reward a saturated step costs
 ``start``                :data:`DEFAULT_START`       ranges the start is drawn from at every reset
@@ -55,6 +62,7 @@ step's duration. (The estimates can move more where a reading jumps, under senso
 
     reward = tracking · (1 − smoothness − saturation)
     tracking   = 1 − min(e / error_scale_m, 1)          e: the true hinge error at the step's end [m]
+                 (v2: 1 − min(log(1 + e / error_floor_m) / log(1 + error_scale_m / error_floor_m), 1))
     smoothness = smoothness_weight · ½((Δv0 / Δv_max)² + (Δω0 / Δω_max)²)
     saturation = saturation_weight · (periods the safety layer changed / periods)
 
@@ -68,6 +76,14 @@ something in ``[0, 1]`` and failing pays nothing and ends the episode: no policy
 a policy that stays alive and on the path collects up to one per step. The tracking term is bounded,
 so one large error cannot dominate a return; the costs scale the pay rather than being subtracted, so
 they can never make a step negative (which would again make ending early pay).
+
+Why v2's tracking term: v1's pays 0.984 at 8 mm and 1.000 at 0.015 mm, so a policy 500 times worse than
+VLTM on the ideal line loses 1.6 % of its pay, and PPO stopped improving at about 8 mm. v2's logarithm
+charges the same share of the pay for every doubling of an error above the floor: 0.998 at 0.015 mm,
+0.889 at 1 mm, 0.823 at 2 mm, 0.647 at 8 mm, 0.147 at the default start's 0.2 m, 0 from 0.5 m on. The
+floor, 1 mm, sits under the 2 mm a learnt policy should reach on the ideal line: above it each doubling
+of the error costs 11 % of the pay, below it the term flattens (0.985 at 0.1 mm), so it pays little for
+chasing sensor noise. A failing step still earns 0, and every other step at least 0.
 
 **Episodes** end (``terminated``) on a physical failure and are truncated at the scenario's
 ``duration_s`` (the default scenario: 60 s, ``max_episode_steps = 600`` in the spec); a scenario that

@@ -308,11 +308,12 @@ def format_table(result: ScenarioResult) -> str:
             why = (
                 f"predicted {1e3 * predicted:.2g} mm from converged"
                 if predicted is not None
-                else f"{step['integrator']}: the rule's law is implicitfast's"
+                else "no law measured for this integrator and contact"
             )
             lines.append(
                 f"  step {1e3 * step['timestep_s']:g} ms, "
-                f"ground contact {1e3 * step['ground_time_constant_s']:g} ms ({step['rule']}; {why})"
+                f"ground contact {1e3 * step['ground_time_constant_s']:g} ms, {step['integrator']} "
+                f"({step['rule']}; {why})"
             )
         check = s.get("verification")
         if check:

@@ -329,7 +329,7 @@ def _build(source: str, v: Values, folder: FsPath) -> Scenario:
             uneven_ground=world.has_elevation,
             payload_kg=v["physics.payload_kg"],
             caster=v["physics.caster"],
-            integrator=v["physics.integrator"],
+            integrator=step.integrator,
             timestep_s=step.timestep_s,
             ground_time_constant_s=step.ground_time_constant_s,
             floor_friction=v["physics.floor_friction"],

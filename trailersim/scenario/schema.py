@@ -35,7 +35,16 @@ from trailersim.mjcf.params import (
     CarBody,
     ModelParams,
 )
-from trailersim.mjcf.step import FINEST_S, STEPS_PER_CONTACT, PhysicsStep, auto_step, declared_contact, spin
+from trailersim.mjcf.step import (
+    AUTO,
+    FINEST_S,
+    LAW_INTEGRATOR,
+    STEPS_PER_CONTACT,
+    PhysicsStep,
+    auto_step,
+    declared_contact,
+    spin,
+)
 from trailersim.scenario.reader import ScenarioError, Table, bounds_text
 from trailersim.world.elements import ELEMENT_TYPES, GROUND_TYPES, OBSTACLE_TYPES
 from trailersim.world.terrain import MAX_CELLS, grid_shape
@@ -346,7 +355,8 @@ def _divides_period(timestep: float | str, values: Values) -> str | None:
 def physics_step(v: Values) -> PhysicsStep:
     """The physics step of the values read: the rule's for an ``"auto"`` timestep (with a declared contact,
     the coarsest step of at most half of it within the tolerance), else the declared one with its
-    ``"auto"`` contact (:func:`~trailersim.mjcf.step.declared_contact`).
+    ``"auto"`` contact (:func:`~trailersim.mjcf.step.declared_contact`); an ``"auto"`` integrator resolved
+    (:func:`~trailersim.mjcf.step.auto_step`; ``implicitfast`` with a declared step).
 
     The rule's speed is ``min(path.speed_mps, limits.v_max_mps)``, on the robot's (driven) wheels.
     """
@@ -355,6 +365,8 @@ def physics_step(v: Values) -> PhysicsStep:
     integrator = v["physics.integrator"]
     if dt == "auto":
         return auto_step(w, period, None if tc == "auto" else tc, integrator)
+    if integrator == AUTO:  # a declared step: the integrator whose law covers any contact
+        integrator = LAW_INTEGRATOR
     if tc == "auto":
         tc = declared_contact(dt, period)
     return PhysicsStep(dt, tc, "declared", w, integrator)
@@ -1230,10 +1242,10 @@ KEYS: tuple[Key, ...] = (
     Key(
         name="physics.integrator",
         type="choice",
-        doc='MuJoCo\'s integrator; the "auto" step is measured for "implicitfast", whose implicit wheel '
-        'servos creep on the ground contact ("Euler" at 2 ms is within 1 mm of converged at 0.5 m/s)',
-        default="implicitfast",
-        choices=("implicitfast", "Euler", "RK4", "implicit"),
+        doc='MuJoCo\'s integrator; "auto": "implicitfast" on the step rule\'s first rung (2 ms, 8 ms), '
+        '"Euler" on its finer ones (implicitfast\'s wheel servos creep on the ground contact there)',
+        default="auto",
+        choices=("auto", "implicitfast", "Euler", "RK4", "implicit"),
     ),
     # [world]
     *_element_keys(),
