@@ -217,8 +217,9 @@ def warning(step: PhysicsStep, period_s: float) -> str | None:
             return None
         return (
             f"physics.timestep_s: the driven wheels' {step.wheel_spin_radps:.3g} rad/s is beyond the "
-            f"{MEASURED_SPIN_RADPS:g} rad/s the step's law was measured at: its {1e3 * step.predicted_m:.3g} mm "
-            "from converged is extrapolated (--verify all checks a run against one four times finer)"
+            f"{MEASURED_SPIN_RADPS:g} rad/s the step's law was measured at: its "
+            f"{1e3 * step.predicted_m:.3g} mm from converged is extrapolated (--verify all checks a run "
+            "against one four times finer)"
         )
     mine = f"{1e3 * step.timestep_s:g} ms with the ground contact at {1e3 * step.ground_time_constant_s:g} ms"
     over = (
