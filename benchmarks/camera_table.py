@@ -15,7 +15,7 @@ with camera noise run ``--seeds`` seeds (the scenario's ``seed`` 0, 1, ...) and 
 their median settled RMS and its range over the seeds, and the other endings' counts; the rows without
 camera noise are one run (their sensing is exact).
 
-    python benchmarks/camera_table.py [--workers 2] [--seeds 5]
+    python benchmarks/camera_table.py [--workers 2] [--seeds 5] [--only truck]
 """
 
 from __future__ import annotations
@@ -44,9 +44,12 @@ ROWS = {  # the sensing: its scenario file and overrides
 STARTS = {"straight": {"initial.hitch_rad": 0.0}, "steady": {"initial.hitch_rad": 0.526}}
 
 
-def _cells() -> list[tuple[str, str]]:
+def _cells(only: str = "") -> list[tuple[str, str]]:
     return [
-        (row, start) for row, (f, _) in ROWS.items() for start in (STARTS if f == CIRCLE else ["straight"])
+        (row, start)
+        for row, (f, _) in ROWS.items()
+        if row.startswith(only)
+        for start in (STARTS if f == CIRCLE else ["straight"])
     ]
 
 
@@ -91,14 +94,15 @@ def main() -> int:
     )
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--seeds", type=int, default=5, help="seeds of each row with camera noise")
+    parser.add_argument("--only", default="", help="the rows whose name begins so (e.g. 'truck')")
     args = parser.parse_args()
     seeds = {row: range(args.seeds if _noisy(row) else 1) for row in ROWS}
-    jobs = [(row, start, seed) for row, start in _cells() for seed in seeds[row]]
+    jobs = [(row, start, seed) for row, start in _cells(args.only) for seed in seeds[row]]
     with ProcessPoolExecutor(args.workers) as pool:
         results = dict(pool.map(_run, jobs))
     print("| sensing | start | kinematic · physics | camera saw (per trailer) | observable |")
     print("|---|---|---|---|---|")
-    for row, start in _cells():
+    for row, start in _cells(args.only):
         runs = [results[(row, start, seed)] for seed in seeds[row]]
         est = runs[0]["kinematic"]["estimation"]
         saw = est.get("camera_seen_fraction")
