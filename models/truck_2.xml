@@ -1,6 +1,6 @@
 <mujoco model="psr2_2_trailers">
   <compiler angle="radian"/>
-  <option timestep="0.001" impratio="10" integrator="implicitfast" cone="elliptic">
+  <option timestep="0.001" impratio="10" integrator="Euler" cone="elliptic">
     <flag autoreset="disable"/>
   </option>
   <default>
