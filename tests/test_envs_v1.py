@@ -54,14 +54,16 @@ def test_make_without_a_scenario_has_the_default_and_its_episode_length_in_the_s
     assert env.unwrapped.scenario.vehicle.trailers == 1
 
 
-def test_the_vector_env_equals_n_single_envs_step_for_step():
+@pytest.mark.parametrize("env_id", [ID, trailersim.envs.ENV_ID_V2])
+def test_the_vector_env_equals_n_single_envs_step_for_step(env_id):
     """Random actions (episodes fail and reset on the way): the native vector env against Gymnasium's
-    SyncVectorEnv of single envs, with the same seeds."""
+    SyncVectorEnv of single envs, with the same seeds (v1, and v2 with its own reward and scales)."""
     n = 3
     kw = {"scenario": SHORT}
-    native = gymnasium.make_vec(ID, num_envs=n, vectorization_mode="vector_entry_point", **kw)
-    sync = gymnasium.make_vec(ID, num_envs=n, vectorization_mode="sync", **kw)
+    native = gymnasium.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kw)
+    sync = gymnasium.make_vec(env_id, num_envs=n, vectorization_mode="sync", **kw)
     assert type(native).__name__ == "TrailerTrackingVectorEnv"
+    assert native.envs[0].observation_scales == sync.envs[0].unwrapped.observation_scales
     a, _ = native.reset(seed=11)
     b, _ = sync.reset(seed=11)
     np.testing.assert_array_equal(a, b)

@@ -27,6 +27,19 @@ def v2(**kwargs) -> TrailerTrackingV1Env:
     return gymnasium.make(ID, **kwargs).unwrapped
 
 
+def _vltm_episode(env: TrailerTrackingV1Env, seed: int) -> np.ndarray:
+    """The observations of one episode of VLTM (residual mode, zero action), from the reset's on; it
+    must not fail."""
+    obs, _ = env.reset(seed=seed)
+    seen = [obs]
+    while True:
+        obs, _, terminated, truncated, _ = env.step(np.zeros(2, np.float32))
+        seen.append(obs)
+        if terminated or truncated:
+            assert not terminated
+            return np.array(seen, dtype=np.float64)
+
+
 def _tracking(err: float) -> float:
     """v2's tracking term, from its documented formula."""
     return max(0.0, 1.0 - math.log(1.0 + err / FLOOR) / math.log(1.0 + SCALE / FLOOR))
@@ -127,16 +140,7 @@ def test_vltm_sees_each_scaled_part_at_a_spread_of_order_one():
     """The issue v2 answers: under v1's scales VLTM's along-path error spread 0.003 and the heading's cosine
     0.006; under v2's every scaled part's spread (over VLTM's episodes from random starts) is 0.1 to 2."""
     env = v2(residual=True)
-    rows = []
-    for seed in range(4):
-        obs, _ = env.reset(seed=seed)
-        while True:
-            obs, _, terminated, truncated, _ = env.step(np.zeros(2, np.float32))
-            rows.append(obs)
-            if terminated or truncated:
-                assert not terminated
-                break
-    spread = np.array(rows).std(axis=0)
+    spread = np.concatenate([_vltm_episode(env, seed)[1:] for seed in range(4)]).std(axis=0)
     st = env.observation_structure
     for name in ("hitch", "error", "heading", "ahead"):
         assert np.all((spread[st[name]] > 0.1) & (spread[st[name]] < 2.0)), (name, spread[st[name]])
@@ -150,39 +154,12 @@ def test_the_observation_has_no_jump_beyond_its_bound_along_a_vltm_episode():
         "path": {"kind": "circle", "center": [0.0, 0.0], "radius_m": 2.0, "speed_mps": 0.1},
     }
     env = v2(scenario=circle, residual=True, start={})
-    obs, _ = env.reset(seed=0)
-    seen = [obs]
-    while True:
-        obs, _, terminated, truncated, _ = env.step(np.zeros(2, np.float32))
-        seen.append(obs)
-        if terminated or truncated:
-            assert not terminated
-            break
-    seen = np.array(seen, dtype=np.float64)
+    seen = _vltm_episode(env, 0)
     jumps = np.abs(np.diff(seen, axis=0)).max(axis=0)
     assert np.all(jumps <= env.jump_bounds + 1e-5), {
         name: (jumps[p].max(), env.jump_bounds[p].max()) for name, p in env.observation_structure.items()
     }
     assert np.all((seen >= env.observation_space.low) & (seen <= env.observation_space.high))
-
-
-def test_the_vector_env_equals_n_single_v2_envs_step_for_step():
-    n = 3
-    native = gymnasium.make_vec(ID, num_envs=n, vectorization_mode="vector_entry_point", scenario=SHORT)
-    sync = gymnasium.make_vec(ID, num_envs=n, vectorization_mode="sync", scenario=SHORT)
-    assert native.envs[0].observation_scales == "spread"
-    a, _ = native.reset(seed=7)
-    b, _ = sync.reset(seed=7)
-    np.testing.assert_array_equal(a, b)
-    rng = np.random.default_rng(7)
-    ended = 0
-    for _ in range(150):
-        act = rng.uniform(-1, 1, (n, 2)).astype(np.float32)
-        ra, rb = native.step(act), sync.step(act)
-        for x, y in zip(ra[:4], rb[:4], strict=True):
-            np.testing.assert_array_equal(x, y)
-        ended += int(ra[2].sum() + ra[3].sum())
-    assert ended >= n
 
 
 @pytest.mark.parametrize(

@@ -28,18 +28,12 @@ V2_KWARGS = {"error_floor_m": 0.001, "observation_scales": "spread"}  # v2 again
 
 if ENV_ID not in registry:
     register(id=ENV_ID, entry_point="trailersim.envs.tracking:TrailerTrackingEnv")
-if ENV_ID_V1 not in registry:
-    register(
-        id=ENV_ID_V1,
-        entry_point="trailersim.envs.v1:TrailerTrackingV1Env",
-        vector_entry_point="trailersim.envs.vector:TrailerTrackingVectorEnv",
-        max_episode_steps=MAX_EPISODE_STEPS,
-    )
-if ENV_ID_V2 not in registry:
-    register(
-        id=ENV_ID_V2,
-        entry_point="trailersim.envs.v1:TrailerTrackingV1Env",
-        vector_entry_point="trailersim.envs.vector:TrailerTrackingVectorEnv",
-        max_episode_steps=MAX_EPISODE_STEPS,
-        kwargs=dict(V2_KWARGS),
-    )
+for _id, _kwargs in ((ENV_ID_V1, {}), (ENV_ID_V2, V2_KWARGS)):  # one class, v2 with its own settings
+    if _id not in registry:
+        register(
+            id=_id,
+            entry_point="trailersim.envs.v1:TrailerTrackingV1Env",
+            vector_entry_point="trailersim.envs.vector:TrailerTrackingVectorEnv",
+            max_episode_steps=MAX_EPISODE_STEPS,
+            kwargs=dict(_kwargs),
+        )
