@@ -17,6 +17,15 @@ into ``--out``:
 Needs the ``rl`` extra (``pip install "trailersim[rl]"``; the CPU build of torch is enough).
 
     python benchmarks/train_ppo.py --out out/ppo_1 [--trailers 1] [--steps 2000000] [--residual] [--env v2]
+
+With ``--suite tracks --vehicle psr2`` it trains instead on a benchmark suite's kind of task (the
+generator's, drawn from seeds the suite's own tasks do not use: :data:`TRAIN_SEED_OFFSET`), the suite's
+vehicle, each episode one task (its goal stop left out: the environment runs to the task's time), starts
+drawn within :data:`SUITE_START` of the path; the evaluation is then the benchmark itself (``trailersim
+bench tracks --controllers vltm,examples/ppo_controller.py:make``), and ``result.json`` holds the
+success of PPO and VLTM on :data:`SUITE_EVAL_TASKS` further tasks of the same kind, kinematic, ideal.
+
+    python benchmarks/train_ppo.py --out out/ppo_tracks_3 --suite tracks --vehicle psr2 [--steps 1000000]
 """
 
 from __future__ import annotations
@@ -24,6 +33,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import math
 import time
 from pathlib import Path
 
@@ -38,6 +48,38 @@ EVAL_STARTS = 20
 EVAL_SEED = 10_000  # the evaluation's starts are drawn from seeds EVAL_SEED..EVAL_SEED + 19
 PAPER_BIAS_DEG = (1.0, -1.0, 0.5)  # scenarios/circle_pot_error.toml's, one per hitch (repeated past three)
 ENV_IDS = {"v1": trailersim.envs.ENV_ID_V1, "v2": trailersim.envs.ENV_ID_V2}
+TRAIN_SEED_OFFSET = 100_000  # a suite's training tasks come from seed + this (its own tasks: seed)
+TRAIN_TASKS, SUITE_EVAL_TASKS = 200, 10
+SUITE_START = {
+    "lateral_offset_m": (-0.05, 0.05),
+    "heading_offset_rad": (-0.05, 0.05),
+    "hitch_rad": (-0.05, 0.05),
+}
+
+
+def suite_scenarios(suite_name: str, vehicle: str, count: int, offset: int) -> list[dict]:
+    """``count`` tasks of the suite's kind for ``vehicle``, from the suite's seed + ``offset``, as
+    environment scenarios (the goal stop left out)."""
+    import dataclasses
+
+    from trailersim.bench.suites import find_suite, generate, read_suite
+
+    suite = read_suite(find_suite(suite_name))
+    if vehicle not in suite.vehicles:
+        raise SystemExit(
+            f"--vehicle: expected one of {', '.join(suite.vehicles)} for {suite_name}, got {vehicle}"
+        )
+    suite = dataclasses.replace(suite, seed=suite.seed + offset, tasks=count, vehicles=(vehicle,))
+    out = []
+    for task in generate(suite):
+        metrics = {k: v for k, v in task.scenario.get("metrics", {}).items() if k != "stop_at_goal_m"}
+        out.append({**task.scenario, "metrics": metrics})
+    return out
+
+
+def episode_steps(scenarios: list[dict], repeat: int = 10, period_s: float = 0.01) -> int:
+    """The agent steps of the longest scenario's episode (the spec's truncation must not cut it)."""
+    return math.ceil(max(sc["duration_s"] for sc in scenarios) / (repeat * period_s)) + 1
 
 
 def scenario_of(trailers: int) -> dict:
@@ -87,6 +129,14 @@ def main() -> None:
     ap.add_argument("--residual", action="store_true", help="the action corrects VLTM (residual mode)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--env", choices=sorted(ENV_IDS), default="v2", help="the environment's version")
+    ap.add_argument("--suite", help="train on this benchmark suite's kind of task (with --vehicle)")
+    ap.add_argument("--vehicle", default="psr2", help="the suite's vehicle (psr2 or car)")
+    ap.add_argument(
+        "--linear-share",
+        type=float,
+        default=None,
+        help="the environment's linear_share (its version's if left out)",
+    )
     args = ap.parse_args()
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback
@@ -94,6 +144,15 @@ def main() -> None:
 
     args.out.mkdir(parents=True, exist_ok=True)
     kwargs = {"scenario": scenario_of(args.trailers), "residual": args.residual}
+    if args.linear_share is not None:
+        kwargs["linear_share"] = args.linear_share
+    if args.suite:
+        train = suite_scenarios(args.suite, args.vehicle, TRAIN_TASKS, TRAIN_SEED_OFFSET)
+        held = suite_scenarios(args.suite, args.vehicle, TRAIN_TASKS + SUITE_EVAL_TASKS, TRAIN_SEED_OFFSET)
+        held = held[TRAIN_TASKS:]
+        args.trailers = train[0]["vehicle"]["trailers"]
+        del kwargs["scenario"]
+        kwargs.update(scenarios=train, start=SUITE_START, max_episode_steps=episode_steps(train + held))
     rows: list[tuple[int, float, str]] = []
 
     class Curve(BaseCallback):
@@ -114,6 +173,9 @@ def main() -> None:
         writer = csv.writer(fh)
         writer.writerow(["steps", "return", "status"])
         writer.writerows(rows)
+    if args.suite:
+        suite_result(args, env_id, kwargs, held, model, wall, rows)
+        return
 
     policies = {
         "ppo": (kwargs, lambda o: model.predict(o, deterministic=True)[0]),
@@ -131,6 +193,7 @@ def main() -> None:
         "env": env_id,
         "trailers": args.trailers,
         "residual": args.residual,
+        "linear_share": args.linear_share,
         "steps": args.steps,
         "wall_time_s": wall,
         "episodes": len(rows),
@@ -152,6 +215,48 @@ def main() -> None:
                     f"{name:10s}  {engine:9s}  {label:7s}  {f['success']:4.0%}  {f['mean_return']:11.1f}  "
                     f"{q['median']:.3f} [{q['q25']:.3f}, {q['q75']:.3f}]"
                 )
+
+
+def suite_result(args, env_id: str, kwargs: dict, held: list[dict], model, wall: float, rows) -> None:
+    """The held-out tasks' outcomes for PPO and VLTM (kinematic, ideal sensors, on the path at the start)."""
+    on_path = {k: (0.0, 0.0) for k in SUITE_START}
+    figures = {}
+    for name, residual, act in (
+        ("ppo", args.residual, lambda o: model.predict(o, deterministic=True)[0]),
+        ("vltm", True, lambda o: np.zeros(2, np.float32)),
+    ):
+        test = gymnasium.make(env_id, **{**kwargs, "scenarios": held, "residual": residual, "start": on_path})
+        statuses = []
+        for i in range(len(held)):
+            obs, _ = test.reset(seed=EVAL_SEED + i, options={"scenario": i})
+            while True:
+                obs, _, terminated, truncated, info = test.step(act(obs))
+                if terminated or truncated:
+                    break
+            statuses.append(info["status"])
+        figures[name] = {"success": statuses.count("ok") / len(held), "statuses": statuses}
+        test.close()
+    result = {
+        "env": env_id,
+        "suite": args.suite,
+        "vehicle": args.vehicle,
+        "trailers": args.trailers,
+        "residual": args.residual,
+        "linear_share": args.linear_share,
+        "steps": args.steps,
+        "wall_time_s": wall,
+        "episodes": len(rows),
+        **figures,
+        "versions": _versions(),
+    }
+    (args.out / "result.json").write_text(json.dumps(result, indent=2) + "\n")
+    plot_curve(rows, args.out / "curve.png", args, float("nan"))
+    print(
+        f"{env_id} on {args.suite} ({args.vehicle}), {args.steps} steps in {wall / 60:.1f} min; "
+        "held-out tasks:"
+    )
+    for name, f in figures.items():
+        print(f"{name:6s} {f['success']:4.0%}  {' '.join(f['statuses'])}")
 
 
 def _versions() -> dict[str, str]:

@@ -8,8 +8,19 @@ as in the environment. Needs the ``rl`` extra.
     [controller]
     kind = "ppo_controller.py:make"
     policy = "out/ppo_1/ppo.zip"      # relative to the working folder (the default)
-    duration_s = 60.0                 # the episode the policy was trained on: its time_left (the default)
+    duration_s = 60.0                 # the episode the policy was trained on: its time_left (the default,
+                                      # or "planned" where the policy's result.json names a suite)
     observation_scales = "spread"     # v2's (the default); "limits" for a policy trained on v1
+
+``policy`` may hold ``{trailers}``, filled in with the vehicle's trailers, so one setting serves a benchmark
+whose vehicles differ (the PSR2 with three trailers, the car with two)::
+
+    TRAILERSIM_PPO_POLICY='out/ppo_tracks_{trailers}/ppo.zip' trailersim bench tracks \
+        --controllers vltm,examples/ppo_controller.py:make
+
+``duration_s = "planned"`` is a benchmark task's time (``trailersim.bench.suites``: 1.25 × the reference's
+planned drive + 15 s), which a policy trained on a suite's tasks (``benchmarks/train_ppo.py --suite``) saw
+as its episode; it is the default for a policy whose ``result.json`` beside it names a suite.
 
 ``trailersim compare examples/ppo_line.toml --controllers vltm,ppo_controller.py:make`` puts it in a
 league (the file's path is relative to the scenario's folder). There the scenario's ``[controller]``
@@ -19,7 +30,9 @@ defaults (or set ``TRAILERSIM_PPO_POLICY``).
 
 from __future__ import annotations
 
+import json
 import os
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -92,12 +105,28 @@ class PolicyController:
         return v, w
 
 
+def episode_s(context: Context, policy: str, setting) -> float:
+    """The episode's time the policy expects: ``setting`` [s], or ``"planned"`` (a benchmark task's time);
+    None: "planned" for a policy trained on a suite (its ``result.json`` says), else 60 s."""
+    if setting is None:
+        record = Path(policy).with_name("result.json")
+        trained = json.loads(record.read_text()) if record.is_file() else {}
+        setting = "planned" if trained.get("suite") else 60.0
+    if setting == "planned":
+        from trailersim.bench.suites import SPARE_S, TIME_FACTOR
+
+        return TIME_FACTOR * context.profile.planned_duration_s + SPARE_S
+    return float(setting)
+
+
 def make(context: Context) -> PolicyController:
     params = context.params
+    policy = str(params.get("policy", os.environ.get("TRAILERSIM_PPO_POLICY", "out/ppo_1/ppo.zip")))
+    policy = policy.replace("{trailers}", str(context.vehicle.trailers))
     return PolicyController(
         context,
-        policy=str(params.get("policy", os.environ.get("TRAILERSIM_PPO_POLICY", "out/ppo_1/ppo.zip"))),
-        duration_s=float(params.get("duration_s", 60.0)),
+        policy=policy,
+        duration_s=episode_s(context, policy, params.get("duration_s")),
         action_repeat=int(params.get("action_repeat", DEFAULT_REPEAT)),
         observation_scales=str(params.get("observation_scales", "spread")),
     )

@@ -72,6 +72,27 @@ def test_the_tracking_term_tells_millimetres_from_centimetres():
     assert np.all(np.diff(got["tracking"][:7]) < 0)  # strictly less pay for more error, up to the scale
 
 
+def test_a_linear_share_pays_the_blend_of_v1s_and_v2s_terms():
+    """``linear_share`` w: the tracking term is ``1 − ((1 − w) min(log-cost, 1) + w · e / scale)`` (clipped at
+    0), so a step at the start's 0.2 m still pays about half v1's, and 1 mm against 8 mm still moves it
+    by more than a tenth of the pay."""
+    lim = Limits(v_max_mps=0.1, w_max_radps=0.1, dv_max_mps2=0.1, dw_max_radps2=0.1, hitch_max_rad=1.2)
+    errs = np.array([0.0, 0.001, 0.008, 0.2, 0.5, 0.9, np.nan])
+    n, w = errs.size, 0.5
+    kw = dict(limits=lim, period_s=0.01, weights={"smoothness": 0.1, "saturation": 0.1}, error_scale_m=SCALE)
+    zeros = np.zeros((n, 2))
+    got = reward_terms(
+        errs, zeros, zeros, np.zeros(n), np.full(n, 10), error_floor_m=FLOOR, linear_share=w, **kw
+    )
+    want = [
+        max(0.0, 1 - ((1 - w) * (1 - _tracking(e)) + w * e / SCALE)) if math.isfinite(e) else 0.0
+        for e in errs
+    ]
+    np.testing.assert_allclose(got["tracking"], want, rtol=1e-12, atol=1e-15)
+    assert got["tracking"][3] == pytest.approx(0.5 * (1 - 0.2 / SCALE) + 0.5 * _tracking(0.2), rel=1e-12)
+    assert got["tracking"][1] - got["tracking"][2] > 0.1 and got["tracking"][4] == 0.0
+
+
 def test_every_step_pays_the_documented_reward_of_its_true_error():
     """Random actions, then full reverse and full turn (which loses the track): each step's tracking term
     is the formula's of its true error (info's ``err_m``), the reward its product with the costs, 0 on the
@@ -169,6 +190,9 @@ def test_the_observation_has_no_jump_beyond_its_bound_along_a_vltm_episode():
         ({"error_floor_m": 0.6}, "error_floor_m"),
         ({"error_floor_m": math.nan}, "error_floor_m"),
         ({"observation_scales": "unit"}, "observation_scales"),
+        ({"linear_share": 0.5, "error_floor_m": None}, "linear_share"),
+        ({"linear_share": 1.5, "error_floor_m": FLOOR}, "linear_share"),
+        ({"linear_share": math.nan, "error_floor_m": FLOOR}, "linear_share"),
     ],
 )
 def test_bad_settings_are_refused(kwargs, message):
@@ -223,3 +247,52 @@ def test_the_ppo_example_controller_sees_what_the_environment_shows(monkeypatch,
     keep[env.observation_structure["command"]] = False
     assert len(shown) >= len(seen) - 1 > 50
     np.testing.assert_allclose(np.array(shown)[: len(seen) - 1, keep], np.array(seen)[:-1, keep], atol=2e-5)
+
+
+def test_the_ppo_example_takes_a_suite_policys_vehicle_and_episode_from_the_task(monkeypatch, tmp_path):
+    """A policy trained on a suite's tasks (``benchmarks/train_ppo.py --suite``): ``{trailers}`` in its path
+    picks the vehicle's policy, and the example's episode time is the task's own ``duration_s`` (the
+    suite's rule, from the reference's plan), which is what the environment's ``time_left`` counted down
+    from in training; a policy without such a record keeps 60 s."""
+    import importlib.util
+    import json
+    import sys
+    import types
+    from pathlib import Path
+
+    from trailersim.bench.suites import find_suite, generate, read_suite
+    from trailersim.build import context_of, plan
+    from trailersim.scenario import scenario_from_dict
+
+    loaded: list[str] = []
+
+    class Policy:
+        @staticmethod
+        def load(path, device):
+            loaded.append(path)
+            return Policy()
+
+    monkeypatch.setitem(sys.modules, "stable_baselines3", types.SimpleNamespace(PPO=Policy))
+    repo = Path(__file__).resolve().parent.parent
+    spec = importlib.util.spec_from_file_location("ppo_example", repo / "examples" / "ppo_controller.py")
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    for n in (2, 3):
+        (tmp_path / f"ppo_{n}").mkdir()
+        (tmp_path / f"ppo_{n}" / "result.json").write_text(json.dumps({"suite": "tracks"}))
+    pattern = str(tmp_path / "ppo_{trailers}" / "ppo.zip")
+    kind = "examples/ppo_controller.py:make"
+
+    def made(task):
+        raw = {**task.scenario, "controller": {"kind": kind, "policy": pattern}}
+        sc = scenario_from_dict(raw, source="test", stem=task.name, folder=repo)
+        return example.make(context_of(sc, plan(sc)))
+
+    tasks = generate(read_suite(find_suite("tracks")), count=2)
+    assert {t.scenario["vehicle"]["trailers"] for t in tasks} == {2, 3}  # the PSR2's and the car's
+    for task in tasks:
+        controller = made(task)
+        assert loaded[-1] == pattern.replace("{trailers}", str(task.scenario["vehicle"]["trailers"]))
+        assert controller.duration_s == pytest.approx(task.scenario["duration_s"], abs=0.051)
+    (tmp_path / "ppo_3" / "result.json").unlink()
+    assert made(tasks[0]).duration_s == 60.0

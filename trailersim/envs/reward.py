@@ -35,6 +35,7 @@ def reward_terms(
     weights: Mapping[str, float],
     error_scale_m: float,
     error_floor_m: float | None = None,
+    linear_share: float = 0.0,
 ) -> dict[str, np.ndarray]:
     """The reward's terms of a step (or of N steps: arrays).
 
@@ -48,6 +49,8 @@ def reward_terms(
         error_scale_m: the error at which tracking pays nothing [m].
         error_floor_m: None for v1's linear tracking term, or the error [m] below which v2's logarithmic
             one is about linear: every doubling of a larger error costs the same share of the pay.
+        linear_share: with a floor, the share of the tracking term that is v1's linear one (the rest the
+            logarithm's): what a step at a large error still pays.
     """
     err, cmd, last_cmd = np.asarray(err, dtype=float), np.asarray(cmd), np.asarray(last_cmd)
     tau = np.maximum(periods, 1) * period_s
@@ -58,6 +61,8 @@ def reward_terms(
             cost = err / error_scale_m
         else:
             cost = np.log1p(err / error_floor_m) / math.log1p(error_scale_m / error_floor_m)
+            if linear_share:
+                cost = (1.0 - linear_share) * np.minimum(cost, 1.0) + linear_share * (err / error_scale_m)
         tracking = np.where(np.isfinite(err), 1.0 - np.minimum(cost, 1.0), 0.0)
     return {
         "tracking": tracking,

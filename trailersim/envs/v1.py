@@ -297,6 +297,7 @@ class TrailerTrackingV1Env(TrailerEnvBase):
         lookahead_m: Sequence[float] = (0.25, 0.5, 1.0, 2.0),
         error_scale_m: float = 0.5,
         error_floor_m: float | None = None,
+        linear_share: float = 0.0,
         observation_scales: str = "limits",
         smoothness_weight: float = 0.1,
         saturation_weight: float = 0.1,
@@ -325,6 +326,10 @@ class TrailerTrackingV1Env(TrailerEnvBase):
                 f"error_floor_m: expected None or a number > 0 and < error_scale_m ({error_scale_m!r}), got "
                 f"{error_floor_m!r}"
             )
+        if not (0 <= linear_share <= 1) or (linear_share and error_floor_m is None):
+            raise ValueError(
+                f"linear_share: expected a share from 0 to 1 with an error_floor_m, got {linear_share!r}"
+            )
         if observation_scales not in SCALINGS:
             raise ValueError(
                 f"observation_scales: expected one of {', '.join(SCALINGS)}, got {observation_scales!r}"
@@ -342,6 +347,7 @@ class TrailerTrackingV1Env(TrailerEnvBase):
         self.lookahead_m = np.array([float(d) for d in lookahead_m], dtype=float)
         self.error_scale_m = float(error_scale_m)
         self.error_floor_m = None if error_floor_m is None else float(error_floor_m)
+        self.linear_share = float(linear_share)
         self.observation_scales = observation_scales
         self.weights = {"smoothness": float(smoothness_weight), "saturation": float(saturation_weight)}
         self.start = dict(DEFAULT_START if start is None else start)
@@ -557,6 +563,7 @@ class TrailerTrackingV1Env(TrailerEnvBase):
             weights=self.weights,
             error_scale_m=self.error_scale_m,
             error_floor_m=self.error_floor_m,
+            linear_share=self.linear_share,
         )
         self._last_cmd = loop.last_cmd
         terminated = loop.done and loop.status is not Status.OK

@@ -341,6 +341,7 @@ class TrailerTrackingVectorEnv(gym.vector.VectorEnv):
             weights=first.weights,
             error_scale_m=first.error_scale_m,
             error_floor_m=first.error_floor_m,
+            linear_share=first.linear_share,
         )
         rewards = reward(terms, terminated)
         rewards[~active] = 0.0
