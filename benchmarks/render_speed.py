@@ -2,7 +2,7 @@
 
 Renders the first minute of the 3-trailer circle (physics solid, kinematic ghost, path and trace
 overlays, the text band) with each render quality side by side in one run (``fast``: no shadows, no
-floor reflection, 2x multisampling; ``best``: the model's own shadows, reflection and 4x multisampling),
+floor reflection, multisampling or sky; ``best``: the model's own shadows, reflection and 4x multisampling),
 and prints frames per second for rendering alone and with H.264 encoding, and one still of each.
 
     python benchmarks/render_speed.py [--size 640x480] [--frames 120] [--stills DIR]

@@ -124,8 +124,8 @@ def _parser() -> argparse.ArgumentParser:
         "--quality",
         choices=("fast", "best"),
         default="fast",
-        help="video render quality: fast (no shadows or floor reflection, 2x multisampling; the default) "
-        "or best (shadows, reflection, 4x multisampling: about half the frames per second)",
+        help="video render quality: fast (no shadows, floor reflection, multisampling or sky; the default) "
+        "or best (shadows, reflection, 4x multisampling: about a quarter of the frames per second)",
     )
     media.add_argument(
         "--no-overlay",
