@@ -17,6 +17,8 @@ argument                 default                     meaning
 ``error_scale_m``        0.5                         [m] an error this large earns nothing
 ``error_floor_m``        None (v2: 0.001)            [m] None: tracking linear in the error; a floor:
                                                      logarithmic, about linear under it (v2)
+``linear_share``         0                           with a floor: the share of the tracking term that
+                                                     is v1's linear one (what a large error still pays)
 ``observation_scales``   ``"limits"`` (v2:           ``"limits"``: each part over a limit; ``"spread"``:
                          ``"spread"``)               the tracking parts through a signed logarithm of
                                                      their spread (:mod:`trailersim.envs.scales`)
@@ -62,7 +64,8 @@ step's duration. (The estimates can move more where a reading jumps, under senso
 
     reward = tracking · (1 − smoothness − saturation)
     tracking   = 1 − min(e / error_scale_m, 1)          e: the true hinge error at the step's end [m]
-                 (v2: 1 − min(log(1 + e / error_floor_m) / log(1 + error_scale_m / error_floor_m), 1))
+                 (v2: 1 − min(log(1 + e / error_floor_m) / log(1 + error_scale_m / error_floor_m), 1);
+                 with a linear_share w: 1 − min((1 − w) · v2's cost + w · e / error_scale_m, 1))
     smoothness = smoothness_weight · ½((Δv0 / Δv_max)² + (Δω0 / Δω_max)²)
     saturation = saturation_weight · (periods the safety layer changed / periods)
 
