@@ -6,7 +6,7 @@ every world's; the operations are the same, in the same order, so both give the 
 - ``tracking`` = ``1 − min(err / error_scale_m, 1)`` (v1), or with an ``error_floor_m`` (v2)
   ``1 − min(log(1 + err / floor) / log(1 + error_scale_m / floor), 1)``, 0 when the error is not finite:
   the true hinge error against the scale; with a ``linear_share`` w the cost is ``(1 − w)`` times the
-  logarithm's plus ``w · err / error_scale_m``, so a step far off the path still pays about ``1 − w`` of
+  logarithm's plus ``w · err / error_scale_m``, so a step far off the path still pays at least ``w`` of
   v1's;
 - ``smoothness`` = ``w_smooth · min(½ (Δv0² + Δω0²), 1)``, each change of the command over the step
   measured against what the rate limits allow in that time;
