@@ -128,6 +128,20 @@ def test_the_observation_has_no_jump_beyond_its_documented_bound_along_a_vltm_ep
     assert (jumps[env.observation_structure["heading"]] > 0).all()  # the bend turns the train
 
 
+def test_the_speed_part_rises_within_its_bound_and_falls_at_once_when_vltm_waits():
+    """From a start off the path VLTM waits for the lagging train: the reference's admissible speed (the
+    ``speed`` part) then falls by more than its jump bound in one step, as documented, and it never
+    rises by more than the bound (the reference's acceleration)."""
+    env = TrailerTrackingV1Env(residual=True)
+    obs, _, infos, failed = episode(env, lambda o: np.zeros(2, np.float32), seed=19)
+    assert not failed, infos[-1]["reason"]
+    part = env.observation_structure["speed"]
+    moves = np.diff(obs[:, part].astype(np.float64), axis=0)
+    bound = env.jump_bounds[part]
+    assert moves.max() <= bound.max() + 1e-6
+    assert moves.min() < -2 * bound.max()
+
+
 def test_chain_speed_bounds_hold_on_random_configurations():
     """The jump bounds' speeds against the chain's own velocities at random hitch angles and commands."""
     from trailersim.kinematics.chain import Vehicle, chain_velocities

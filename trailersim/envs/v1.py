@@ -58,7 +58,10 @@ part                 size     value                                             
 Each part moves by at most :attr:`~TrailerTrackingV1Env.jump_bounds` per agent step, a bound from the
 limits and the chain's geometry: ``|v_i| ≤ V_i``, ``|ω_i| ≤ W_i`` by the chain's forward recursion
 (``V_0 = v_max``, ``W_0 = ω_max``, ``V_i = V_{i−1} + R_{i−1} W_{i−1}``, ``W_i = V_i / F_i``), times the
-step's duration. (The estimates can move more where a reading jumps, under sensor error.)
+step's duration. (The estimates can move more where a reading jumps, under sensor error.) The
+``speed`` part rises by at most its bound (the reference's acceleration) but may fall at once: the
+reference's admissible speed follows the speed it was last given, and a controller that waits for a
+lagging train (VLTM, from a start off the path) cuts that in one period, e.g. from 0.8 to 0.016.
 
 **Reward**, per agent step, in ``[0, 1]``::
 
