@@ -137,8 +137,16 @@ def main() -> None:
         default=None,
         help="the environment's linear_share (its version's if left out)",
     )
+    ap.add_argument(
+        "--threads", type=int, default=1, help="torch's threads (1: one core, as the targets are stated)"
+    )
     args = ap.parse_args()
+    import torch
     from stable_baselines3 import PPO
+
+    # torch's default (a thread per core) spins its workers against the environment's and any other
+    # training's: three trainings on two cores ran 11 times slower than with one thread each
+    torch.set_num_threads(args.threads)
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.monitor import Monitor
 
