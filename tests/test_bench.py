@@ -123,6 +123,22 @@ def test_outcomes_follow_the_status_and_the_goal():
     assert outcome({**at, "final.x_m": 1.2}, bay) == "timeout"
 
 
+def test_the_scorecard_names_the_physics_step_rule_which_moves_with_any_of_its_constants(monkeypatch):
+    """Suite ids name the tasks, not the physics defaults: the scorecard's ``physics_step_rule`` does, and
+    it changes when any constant the default step rule chooses by changes."""
+    from trailersim.bench.scorecard import markdown
+    from trailersim.mjcf import step
+
+    card = scorecard([{"name": "s", "id": "s-v1-0", "kind": "tracks", "tasks": 0, "vehicles": []}], [], {})
+    assert card["physics_step_rule"] == step.rule_id() and card["physics_step_rule"] in markdown(card)
+    seen = {step.rule_id()}
+    for name, value in (("EULER_CREEP_M", 0.08), ("TOLERANCE_M", 0.001), ("COARSE_S", (0.001, 0.008))):
+        with monkeypatch.context() as m:
+            m.setattr(step, name, value)
+            seen.add(step.rule_id())
+    assert len(seen) == 4 and step.rule_id() == card["physics_step_rule"]
+
+
 def test_the_scorecard_equals_a_recomputation_from_its_rows():
     rng = np.random.default_rng(5)
     tasks = {

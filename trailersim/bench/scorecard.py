@@ -77,6 +77,7 @@ def scorecard(
     """The scorecard of a bench's rows (``suites``: each suite's ``name``, ``id``, ``kind``, ``tasks`` per
     vehicle, ``vehicles``)."""
     from trailersim import __version__
+    from trailersim.mjcf.step import rule_id
 
     scored = scored_rows(rows, tasks)
     groups: dict[tuple, list[dict]] = defaultdict(list)
@@ -143,6 +144,7 @@ def scorecard(
     return {
         "schema_version": SCHEMA_VERSION,
         "trailersim": __version__,
+        "physics_step_rule": rule_id(),
         "suites": list(suites),
         "outcomes": list(OUTCOMES),
         "cells": cells,
@@ -160,7 +162,11 @@ def _mm(x: float | None) -> str:
 
 def markdown(card: Mapping[str, Any]) -> str:
     """The scorecard as Markdown: per suite, a table of its cells and the physics − kinematic gaps."""
-    lines = [f"# Scorecard (schema {card['schema_version']}, trailersim {card['trailersim']})", ""]
+    lines = [
+        f"# Scorecard (schema {card['schema_version']}, trailersim {card['trailersim']}, physics step rule "
+        f"`{card.get('physics_step_rule', '?')}`)",
+        "",
+    ]
     for suite in card["suites"]:
         lines += [
             f"## {suite['name']} — `{suite['id']}`",

@@ -64,6 +64,16 @@ EULER_FLOOR_M = 1e-4  # [m] Euler's distance at any step on the speed map's slow
 MEASURED_SPIN_RADPS = 12.0  # [rad/s] the fastest spin the laws were measured at (1.2 m/s on 0.1 m wheels)
 
 
+def rule_id() -> str:
+    """The default step rule's identity: ``step-`` and a hash of every constant it chooses by, so that two
+    runs' (or scorecards') physics defaults are the same exactly when their ids are."""
+    import hashlib
+
+    constants = (CREEP_M, TOLERANCE_M, COARSE_S, FINEST_S, STEPS_PER_CONTACT, LAW_INTEGRATOR, EULER, AUTO)
+    constants += (EULER_CREEP_M, EULER_FLOOR_M, MEASURED_SPIN_RADPS)
+    return "step-" + hashlib.sha256(repr(constants).encode()).hexdigest()[:12]
+
+
 @dataclass(frozen=True)
 class PhysicsStep:
     """The step a physics run takes, and why.
