@@ -55,6 +55,7 @@ class PolicyController:
     ) -> None:
         from stable_baselines3 import PPO
 
+        _one_thread()
         self.model = PPO.load(policy, device="cpu")
         lim = context.limits
         self.limits = lim
@@ -103,6 +104,16 @@ class PolicyController:
             w,
         )  # what the safety layer passes (the policy's commands are within the rates it learnt)
         return v, w
+
+
+def _one_thread() -> None:
+    """torch on one thread: a policy this small gains nothing from threads, and a league's or a
+    benchmark's workers, each with torch's default thread per core, would spin against one another."""
+    try:
+        import torch
+    except ImportError:  # a stand-in policy (the tests'), without torch
+        return
+    torch.set_num_threads(1)
 
 
 def episode_s(context: Context, policy: str, setting) -> float:
