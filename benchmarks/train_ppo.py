@@ -307,10 +307,12 @@ def plot_curve(rows, path: Path, args, vltm_return: float) -> None:
         window = max(1, len(returns) // 50)
         smooth = np.convolve(returns, np.ones(window) / window, mode="valid")
         ax.plot(steps[window - 1 :], smooth, color="black", label=f"mean of {window}")
-    ax.axhline(vltm_return, color="tab:green", ls="--", label="VLTM through the env")
+    if np.isfinite(vltm_return):
+        ax.axhline(vltm_return, color="tab:green", ls="--", label="VLTM through the env")
     ax.set(xlabel="environment steps", ylabel="episode return")
+    task = f" on {args.suite} tasks ({args.vehicle})" if args.suite else ""
     ax.set_title(
-        f"PPO on {ENV_IDS[args.env].split('/')[1]}, {args.trailers} trailer(s)"
+        f"PPO on {ENV_IDS[args.env].split('/')[1]}{task}, {args.trailers} trailer(s)"
         f"{' (residual)' if args.residual else ''}"
     )
     ax.legend(fontsize=8, loc="lower right")
