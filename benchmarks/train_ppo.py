@@ -197,19 +197,7 @@ def main() -> None:
             for label, overrides in sensing.items():
                 figures.setdefault(name, {}).setdefault(engine, {})[label] = evaluate(test, act, overrides)
             test.close()
-    result = {
-        "env": env_id,
-        "trailers": args.trailers,
-        "residual": args.residual,
-        "linear_share": args.linear_share,
-        "steps": args.steps,
-        "wall_time_s": wall,
-        "episodes": len(rows),
-        **figures,
-        "versions": _versions(),
-    }
-    (args.out / "result.json").write_text(json.dumps(result, indent=2) + "\n")
-    plot_curve(rows, args.out / "curve.png", args, figures["vltm"]["kinematic"]["ideal"]["mean_return"])
+    write_result(args, env_id, figures, wall, rows, figures["vltm"]["kinematic"]["ideal"]["mean_return"])
     print(
         f"{env_id}, {args.trailers} trailer(s){' (residual)' if args.residual else ''}, {args.steps} steps "
         f"in {wall / 60:.1f} min; {EVAL_STARTS} random starts (trained on the kinematic engine):"
@@ -223,6 +211,25 @@ def main() -> None:
                     f"{name:10s}  {engine:9s}  {label:7s}  {f['success']:4.0%}  {f['mean_return']:11.1f}  "
                     f"{q['median']:.3f} [{q['q25']:.3f}, {q['q75']:.3f}]"
                 )
+
+
+def write_result(args, env_id: str, figures: dict, wall: float, rows, vltm_return: float) -> None:
+    """``result.json`` (the training's settings, its figures, the versions) and the learning curve."""
+    suite = {"suite": args.suite, "vehicle": args.vehicle} if args.suite else {}
+    result = {
+        "env": env_id,
+        **suite,
+        "trailers": args.trailers,
+        "residual": args.residual,
+        "linear_share": args.linear_share,
+        "steps": args.steps,
+        "wall_time_s": wall,
+        "episodes": len(rows),
+        **figures,
+        "versions": _versions(),
+    }
+    (args.out / "result.json").write_text(json.dumps(result, indent=2) + "\n")
+    plot_curve(rows, args.out / "curve.png", args, vltm_return)
 
 
 def suite_result(args, env_id: str, kwargs: dict, held: list[dict], model, wall: float, rows) -> None:
@@ -244,21 +251,7 @@ def suite_result(args, env_id: str, kwargs: dict, held: list[dict], model, wall:
             statuses.append(info["status"])
         figures[name] = {"success": statuses.count("ok") / len(held), "statuses": statuses}
         test.close()
-    result = {
-        "env": env_id,
-        "suite": args.suite,
-        "vehicle": args.vehicle,
-        "trailers": args.trailers,
-        "residual": args.residual,
-        "linear_share": args.linear_share,
-        "steps": args.steps,
-        "wall_time_s": wall,
-        "episodes": len(rows),
-        **figures,
-        "versions": _versions(),
-    }
-    (args.out / "result.json").write_text(json.dumps(result, indent=2) + "\n")
-    plot_curve(rows, args.out / "curve.png", args, float("nan"))
+    write_result(args, env_id, figures, wall, rows, float("nan"))
     print(
         f"{env_id} on {args.suite} ({args.vehicle}), {args.steps} steps in {wall / 60:.1f} min; "
         "held-out tasks:"
