@@ -42,7 +42,7 @@ import numpy as np
 
 import trailersim.envs
 from trailersim.bench.suites import PAPER_SENSORS
-from trailersim.envs.v1 import DEFAULT_SCENARIO
+from trailersim.envs.v1 import DEFAULT_REPEAT, DEFAULT_SCENARIO
 
 EVAL_STARTS = 20
 EVAL_SEED = 10_000  # the evaluation's starts are drawn from seeds EVAL_SEED..EVAL_SEED + 19
@@ -77,9 +77,15 @@ def suite_scenarios(suite_name: str, vehicle: str, count: int, offset: int) -> l
     return out
 
 
-def episode_steps(scenarios: list[dict], repeat: int = 10, period_s: float = 0.01) -> int:
-    """The agent steps of the longest scenario's episode (the spec's truncation must not cut it)."""
-    return math.ceil(max(sc["duration_s"] for sc in scenarios) / (repeat * period_s)) + 1
+def episode_steps(scenarios: list[dict]) -> int:
+    """The agent steps of the longest scenario's episode at the environment's default action repeat (the
+    spec's truncation must not cut it)."""
+    from trailersim.scenario import scenario_from_dict
+
+    return max(
+        math.ceil(sc.duration_s / (DEFAULT_REPEAT * sc.controller.period_s)) + 1
+        for sc in map(scenario_from_dict, scenarios)
+    )
 
 
 def scenario_of(trailers: int) -> dict:
@@ -155,9 +161,9 @@ def main() -> None:
     if args.linear_share is not None:
         kwargs["linear_share"] = args.linear_share
     if args.suite:
-        train = suite_scenarios(args.suite, args.vehicle, TRAIN_TASKS, TRAIN_SEED_OFFSET)
-        held = suite_scenarios(args.suite, args.vehicle, TRAIN_TASKS + SUITE_EVAL_TASKS, TRAIN_SEED_OFFSET)
-        held = held[TRAIN_TASKS:]
+        # one draw: a suite's first tasks are the same however many are drawn, so the held-out ones follow
+        drawn = suite_scenarios(args.suite, args.vehicle, TRAIN_TASKS + SUITE_EVAL_TASKS, TRAIN_SEED_OFFSET)
+        train, held = drawn[:TRAIN_TASKS], drawn[TRAIN_TASKS:]
         args.trailers = train[0]["vehicle"]["trailers"]
         del kwargs["scenario"]
         kwargs.update(scenarios=train, start=SUITE_START, max_episode_steps=episode_steps(train + held))

@@ -294,5 +294,5 @@ def test_the_ppo_example_takes_a_suite_policys_vehicle_and_episode_from_the_task
         controller = made(task)
         assert loaded[-1] == pattern.replace("{trailers}", str(task.scenario["vehicle"]["trailers"]))
         assert controller.duration_s == pytest.approx(task.scenario["duration_s"], abs=0.051)
-    (tmp_path / "ppo_3" / "result.json").unlink()
-    assert made(tasks[0]).duration_s == 60.0
+    (tmp_path / "ppo_3" / "result.json").unlink()  # the PSR2's policy without its training record
+    assert made(next(t for t in tasks if t.scenario["vehicle"]["trailers"] == 3)).duration_s == 60.0
