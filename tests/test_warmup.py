@@ -56,12 +56,15 @@ def test_warmup_refuses_bad_workers(capsys):
     assert "--workers: expected an integer from 1 to 64" in capsys.readouterr().err
 
 
-def test_every_loop_waits_for_every_step_part_and_observe_for_the_estimators(monkeypatch):
+def test_the_engines_loops_wait_only_for_the_setup_the_env_for_every_part(monkeypatch):
+    """The engines' loops call the step's parts by address: they compile beside them, after the set-up's
+    kernels (which building a run needs); the environment's task runs steps, after every part."""
     monkeypatch.setattr(warmup, "uncompiled", lambda tasks=(): list(tasks))  # a cold cache
     tasks, waits = warmup.staged({**warmup.engine_tasks(), "env": float}, after={"env": "kinematic"})
     assert list(tasks)[: len(warmup.STEP_PARTS)] == list(warmup.STEP_PARTS)
-    for loop in ("kinematic", "physics", "env"):
-        assert set(warmup.STEP_PARTS) <= set(waits[loop])
+    for loop in ("kinematic", "physics"):
+        assert waits[loop] == ("setup",)
+    assert set(warmup.STEP_PARTS) <= set(waits["env"])
     assert "kinematic" in waits["env"]
     assert set(waits["observe"]) == {"setup", "hitch", "pose"}
     assert "setup" not in waits and "hitch" not in waits and "pose" not in waits
@@ -73,7 +76,8 @@ def test_every_loop_waits_for_every_step_part_and_observe_for_the_estimators(mon
 def test_a_warm_cache_adds_no_step_parts(monkeypatch):
     monkeypatch.setattr(warmup, "uncompiled", lambda tasks=(): [])
     tasks, waits = warmup.staged(warmup.engine_tasks())
-    assert list(tasks) == list(warmup.ENGINES) and waits == {}
+    assert list(tasks) == [*warmup.ENGINES, "runs"]  # the loops, then the tiny runs of them
+    assert waits == {"runs": warmup.ENGINES}
 
 
 @pytest.mark.parametrize("workers", [1, 2])
@@ -111,6 +115,6 @@ def test_each_step_part_is_compiled_for_one_signature():
     from trailersim.engines import loop
 
     parts = [hitch.kalman_predict, hitch.kalman_update, pose.ekf_predict, pose.ekf_update]
-    parts += [loop.observe_kernel, loop.controller_proposal, loop.apply_kernel]
+    parts += [entry for _, entry, _, _ in loop.LINKED_PARTS.values()]
     for kernel in parts:
         assert _signatures(kernel) == 1, kernel.py_func.__qualname__

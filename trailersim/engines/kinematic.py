@@ -24,6 +24,7 @@ from collections.abc import Sequence
 import numpy as np
 from numba import njit
 
+from trailersim.engines import linked
 from trailersim.engines.loop import (
     COLLISION,
     CONTINUE,
@@ -34,6 +35,7 @@ from trailersim.engines.loop import (
     Packed,
     Stop,
     compiled_step,
+    entries_for,
     python_driven,
     stepped,
 )
@@ -136,16 +138,18 @@ def touched(world_face, rear, front, q, q_start, v0, w0, dt):
 
 
 @njit(cache=True)
-def kinematic_kernel(args, wheel, q, angles, world_face, until):
-    """The kinematic engine's whole loop, compiled, from step ``args.lstate[0]`` to at most step ``until``.
+def kinematic_kernel(args, entries, wheel, q, angles, world_face, until):
+    """The kinematic engine's whole loop, compiled, from step ``args.lstate[0]`` to at most step ``until``
+    (``entries``: the step's parts, :func:`~trailersim.engines.loop.entries_for`).
 
     Returns :data:`CONTINUE` when it stopped at ``until``, else how the run ended.
     """
     lstate, geo = args.lstate, args.geometry
+    ref = linked.ref_of(args)
     start = np.empty_like(q)  # the period's start (the swept check's)
     while lstate[K] < until:
         kinematic_read(q, angles, args.buffers)
-        what, v0, w0 = compiled_step(args)
+        what, v0, w0 = compiled_step(ref, entries)
         if what != CONTINUE:
             return what
         start[:] = q
@@ -217,15 +221,20 @@ class KinematicPlant:
         what = touched(self.face, v.rear, v.front, self.q, start, float(v0), float(w0), float(dt))
         return None if what == CONTINUE else Stop(what, check_reason(self.face, self.world))
 
-    def run_compiled(self, args: Packed, until: int) -> tuple[int, str | None]:
-        """The whole loop compiled up to step ``until`` (``args``: :meth:`ClosedLoop.packed`).
+    def run_compiled(
+        self, args: Packed, until: int, entries: np.ndarray | None = None
+    ) -> tuple[int, str | None]:
+        """The whole loop compiled up to step ``until`` (``args``: :meth:`ClosedLoop.packed`; ``entries``:
+        the step's parts, by default :func:`~trailersim.engines.loop.entries_for` of ``args``).
 
         A subclass (or a patch) that changes :meth:`advance` or :meth:`read_into` runs them from Python.
         """
         cls = type(self)
         if cls.advance is not _ADVANCE or cls.read_into is not _READ_INTO:
             return python_driven(self, args, until)
-        what = kinematic_kernel(args, self.wheel, self.q, self.angles, self.face, until)
+        if entries is None:
+            entries = entries_for(args)
+        what = kinematic_kernel(args, entries, self.wheel, self.q, self.angles, self.face, until)
         return what, self.reason_for(what)
 
     def reason_for(self, what: int) -> str | None:

@@ -16,11 +16,13 @@ engine too (:func:`trailersim.engines.physics.physics_kernel`). User code (a
 controller or an estimator) is called from Python between the two halves.
 
 The step's three parts (:func:`observe_kernel`, :func:`controller_proposal`,
-:func:`apply_kernel`) are compiled functions of their own, not inlined into the loops: each is
-compiled once and every loop (both engines', the environment's agent step) calls the cached one,
-and the warm-up compiles the three side by side before the loops
-(:mod:`trailersim.runs.warmup`). Inlining them saved under 5 % of a kinematic step and cost every
-loop the whole step's compile again.
+:func:`apply_kernel`) are compiled once each, into an *entry* (:func:`observe_entry`...), and every
+loop (both engines', the environment's agent step) calls the entries by address
+(:mod:`trailersim.engines.linked`, the addresses from :func:`entries_for`): numba would otherwise copy
+the whole step into each loop's library and optimise it there again, and a loop could not compile
+before the step had. A loop's library holds only the loop; the warm-up compiles the loops beside the
+parts (:mod:`trailersim.runs.warmup`). Inlining the parts saved under 5 % of a kinematic step and cost
+every loop the whole step's compile again; the call by address costs no more than the direct call.
 
 Each component hands the kernels one NamedTuple of its settings and state, its
 *face* (``Potentiometers.arrays``, ``HitchKalman.face`` and ``.state``...),
@@ -36,8 +38,9 @@ import time
 from collections.abc import Callable, Sequence
 from typing import NamedTuple, Protocol
 
+import numba
 import numpy as np
-from numba import njit
+from numba import njit, types
 
 from trailersim.control.catalogue import PYTHON
 from trailersim.control.estimators.hitch import HitchState
@@ -45,7 +48,7 @@ from trailersim.control.estimators.pose import PoseState
 from trailersim.control.protocol import EstimatorObservation, Observation
 from trailersim.control.safety import SafetyFace, limit_kernel
 from trailersim.control.stack import ControlStack, StepRecord
-from trailersim.engines import Status
+from trailersim.engines import Status, linked
 from trailersim.engines.dispatch import (
     ControllerPart,
     HitchPart,
@@ -225,7 +228,7 @@ class Packed(NamedTuple):
     buffers: Buffers  # what the plant reads into
 
 
-@njit(cache=True)  # not inlined: compiled once, shared by every loop (see the module)
+@njit(cache=True, inline="always")  # compiled once, into observe_entry: the loops call that by address
 def observe_kernel(args):
     """Sensors and the built-in estimators at step ``k``; what the controller sees of the reference goes
     into ``args.obs``, the readings into ``args.readings``, the estimates into the estimators' states.
@@ -256,7 +259,7 @@ def observe_kernel(args):
     obs[SPEED_LO], obs[SPEED_HI] = bounds_kernel(ref, dt)
 
 
-@njit(cache=True)  # not inlined: compiled once, shared by every loop (see the module)
+@njit(cache=True, inline="always")  # compiled once, into apply_entry
 def apply_kernel(args, v, w, ref_speed):
     """Log step k with the proposal ``(v, w)`` after the safety layer, and check it.
 
@@ -326,9 +329,10 @@ def python_driven(plant: Plant, args: Packed, until: int) -> tuple[int, str | No
     """Steps up to ``until`` with the plant's own (Python) ``read_into`` and ``advance`` around each compiled
     step: for plants whose subclass or patch changes them. Returns ``(what, the plant's reason or None)``."""
     lstate, buffers, dt = args.lstate, args.buffers, float(args.geometry.period_s)
+    entries = entries_for(args)
     while lstate[K] < until:
         plant.read_into(buffers)
-        what, v0, w0 = compiled_step(args)
+        what, v0, w0 = step_via(entries, args)
         if what != CONTINUE:
             return what, None
         why = plant.advance(v0, w0, dt)
@@ -346,18 +350,125 @@ def stepped(lstate):
     lstate[K] += 1
 
 
+# the slots of the step's parts in a loop's entries (:func:`entries_for`; slot 0 is the types' key)
+OBSERVE, CONTROL, APPLY = 1, 2, 3
+# what the loops read of each part's result: their calls are compiled to these types
+OBSERVE_RESULT = types.none
+CONTROL_RESULT = types.UniTuple(types.float64, 3)
+APPLY_RESULT = types.Tuple((types.int64, types.float64, types.float64))
+
+
+@njit(cache=True)
+def observe_entry(ref):
+    """:func:`observe_kernel` of the packed arguments ``ref`` refers to: what a loop calls by address."""
+    observe_kernel(linked.deref(ref))
+
+
+@njit(cache=True)
+def control_entry(ref):
+    """:func:`controller_proposal`, called by address."""
+    return controller_proposal(linked.deref(ref))
+
+
+@njit(cache=True)
+def apply_entry(ref, v, w, ref_speed):
+    """:func:`apply_kernel`, called by address."""
+    return apply_kernel(linked.deref(ref), v, w, ref_speed)
+
+
+call_observe = linked.caller(OBSERVE, OBSERVE_RESULT, python=observe_entry)
+call_control = linked.caller(CONTROL, CONTROL_RESULT, python=control_entry)
+call_apply = linked.caller(APPLY, APPLY_RESULT, (types.float64,) * 3, python=apply_entry)  # as LINKED_PARTS
+
+
 @njit(cache=True, inline="always")
-def compiled_step(args):
+def observe_linked(entries, ref):
+    """:func:`observe_kernel` through ``entries`` (:func:`entries_for`) on the packed arguments ``ref``
+    refers to (:func:`~trailersim.engines.linked.ref_of`): the caller does not compile it."""
+    call_observe(entries, (ref,))
+
+
+@njit(cache=True, inline="always")
+def control_linked(entries, ref):
+    """:func:`controller_proposal` through ``entries``."""
+    return call_control(entries, (ref,))
+
+
+@njit(cache=True, inline="always")
+def apply_linked(entries, ref, v, w, ref_speed):
+    """:func:`apply_kernel` through ``entries``."""
+    return call_apply(entries, (ref, v, w, ref_speed))
+
+
+@njit(cache=True, inline="always")
+def compiled_step(ref, entries):
     """One whole control step with built-in components (after the plant has read into ``args.buffers``).
 
-    ``args`` is :class:`Packed`; returns as :func:`apply_kernel`.
+    ``ref`` refers to the :class:`Packed` arguments (:func:`~trailersim.engines.linked.ref_of`),
+    ``entries`` are theirs (:func:`entries_for`); returns as :func:`apply_kernel`.
     """
-    observe_kernel(args)
-    v, w, ref_speed = controller_proposal(args)
-    return apply_kernel(args, v, w, ref_speed)
+    observe_linked(entries, ref)
+    v, w, ref_speed = control_linked(entries, ref)
+    return apply_linked(entries, ref, v, w, ref_speed)
 
 
-@njit(cache=True)  # not inlined: compiled once, shared by every loop (see the module)
+@njit(cache=True)
+def observe_via(entries, args):
+    """:func:`observe_kernel` from Python, through ``entries`` (nothing more to compile)."""
+    observe_linked(entries, linked.ref_of(args))
+
+
+@njit(cache=True)
+def apply_via(entries, args, v, w, ref_speed):
+    """:func:`apply_kernel` from Python, through ``entries``."""
+    return apply_linked(entries, linked.ref_of(args), v, w, ref_speed)
+
+
+@njit(cache=True)
+def step_via(entries, args):
+    """:func:`compiled_step` from Python, through ``entries``."""
+    return compiled_step(linked.ref_of(args), entries)
+
+
+# the parts a loop calls by address: each one's slot in the entries, its entry, the types of its arguments
+# after the reference, and its result's
+LINKED_PARTS = {
+    "observe": (OBSERVE, observe_entry, (), OBSERVE_RESULT),
+    "control": (CONTROL, control_entry, (), CONTROL_RESULT),
+    "apply": (APPLY, apply_entry, (types.float64,) * 3, APPLY_RESULT),
+}
+_ENTRIES: dict = {}  # numba's type of a Packed → its entries, in this process
+# entries of no part: a call through them raises ValueError (writeable, as every entries array: a read-only
+# one is another type to numba, and would compile the loops again)
+UNLINKED = np.zeros(4, dtype=np.int64)
+
+
+def part_address(part: str, args: Packed) -> int:
+    """The address of the entry of one part of :data:`LINKED_PARTS` for arguments like ``args``, compiled
+    (or loaded from the cache) now."""
+    _, entry, rest, result = LINKED_PARTS[part]
+    return linked.address(entry, (linked.Ref(numba.typeof(args)), *rest), result)
+
+
+def entries_for(args: Packed) -> np.ndarray:
+    """The addresses of the step's compiled parts for arguments like ``args`` (a loop's entries, see
+    :mod:`trailersim.engines.linked`): compiled, or loaded from the cache, at the first call of a process.
+
+    The loops (both engines', the environment's) call the parts through them, so each loop's library
+    holds only its own code. Not to be written; valid in this process only.
+    """
+    ty = numba.typeof(args)
+    entries = _ENTRIES.get(ty)
+    if entries is None:
+        entries = np.zeros(4, dtype=np.int64)
+        entries[linked.KEY] = linked.type_key(ty)
+        for part, (slot, *_) in LINKED_PARTS.items():
+            entries[slot] = part_address(part, args)
+        _ENTRIES[ty] = entries
+    return entries
+
+
+@njit(cache=True, inline="always")  # compiled once, into control_entry
 def controller_proposal(args):
     """The built-in controller's ``(v, w, ref_speed)`` for the step just observed (``args``: Packed)."""
     geo, obs = args.geometry, args.obs
@@ -469,6 +580,7 @@ class ClosedLoop:
         self._wall = 0.0
         self._packed: Packed | None = None
         self._packed_for = None
+        self._entries: np.ndarray | None = None  # kernel_entries(): the packed args' type does not change
         pots.reserve(steps + 1)  # every step's white noise drawn now: the kernels read it in order
         self.camera.reserve(steps + 1)
         loc.reserve((steps + 1) * self.dt)
@@ -535,7 +647,7 @@ class ClosedLoop:
         """Measure the plant at ``t_k`` and update the estimators: what a controller sees."""
         self.plant.read_into(self.buffers)
         args = self._args()
-        observe_kernel(args)
+        observe_via(self.kernel_entries(), args)
         obs, rd, n = args.obs.tolist(), args.readings, self.vehicle.trailers
         if PYTHON in (args.hitch.code, args.pose.code):
             seen = EstimatorObservation(
@@ -582,6 +694,12 @@ class ClosedLoop:
         outside this module: the Gymnasium environment's agent step)."""
         return self._args()
 
+    def kernel_entries(self) -> np.ndarray:
+        """The step's parts for :meth:`kernel_args` (:func:`entries_for`), looked up once per loop."""
+        if self._entries is None:
+            self._entries = entries_for(self._args())
+        return self._entries
+
     @property
     def last_observation(self) -> Observation | None:
         """What :meth:`observe` last returned."""
@@ -604,7 +722,7 @@ class ClosedLoop:
         """
         start = time.perf_counter()
         speed = math.nan if ref_speed is None else float(ref_speed)
-        what, v0, w0 = apply_kernel(self._args(), float(v), float(w), speed)
+        what, v0, w0 = apply_via(self.kernel_entries(), self._args(), float(v), float(w), speed)
         if what == CONTINUE:
             why = self.plant.advance(v0, w0, self.dt)
             if isinstance(why, Stop):  # the touching state is not logged
@@ -698,6 +816,12 @@ class ClosedLoop:
             self.status, self.reason = Status.COLLISION, f"{why} at t = {t + self.dt:.2f} s"
         elif what == FOLD:
             self.status, self.reason = Status.JACKKNIFE, f"{why} at t = {t + self.dt:.2f} s"
+
+    def compile_loop(self) -> None:
+        """Compile (or load) the plant's compiled loop for this run's arguments, and run no step: the loop
+        calls the step's parts through entries (:func:`entries_for`), so this needs none of them compiled
+        (the entries given are :data:`UNLINKED`, which no part is called through)."""
+        self.plant.run_compiled(self._args(), self.k, entries=UNLINKED)
 
     def run_compiled(self, progress: Callable[[int], None] | None = None) -> None:
         """Run to the end with the compiled step, in chunks of :data:`CHUNK_STEPS` (see :meth:`compiled`)."""

@@ -35,6 +35,7 @@ import numpy as np
 from dm_control import mjcf
 from numba import njit
 
+from trailersim.engines import linked
 from trailersim.engines.loop import (
     COLLISION,
     CONTINUE,
@@ -46,6 +47,7 @@ from trailersim.engines.loop import (
     PlantError,
     Stop,
     compiled_step,
+    entries_for,
     python_driven,
     stepped,
 )
@@ -261,6 +263,7 @@ def mj_step_c():
 @njit(cache=True)
 def physics_kernel(
     args,
+    entries,
     qpos,
     sensordata,
     ctrl_out,
@@ -279,13 +282,15 @@ def physics_kernel(
 
     Each period: read MuJoCo's arrays in place (:func:`read_kernel`), the whole compiled step, the wheel
     speeds into ``ctrl_out``, then ``nstep`` calls of MuJoCo's ``step(model, data)``; any MuJoCo warning
-    counted in ``warnings`` after the period ends the run. Returns as
+    counted in ``warnings`` after the period ends the run (``entries``: the step's parts,
+    :func:`~trailersim.engines.loop.entries_for`). Returns as
     :func:`~trailersim.engines.kinematic.kinematic_kernel`.
     """
     lstate = args.lstate
+    ref = linked.ref_of(args)
     while lstate[K] < until:
         read_kernel(qpos, sensordata, adr, theta, wheel[0], args.buffers)
-        what, v0, w0 = compiled_step(args)
+        what, v0, w0 = compiled_step(ref, entries)
         if what != CONTINUE:
             return what
         drive_kernel(adr, ctrl_out, actuators, wheel, v0, w0)
@@ -518,8 +523,11 @@ class PhysicsPlant:
         return None
 
     @mujoco_warnings
-    def run_compiled(self, args: Packed, until: int) -> tuple[int, str | None]:
-        """Control periods up to step ``until``.
+    def run_compiled(
+        self, args: Packed, until: int, entries: np.ndarray | None = None
+    ) -> tuple[int, str | None]:
+        """Control periods up to step ``until`` (``entries``: the step's parts, by default
+        :func:`~trailersim.engines.loop.entries_for` of ``args``).
 
         With MuJoCo's C library at hand (:func:`mj_step_c`) the whole loop is compiled
         (:func:`physics_kernel`); a subclass or a patch that changes :meth:`advance` or :meth:`read_into`
@@ -531,6 +539,7 @@ class PhysicsPlant:
         if step is not None and cls.advance is _ADVANCE and cls.read_into is _READ_INTO:
             what = physics_kernel(
                 args,
+                entries_for(args) if entries is None else entries,
                 d.qpos,
                 d.sensordata,
                 d.ctrl,

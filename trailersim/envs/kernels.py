@@ -16,6 +16,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, typed
 
+from trailersim.engines import linked
 from trailersim.engines.kinematic import kinematic_advance, kinematic_read, touched
 from trailersim.engines.loop import (
     CONTINUE,
@@ -28,9 +29,9 @@ from trailersim.engines.loop import (
     REF_Y,
     SPEED_HI,
     K,
-    apply_kernel,
-    controller_proposal,
-    observe_kernel,
+    apply_linked,
+    control_linked,
+    observe_linked,
     stepped,
 )
 from trailersim.kinematics.angles import hypot
@@ -87,18 +88,21 @@ def observation_layout(trailers: int, lookahead: int) -> ObservationLayout:
 
 
 @njit(cache=True, inline="always")
-def command_of(args, a_v, a_w, residual, gain_v, gain_w):
+def command_of(ref, entries, a_v, a_w, residual, gain_v, gain_w):
     """The proposal of an action: ``(a_v·gain_v, a_w·gain_w)`` at the planned reference speed, or (residual
     mode) the built-in controller's proposal plus it, at the controller's reference speed."""
     if not residual:
         return a_v * gain_v, a_w * gain_w, math.nan
-    v, w, ref_speed = controller_proposal(args)
+    v, w, ref_speed = control_linked(entries, ref)
     return v + a_v * gain_v, w + a_w * gain_w, ref_speed
 
 
 @njit(cache=True)
-def kinematic_agent_step(args, wheel, q, angles, world_face, a_v, a_w, residual, gain_v, gain_w, repeat):
-    """Hold the agent's action over up to ``repeat`` periods of the kinematic plant, observing after each.
+def kinematic_agent_step(
+    args, entries, wheel, q, angles, world_face, a_v, a_w, residual, gain_v, gain_w, repeat
+):
+    """Hold the agent's action over up to ``repeat`` periods of the kinematic plant, observing after each
+    (``entries``: the step's parts, :func:`~trailersim.engines.loop.entries_for`).
 
     Step k must have been observed (its readings and estimates made) before the call; on return the step
     now is observed too, unless the run ended. Returns ``(what, periods, saturated)``: ``what`` is
@@ -107,12 +111,13 @@ def kinematic_agent_step(args, wheel, q, angles, world_face, a_v, a_w, residual,
     safety layer changed.
     """
     lay, lstate, geo = args.layout, args.lstate, args.geometry
+    ref = linked.ref_of(args)
     saturated = 0
     start = np.empty_like(q)  # the period's start (the swept check's)
     for p in range(repeat):
-        v, w, ref_speed = command_of(args, a_v, a_w, residual, gain_v, gain_w)
+        v, w, ref_speed = command_of(ref, entries, a_v, a_w, residual, gain_v, gain_w)
         k = int(lstate[K])
-        what, v0, w0 = apply_kernel(args, v, w, ref_speed)
+        what, v0, w0 = apply_linked(entries, ref, v, w, ref_speed)
         if what != CONTINUE:
             return what, p, saturated
         saturated += int(args.trace[k, lay.saturated])  # an applied period's row
@@ -124,10 +129,10 @@ def kinematic_agent_step(args, wheel, q, angles, world_face, a_v, a_w, residual,
             return what, p + 1, saturated
         stepped(lstate)
         kinematic_read(q, angles, args.buffers)
-        observe_kernel(args)
+        observe_linked(entries, ref)
         if lstate[K] == args.checks.steps:  # the end: its row is logged now, no time passes in it
-            v, w, ref_speed = command_of(args, a_v, a_w, residual, gain_v, gain_w)
-            what, v0, w0 = apply_kernel(args, v, w, ref_speed)
+            v, w, ref_speed = command_of(ref, entries, a_v, a_w, residual, gain_v, gain_w)
+            what, v0, w0 = apply_linked(entries, ref, v, w, ref_speed)
             return what, p + 1, saturated
     return CONTINUE, repeat, saturated
 
@@ -204,16 +209,28 @@ def vector_kernel(
 ):
     """:func:`kinematic_agent_step` and :func:`observation_kernel` for every active world, in one call.
 
-    ``episodes`` is a typed list of ``(Packed, wheel, q, angles, world face)``, one per world;
-    ``actions`` shape ``(N, 2)``; ``out`` the observations ``(N, d)`` laid out by ``lay``; ``result``
-    rows of the columns :data:`WHAT` .. :data:`STEP` (the last command applied and the step now).
+    ``episodes`` is a typed list of ``(Packed, its entries, wheel, q, angles, world face)``, one per world
+    (the entries: :func:`~trailersim.engines.loop.entries_for`); ``actions`` shape ``(N, 2)``; ``out`` the
+    observations ``(N, d)`` laid out by ``lay``; ``result`` rows of the columns :data:`WHAT` ..
+    :data:`STEP` (the last command applied and the step now).
     """
     for i in range(len(episodes)):
         if not active[i]:
             continue
-        args, wheel, q, angles, world_face = episodes[i]
+        args, entries, wheel, q, angles, world_face = episodes[i]
         what, periods, saturated = kinematic_agent_step(
-            args, wheel, q, angles, world_face, actions[i, 0], actions[i, 1], residual, gain_v, gain_w, repeat
+            args,
+            entries,
+            wheel,
+            q,
+            angles,
+            world_face,
+            actions[i, 0],
+            actions[i, 1],
+            residual,
+            gain_v,
+            gain_w,
+            repeat,
         )
         err = observation_kernel(args, lookahead, scales, lay, out[i])
         row, lstate = result[i], args.lstate

@@ -235,7 +235,8 @@ class Episode:
 
     def kernel_args(self) -> tuple:
         plant = self.loop.plant
-        return self.loop.kernel_args(), plant.wheel, plant.q, plant.angles, plant.face
+        loop = self.loop
+        return loop.kernel_args(), loop.kernel_entries(), plant.wheel, plant.q, plant.angles, plant.face
 
     def step(self, a_v: float, a_w: float, residual: bool, gain: tuple[float, float], repeat: int):
         """Hold the action for up to ``repeat`` periods; returns ``(periods applied, of them saturated)``."""

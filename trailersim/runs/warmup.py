@@ -1,15 +1,17 @@
 """Compiling the kernels ahead of time, in parallel processes, on a cold cache.
 
 The simulation kernels are numba's, cached on disk beside the sources (numba's ``cache=True``). The first
-run of a fresh install compiles them; every later process loads them. The work comes in two stages:
+run of a fresh install compiles them; every later process loads them. The work:
 
 1. the control step's parts (:data:`STEP_PARTS`): the set-up's kernels and the hitch and pose
    estimators' side by side, then the three that every loop calls, each a compiled function of its own
-   (sensors and estimators, the built-in controllers, the safety layer and the log), each compiled by a
-   call with the types the loops' calls have;
-2. the loops that call them (each engine's, and with ``--env`` the environment's), side by side too,
-   each by a tiny run of the default scenario (the kernels' types do not depend on the scenario): they
-   load the step's parts from the cache and compile only their own loop.
+   (sensors and estimators, the built-in controllers, the safety layer and the log), each compiled for
+   the types the loops' calls have;
+2. beside them, once the set-up's kernels are in (building a run needs them), the engines' loops: a loop
+   calls the step's parts by address (:mod:`trailersim.engines.linked`), so it compiles only its own code
+   and needs none of the parts compiled;
+3. last, tiny runs of the engines (``runs``: they load all of that, and compile the rest of what a run
+   calls, its figures), and with ``--env`` the environment's agent step.
 
 Each task runs in a process of its own (spawned: each its own numba). ``trailersim warmup`` does it with a
 progress bar (the environment's task comes from :mod:`trailersim.envs.warmup`, which the command line
@@ -30,10 +32,14 @@ ENGINES = ("kinematic", "physics")
 # controllers, the safety layer and the log
 STEP_PARTS = ("setup", "hitch", "pose", "observe", "control", "apply")
 PART_NEEDS = {"observe": ("setup", "hitch", "pose"), "control": ("setup",), "apply": ("setup",)}
+# the engines' loops call the parts through their addresses: building a run to compile one needs only the
+# set-up's kernels (every other task, the environment's, runs steps: it waits for all the parts)
+PART_NEEDS.update(kinematic=("setup",), physics=("setup",))
+PART_NEEDS["runs"] = (*STEP_PARTS, *ENGINES)  # tiny runs: everything they call is compiled before them
 WARM_DURATION_S = 0.05  # [s] of the default scenario: five control steps, every kernel of a run
 # [s] roughly what each task takes cold here (2 cores): the order tasks start in, the longest chain first
-COST_S = {"setup": 18, "hitch": 12, "pose": 10, "observe": 18, "control": 14, "apply": 7}
-COST_S.update(kinematic=36, physics=35, env=64)
+COST_S = {"setup": 4, "hitch": 18, "pose": 6, "observe": 13, "control": 7, "apply": 4}
+COST_S.update(kinematic=10, physics=6, runs=6, env=23)
 
 
 # the kernel whose cached index says a task's kernels are compiled (the outermost one it calls)
@@ -41,11 +47,12 @@ OUTERMOST = {
     "setup": "kinematics/__pycache__/reference.brake_kernel-*.nbi",
     "hitch": "control/estimators/__pycache__/hitch.kalman_step-*.nbi",
     "pose": "control/estimators/__pycache__/pose.ekf_update-*.nbi",
-    "observe": "engines/__pycache__/loop.observe_kernel-*.nbi",
-    "control": "engines/__pycache__/loop.controller_proposal-*.nbi",
-    "apply": "engines/__pycache__/loop.apply_kernel-*.nbi",
+    "observe": "engines/__pycache__/loop.observe_entry-*.nbi",
+    "control": "engines/__pycache__/loop.control_entry-*.nbi",
+    "apply": "engines/__pycache__/loop.apply_entry-*.nbi",
     "kinematic": "engines/__pycache__/kinematic.kinematic_kernel-*.nbi",
     "physics": "engines/__pycache__/physics.physics_kernel-*.nbi",
+    "runs": "world/__pycache__/geometry.figures_kernel-*.nbi",  # a run's figures, after its loop
     "env": "envs/__pycache__/kernels.vector_kernel-*.nbi",
 }
 
@@ -62,12 +69,15 @@ def uncompiled(tasks: Sequence[str] = tuple(OUTERMOST)) -> list[str]:
 
 
 def compile_engine(engine: str) -> float:
-    """Compile (or load) every kernel a run of ``engine`` uses, by a tiny run; the seconds it took."""
-    from trailersim.runs.single import run_engine
+    """Compile (or load) ``engine``'s loop for a tiny run's arguments, without running it; the seconds it
+    took. The loop calls the control step's parts through their addresses
+    (:mod:`trailersim.engines.linked`): it needs only the set-up's kernels (to build the run), not the
+    parts, which compile beside it."""
+    from trailersim.build import make_loop
     from trailersim.scenario import scenario_from_dict
 
     start = time.perf_counter()
-    run_engine(scenario_from_dict({}, overrides={"duration_s": WARM_DURATION_S}), engine)
+    make_loop(scenario_from_dict({}, overrides={"duration_s": WARM_DURATION_S}), engine).compile_loop()
     return time.perf_counter() - start
 
 
@@ -100,12 +110,8 @@ def compile_step_part(part: str) -> float:
     from trailersim.scenario import scenario_from_dict
 
     args = make_loop(scenario_from_dict({}, overrides={"duration_s": WARM_DURATION_S}), "kinematic").packed()
-    if part == "observe":
-        loop.observe_kernel(args)
-    elif part == "control":
-        loop.controller_proposal(args)
-    elif part == "apply":
-        loop.apply_kernel(args, 0.0, 0.0, 0.0)
+    if part in loop.LINKED_PARTS:
+        loop.part_address(part, args)
     return time.perf_counter() - start
 
 
@@ -113,15 +119,15 @@ def staged(
     tasks: Mapping[str, Callable[[], float]], after: Mapping[str, str | Sequence[str]] | None = None
 ) -> tuple[dict[str, Callable[[], float]], dict[str, tuple[str, ...]]]:
     """``tasks`` with the step's parts that are not compiled yet first, as tasks of their own, and what
-    waits for what: a part for the parts it calls, every other task for all the parts (and each task for
-    what ``after`` names)."""
+    waits for what: a part for the parts it calls, an engine's loop for the set-up's kernels, every other
+    task for all the parts (and each task for what ``after`` names)."""
     parts = {p: functools.partial(compile_step_part, p) for p in uncompiled(STEP_PARTS) if p not in tasks}
     everything = {**parts, **tasks}
     waits: dict[str, tuple[str, ...]] = {}
     for name in everything:
         named = (after or {}).get(name, ())
         needs = (named,) if isinstance(named, str) else tuple(named)
-        needs = (*(PART_NEEDS.get(name, ()) if name in STEP_PARTS else parts), *needs)
+        needs = (*PART_NEEDS.get(name, () if name in STEP_PARTS else parts), *needs)
         needs = tuple(dict.fromkeys(n for n in needs if n in everything and n != name))
         if needs:
             waits[name] = needs
@@ -147,9 +153,25 @@ def _priorities(tasks: Sequence[str], waits: Mapping[str, Sequence[str]]) -> dic
     return {name: path(name) for name in tasks}
 
 
+def compile_runs(engines: Sequence[str]) -> float:
+    """A tiny run of each of ``engines`` (their loops and the step's parts compiled: it loads them), which
+    compiles the rest of what a run calls (its figures, its summary) once; the seconds it took."""
+    from trailersim.runs.single import run_engine
+    from trailersim.scenario import scenario_from_dict
+
+    start = time.perf_counter()
+    for engine in engines:
+        run_engine(scenario_from_dict({}, overrides={"duration_s": WARM_DURATION_S}), engine)
+    return time.perf_counter() - start
+
+
 def engine_tasks(engines: Sequence[str] = ENGINES) -> dict[str, Callable[[], float]]:
-    """The warm-up task of each engine (picklable: a spawned process runs it)."""
-    return {engine: functools.partial(compile_engine, engine) for engine in engines}
+    """The warm-up task of each engine's loop, then (``runs``) tiny runs of them (picklable: a spawned
+    process runs each); none without engines."""
+    tasks = {engine: functools.partial(compile_engine, engine) for engine in engines}
+    if tasks:
+        tasks["runs"] = functools.partial(compile_runs, tuple(engines))
+    return tasks
 
 
 def warm_up(
