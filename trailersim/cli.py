@@ -405,9 +405,9 @@ def _announce_compiling(args: argparse.Namespace) -> None:
 
     if not args.quiet and cold(Path(__file__).parent):
         print(
-            "trailersim: compiling the simulation kernels (once per install, about a minute and a half on "
-            "two cores: the control step's parts side by side, then the engines' loops; later runs load "
-            "them; `trailersim warmup` does it ahead)"
+            "trailersim: compiling the simulation kernels (once per install, about 35 s to a minute on two "
+            "cores: the control step's parts and the engines' loops side by side; later runs load them; "
+            "`trailersim warmup` does it ahead)"
         )
 
 
