@@ -1,9 +1,10 @@
 """Where a cold compile spends its time: seconds per kernel, for one engine, from an empty cache.
 
 Copies the package (without its ``__pycache__``) into a temporary folder, compiles one engine's
-kernels there in a fresh process (``trailersim.runs.warmup.compile_engine``, a tiny run) and prints the
-total and each kernel's own compile time (numba's ``numba:compile`` events, a kernel's time less the
-kernels it compiled inside it), the longest first. The package's own cache is not touched.
+kernels there in a fresh process (the warm-up's tasks in turn: the control step's parts, the engine's
+loop, a tiny run) and prints the total and each kernel's own compile time (numba's ``numba:compile``
+events, a kernel's time less the kernels it compiled inside it), the longest first. The package's own
+cache is not touched.
 
     python benchmarks/compile_profile.py [--engine kinematic|physics] [--top 20]
 """
@@ -26,10 +27,13 @@ from numba.core import event
 
 recorder = event.RecordingListener()
 event.register("numba:compile", recorder)
-from trailersim.runs.warmup import compile_engine
+from trailersim.runs.warmup import STEP_PARTS, compile_engine, compile_runs, compile_step_part
 
 start = time.perf_counter()
+for part in STEP_PARTS:  # what a warm-up does in several processes, here in one, in its order
+    compile_step_part(part)
 compile_engine(sys.argv[1])
+compile_runs((sys.argv[1],))
 total = time.perf_counter() - start
 own, stack = collections.defaultdict(float), []
 for ts, ev in recorder.buffer:
