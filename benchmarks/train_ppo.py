@@ -144,6 +144,18 @@ def main() -> None:
         help="the environment's linear_share (its version's if left out)",
     )
     ap.add_argument(
+        "--reference-speed",
+        choices=("planned", "controller"),
+        default=None,
+        help="the environment's reference_speed without --residual (its default if left out)",
+    )
+    ap.add_argument(
+        "--smoothness-weight",
+        type=float,
+        default=None,
+        help="the environment's smoothness_weight (its default if left out)",
+    )
+    ap.add_argument(
         "--threads", type=int, default=1, help="torch's threads (1: one core, as the targets are stated)"
     )
     args = ap.parse_args()
@@ -158,8 +170,9 @@ def main() -> None:
 
     args.out.mkdir(parents=True, exist_ok=True)
     kwargs = {"scenario": scenario_of(args.trailers), "residual": args.residual}
-    if args.linear_share is not None:
-        kwargs["linear_share"] = args.linear_share
+    for option in ("linear_share", "reference_speed", "smoothness_weight"):
+        if getattr(args, option) is not None:
+            kwargs[option] = getattr(args, option)
     if args.suite:
         # one draw: a suite's first tasks are the same however many are drawn, so the held-out ones follow
         drawn = suite_scenarios(args.suite, args.vehicle, TRAIN_TASKS + SUITE_EVAL_TASKS, TRAIN_SEED_OFFSET)
@@ -228,6 +241,8 @@ def write_result(args, env_id: str, figures: dict, wall: float, rows, vltm_retur
         "trailers": args.trailers,
         "residual": args.residual,
         "linear_share": args.linear_share,
+        "reference_speed": args.reference_speed,
+        "smoothness_weight": args.smoothness_weight,
         "steps": args.steps,
         "wall_time_s": wall,
         "episodes": len(rows),

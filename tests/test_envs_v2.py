@@ -193,6 +193,7 @@ def test_the_observation_has_no_jump_beyond_its_bound_along_a_vltm_episode():
         ({"linear_share": 0.5, "error_floor_m": None}, "linear_share"),
         ({"linear_share": 1.5, "error_floor_m": FLOOR}, "linear_share"),
         ({"linear_share": math.nan, "error_floor_m": FLOOR}, "linear_share"),
+        ({"reference_speed": "waiting"}, "reference_speed"),
     ],
 )
 def test_bad_settings_are_refused(kwargs, message):
@@ -296,3 +297,47 @@ def test_the_ppo_example_takes_a_suite_policys_vehicle_and_episode_from_the_task
         assert controller.duration_s == pytest.approx(task.scenario["duration_s"], abs=0.051)
     (tmp_path / "ppo_3" / "result.json").unlink()  # the PSR2's policy without its training record
     assert made(next(t for t in tasks if t.scenario["vehicle"]["trailers"] == 3)).duration_s == 60.0
+
+
+@pytest.mark.parametrize("engine", ["kinematic", "physics"])
+def test_a_paced_reference_waits_for_the_train_while_the_action_alone_commands(engine):
+    """``reference_speed="controller"``: the reference moves at the speed VLTM gives it, which waits for
+    a train that lags (here one held almost still on the path), while the planned reference runs on; the
+    train is the action's alone, so it moves exactly as under the planned one."""
+    start = {"lateral_offset_m": (0.0, 0.0), "heading_offset_rad": (0.0, 0.0), "hitch_rad": (0.0, 0.0)}
+    common = {"scenario": SHORT, "engine": engine, "start": start, "action_repeat": 10}
+    rows = {}
+    for name in ("controller", "planned"):
+        env = v2(**common, reference_speed=name)
+        env.reset(seed=0)
+        for _ in range(40):
+            _, _, terminated, truncated, _ = env.step(np.array([-0.02, 0.0], np.float32))
+            if terminated or truncated:
+                break
+        loop = env.current.loop
+        rows[name], lay = loop.data[: loop.rows], loop.layout
+    paced, planned = rows["controller"], rows["planned"]
+    assert len(paced) == len(planned) > 100
+    train = [*range(lay.true, lay.true + 4), lay.v0_cmd, lay.w0_cmd]  # the train's state, the commands
+    np.testing.assert_array_equal(paced[:, train], planned[:, train])
+    assert np.all(paced[:, lay.ref_speed] <= planned[:, lay.ref_speed])
+    assert paced[-1, lay.ref_speed] < 0.5 * planned[-1, lay.ref_speed]  # it waits
+    assert np.sum(paced[:, lay.ref_speed]) < np.sum(planned[:, lay.ref_speed])
+
+
+def test_the_vector_env_paces_its_reference_as_the_single_env_does():
+    kwargs = {"scenario": SHORT, "reference_speed": "controller", "action_repeat": 5}
+    vec = gymnasium.make_vec(ID, num_envs=2, vectorization_mode="vector_entry_point", **kwargs)
+    single = [gymnasium.make(ID, **kwargs) for _ in range(2)]
+    obs, _ = vec.reset(seed=7)
+    for i, env in enumerate(single):
+        o, _ = env.reset(seed=7 + i)
+        np.testing.assert_array_equal(o, obs[i])
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        actions = rng.uniform(-1, 1, (2, 2)).astype(np.float32)
+        obs, rewards, *_ = vec.step(actions)
+        for i, env in enumerate(single):
+            o, r, *_ = env.step(actions[i])
+            np.testing.assert_array_equal(o, obs[i])
+            assert r == rewards[i]

@@ -87,20 +87,27 @@ def observation_layout(trailers: int, lookahead: int) -> ObservationLayout:
     return ObservationLayout(**starts, width=at)
 
 
+# how an action becomes a command (the agent step's ``mode``): the action alone at the planned reference
+# speed; the built-in controller's proposal plus the action (residual), at the controller's reference speed;
+# the action alone at the controller's reference speed (paced: the reference waits as it does for the
+# controller)
+PLANNED, RESIDUAL, PACED = 0, 1, 2  # compiled into the kernels
+
+
 @njit(cache=True, inline="always")
-def command_of(ref, entries, a_v, a_w, residual, gain_v, gain_w):
-    """The proposal of an action: ``(a_v·gain_v, a_w·gain_w)`` at the planned reference speed, or (residual
-    mode) the built-in controller's proposal plus it, at the controller's reference speed."""
-    if not residual:
+def command_of(ref, entries, a_v, a_w, mode, gain_v, gain_w):
+    """The proposal of an action under ``mode`` (:data:`PLANNED`, :data:`RESIDUAL` or :data:`PACED`):
+    ``(v0, ω0, reference speed)``, the speed NaN for the planned one."""
+    if mode == PLANNED:
         return a_v * gain_v, a_w * gain_w, math.nan
     v, w, ref_speed = control_linked(entries, ref)
+    if mode == PACED:
+        return a_v * gain_v, a_w * gain_w, ref_speed
     return v + a_v * gain_v, w + a_w * gain_w, ref_speed
 
 
 @njit(cache=True)
-def kinematic_agent_step(
-    args, entries, wheel, q, angles, world_face, a_v, a_w, residual, gain_v, gain_w, repeat
-):
+def kinematic_agent_step(args, entries, wheel, q, angles, world_face, a_v, a_w, mode, gain_v, gain_w, repeat):
     """Hold the agent's action over up to ``repeat`` periods of the kinematic plant, observing after each
     (``entries``: the step's parts, :func:`~trailersim.engines.loop.entries_for`).
 
@@ -115,7 +122,7 @@ def kinematic_agent_step(
     saturated = 0
     start = np.empty_like(q)  # the period's start (the swept check's)
     for p in range(repeat):
-        v, w, ref_speed = command_of(ref, entries, a_v, a_w, residual, gain_v, gain_w)
+        v, w, ref_speed = command_of(ref, entries, a_v, a_w, mode, gain_v, gain_w)
         k = int(lstate[K])
         what, v0, w0 = apply_linked(entries, ref, v, w, ref_speed)
         if what != CONTINUE:
@@ -131,7 +138,7 @@ def kinematic_agent_step(
         kinematic_read(q, angles, args.buffers)
         observe_linked(entries, ref)
         if lstate[K] == args.checks.steps:  # the end: its row is logged now, no time passes in it
-            v, w, ref_speed = command_of(ref, entries, a_v, a_w, residual, gain_v, gain_w)
+            v, w, ref_speed = command_of(ref, entries, a_v, a_w, mode, gain_v, gain_w)
             what, v0, w0 = apply_linked(entries, ref, v, w, ref_speed)
             return what, p + 1, saturated
     return CONTINUE, repeat, saturated
@@ -205,7 +212,7 @@ def put_episode(episodes, i, item):
 
 @njit(cache=True)
 def vector_kernel(
-    episodes, actions, active, residual, gain_v, gain_w, repeat, lookahead, scales, lay, out, result
+    episodes, actions, active, mode, gain_v, gain_w, repeat, lookahead, scales, lay, out, result
 ):
     """:func:`kinematic_agent_step` and :func:`observation_kernel` for every active world, in one call.
 
@@ -227,7 +234,7 @@ def vector_kernel(
             world_face,
             actions[i, 0],
             actions[i, 1],
-            residual,
+            mode,
             gain_v,
             gain_w,
             repeat,

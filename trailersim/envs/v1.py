@@ -13,6 +13,9 @@ argument                 default                     meaning
 ``action_repeat``        10                          control periods per agent step (0.1 s at 100 Hz)
 ``residual``             False                       the action corrects the scenario's controller
 ``residual_scale``       0.25                        the residual's full scale, a share of the limits
+``reference_speed``      ``"planned"``               without residual mode, how fast the reference moves:
+                                                     at its planned speed, or ``"controller"``: at the
+                                                     speed the scenario's controller gives it
 ``lookahead_m``          ``(0.25, 0.5, 1, 2)``       path points ahead of the reference [m]
 ``error_scale_m``        0.5                         [m] an error this large earns nothing
 ``error_floor_m``        None (v2: 0.001)            [m] None: tracking linear in the error; a floor:
@@ -34,7 +37,10 @@ argument                 default                     meaning
 control periods, each limited by the safety layer. In residual mode the built-in controller of the
 scenario (``[controller] kind``) proposes ``(v0, ω0)`` every period and the action adds
 ``(a_v, a_ω) · residual_scale · (v_max, ω_max)``; the reference then moves at the controller's speed
-(VLTM slows it when the train lags), and the zero action is the controller itself.
+(VLTM slows it when the train lags), and the zero action is the controller itself. Without residual
+mode the reference moves at its planned speed, whatever the train does; with ``reference_speed=
+"controller"`` it moves at the speed the controller would give it (it waits for a lagging train as it
+does under VLTM) while the action alone is the command.
 
 **Observation** (float32, :attr:`~TrailerTrackingV1Env.observation_structure`); everything a controller
 sees (the estimates, not the truth), no angle that wraps, each part scaled to about ``[−1, 1]``:
@@ -123,6 +129,9 @@ from trailersim.engines.kinematic import KinematicPlant
 from trailersim.engines.loop import CONTINUE, ClosedLoop
 from trailersim.envs.base import TrailerEnvBase, episode_scenario
 from trailersim.envs.kernels import (
+    PACED,
+    PLANNED,
+    RESIDUAL,
     kinematic_agent_step,
     observation_kernel,
     observation_layout,
@@ -150,6 +159,8 @@ RESET_OPTIONS = {"scenario", "overrides", "start"}  # what reset(options=...) re
 MAX_LOOKAHEADS = 32  # points of the path ahead in the observation, at most
 MAX_LOOKAHEAD_M = 100.0  # [m] the farthest
 MAX_RESIDUAL_SCALE = 10.0  # the residual action's share of the limits, at most
+# ``reference_speed``: the kernels' mode of each (residual mode overrides both)
+REFERENCE_SPEEDS = {"planned": PLANNED, "controller": PACED}
 MAX_EPISODE_STEPS = 600  # the default scenario's 60 s at 10 periods of 10 ms per agent step
 BOUNDS = {"hitch": 1.5, "error": 1.5, "heading": 1.0, "ahead": 1.5, "command": 1.0}
 
@@ -238,22 +249,22 @@ class Episode:
         loop = self.loop
         return loop.kernel_args(), loop.kernel_entries(), plant.wheel, plant.q, plant.angles, plant.face
 
-    def step(self, a_v: float, a_w: float, residual: bool, gain: tuple[float, float], repeat: int):
+    def step(self, a_v: float, a_w: float, mode: int, gain: tuple[float, float], repeat: int):
         """Hold the action for up to ``repeat`` periods; returns ``(periods applied, of them saturated)``."""
         loop = self.loop
         before = loop.applied
         if self.kinematic:
             what, periods, saturated = kinematic_agent_step(
-                *self.kernel_args(), a_v, a_w, residual, gain[0], gain[1], repeat
+                *self.kernel_args(), a_v, a_w, mode, gain[0], gain[1], repeat
             )
             self.conclude(int(what))
             return int(periods), int(saturated)
         for _ in range(repeat):
-            if loop.apply(*self._command(a_v, a_w, residual, gain)):
+            if loop.apply(*self._command(a_v, a_w, mode, gain)):
                 break
             loop.observe()
             if loop.k == loop.steps:  # the end: its row is logged now, no time passes in it
-                loop.apply(*self._command(a_v, a_w, residual, gain))
+                loop.apply(*self._command(a_v, a_w, mode, gain))
                 break
         periods = loop.applied - before
         saturated = loop.data[before : before + periods, loop.layout.saturated].sum()
@@ -264,10 +275,12 @@ class Episode:
         if what != CONTINUE:
             self.loop.conclude(what, self.loop.plant.reason_for(what))
 
-    def _command(self, a_v, a_w, residual, gain):
-        if not residual:
+    def _command(self, a_v, a_w, mode, gain):
+        if mode == PLANNED:
             return a_v * gain[0], a_w * gain[1], None
         v, w, ref_speed = self.loop.stack.decide(self.loop.last_observation)
+        if mode == PACED:
+            return a_v * gain[0], a_w * gain[1], ref_speed
         return v + a_v * gain[0], w + a_w * gain[1], ref_speed
 
 
@@ -301,6 +314,7 @@ class TrailerTrackingV1Env(TrailerEnvBase):
         action_repeat: int = DEFAULT_REPEAT,
         residual: bool = False,
         residual_scale: float = 0.25,
+        reference_speed: str = "planned",
         lookahead_m: Sequence[float] = (0.25, 0.5, 1.0, 2.0),
         error_scale_m: float = 0.5,
         error_floor_m: float | None = None,
@@ -337,6 +351,10 @@ class TrailerTrackingV1Env(TrailerEnvBase):
             raise ValueError(
                 f"linear_share: expected a share from 0 to 1 with an error_floor_m, got {linear_share!r}"
             )
+        if reference_speed not in REFERENCE_SPEEDS:
+            raise ValueError(
+                f"reference_speed: expected one of {', '.join(REFERENCE_SPEEDS)}, got {reference_speed!r}"
+            )
         if observation_scales not in SCALINGS:
             raise ValueError(
                 f"observation_scales: expected one of {', '.join(SCALINGS)}, got {observation_scales!r}"
@@ -351,6 +369,9 @@ class TrailerTrackingV1Env(TrailerEnvBase):
         self.render_mode = render_mode
         self.action_repeat = action_repeat
         self.residual, self.residual_scale = bool(residual), float(residual_scale)
+        self.reference_speed = reference_speed
+        # how the agent step makes a command of an action (the kernels' mode)
+        self.command_mode = RESIDUAL if self.residual else REFERENCE_SPEEDS[reference_speed]
         self.lookahead_m = np.array([float(d) for d in lookahead_m], dtype=float)
         self.error_scale_m = float(error_scale_m)
         self.error_floor_m = None if error_floor_m is None else float(error_floor_m)
@@ -548,7 +569,7 @@ class TrailerTrackingV1Env(TrailerEnvBase):
             raise ValueError(f"action: expected 2 finite numbers (a_v, a_w), got {action!r}")
         a = np.clip(a, -1.0, 1.0)
         periods, saturated = episode.step(
-            float(a[0]), float(a[1]), self.residual, self.gain, self.action_repeat
+            float(a[0]), float(a[1]), self.command_mode, self.gain, self.action_repeat
         )
         err = observation_kernel(
             episode.loop.kernel_args(), self.lookahead_m, self.scales, self.observation_layout, self._obs

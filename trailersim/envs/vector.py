@@ -307,7 +307,7 @@ class TrailerTrackingVectorEnv(gym.vector.VectorEnv):
             self._episodes,
             actions,
             active,
-            first.residual,
+            first.command_mode,
             first.gain[0],
             first.gain[1],
             first.action_repeat,
