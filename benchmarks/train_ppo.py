@@ -325,9 +325,14 @@ def plot_curve(rows, path: Path, args, vltm_return: float) -> None:
         ax.axhline(vltm_return, color="tab:green", ls="--", label="VLTM through the env")
     ax.set(xlabel="environment steps", ylabel="episode return")
     task = f" on {args.suite} tasks ({args.vehicle})" if args.suite else ""
+    options = [
+        *(["residual"] if args.residual else []),
+        *(["paced reference"] if getattr(args, "reference_speed", None) == "controller" else []),
+        *([f"linear share {args.linear_share:g}"] if getattr(args, "linear_share", None) else []),
+    ]
     ax.set_title(
         f"PPO on {ENV_IDS[args.env].split('/')[1]}{task}, {args.trailers} trailer(s)"
-        f"{' (residual)' if args.residual else ''}"
+        f"{' (' + ', '.join(options) + ')' if options else ''}"
     )
     ax.legend(fontsize=8, loc="lower right")
     fig.savefig(path, dpi=110)
