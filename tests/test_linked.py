@@ -128,4 +128,12 @@ def test_an_engine_loop_refuses_unlinked_entries_and_compiling_it_runs_no_step()
     with pytest.raises(ValueError, match="made for other argument types"):
         loop.plant.run_compiled(loop.kernel_args(), 5, entries=UNLINKED)
     assert loop.k == 0
-    assert np.array_equal(loop.kernel_entries(), entries_for(loop.kernel_args()))
+
+
+@pytest.mark.parametrize("engine", ["kinematic", "physics"])
+def test_the_entries_found_by_fingerprint_are_those_of_the_arguments_type(engine):
+    """``entries_for`` looks its entries up by numba's fingerprint of the arguments (fast); they must be the
+    ones made for the arguments' numba type, whatever run they come from."""
+    for trailers in (1, 3):
+        args = make_loop(defaults(duration_s=0.2, **{"vehicle.trailers": trailers}), engine).kernel_args()
+        assert entries_for(args)[linked.KEY] == linked.type_key(numba.typeof(args))

@@ -231,7 +231,7 @@ class KinematicPlant:
         """
         cls = type(self)
         if cls.advance is not _ADVANCE or cls.read_into is not _READ_INTO:
-            return python_driven(self, args, until)
+            return python_driven(self, args, until, entries)
         if entries is None:
             entries = entries_for(args)
         what = kinematic_kernel(args, entries, self.wheel, self.q, self.angles, self.face, until)

@@ -41,6 +41,7 @@ from typing import NamedTuple, Protocol
 import numba
 import numpy as np
 from numba import njit, types
+from numba._dispatcher import compute_fingerprint
 
 from trailersim.control.catalogue import PYTHON
 from trailersim.control.estimators.hitch import HitchState
@@ -115,8 +116,9 @@ class PlantError(RuntimeError):
 class Plant(Protocol):
     """What the loop needs from an engine.
 
-    A plant may also have ``run_compiled(args: Packed, until: int) -> (what, why)``: the loop compiled with
-    its own stepping, up to step ``until`` (both engines have it); the loop uses it with a built-in
+    A plant may also have ``run_compiled(args: Packed, until: int, entries=None) -> (what, why)``: the loop
+    compiled with its own stepping, up to step ``until``, calling the step's parts through ``entries``
+    (:func:`entries_for`; None: looked up) (both engines have it); the loop uses it with a built-in
     controller.
     """
 
@@ -325,11 +327,15 @@ def apply_kernel(args, v, w, ref_speed):
     return CONTINUE, v0, w0
 
 
-def python_driven(plant: Plant, args: Packed, until: int) -> tuple[int, str | None]:
+def python_driven(
+    plant: Plant, args: Packed, until: int, entries: np.ndarray | None = None
+) -> tuple[int, str | None]:
     """Steps up to ``until`` with the plant's own (Python) ``read_into`` and ``advance`` around each compiled
-    step: for plants whose subclass or patch changes them. Returns ``(what, the plant's reason or None)``."""
+    step (through ``entries``, by default :func:`entries_for` of ``args``): for plants whose subclass or
+    patch changes them. Returns ``(what, the plant's reason or None)``."""
     lstate, buffers, dt = args.lstate, args.buffers, float(args.geometry.period_s)
-    entries = entries_for(args)
+    if entries is None:
+        entries = entries_for(args)
     while lstate[K] < until:
         plant.read_into(buffers)
         what, v0, w0 = step_via(entries, args)
@@ -376,9 +382,21 @@ def apply_entry(ref, v, w, ref_speed):
     return apply_kernel(linked.deref(ref), v, w, ref_speed)
 
 
-call_observe = linked.caller(OBSERVE, OBSERVE_RESULT, python=observe_entry)
-call_control = linked.caller(CONTROL, CONTROL_RESULT, python=control_entry)
-call_apply = linked.caller(APPLY, APPLY_RESULT, (types.float64,) * 3, python=apply_entry)  # as LINKED_PARTS
+# the parts a loop calls by address: each one's slot in the entries, its entry, the types of its arguments
+# after the reference, and its result's
+LINKED_PARTS = {
+    "observe": (OBSERVE, observe_entry, (), OBSERVE_RESULT),
+    "control": (CONTROL, control_entry, (), CONTROL_RESULT),
+    "apply": (APPLY, apply_entry, (types.float64,) * 3, APPLY_RESULT),
+}
+
+
+def _caller(part: str):
+    slot, entry, rest, result = LINKED_PARTS[part]
+    return linked.caller(slot, result, rest, python=entry)
+
+
+call_observe, call_control, call_apply = _caller("observe"), _caller("control"), _caller("apply")
 
 
 @njit(cache=True, inline="always")
@@ -430,17 +448,12 @@ def step_via(entries, args):
     return compiled_step(linked.ref_of(args), entries)
 
 
-# the parts a loop calls by address: each one's slot in the entries, its entry, the types of its arguments
-# after the reference, and its result's
-LINKED_PARTS = {
-    "observe": (OBSERVE, observe_entry, (), OBSERVE_RESULT),
-    "control": (CONTROL, control_entry, (), CONTROL_RESULT),
-    "apply": (APPLY, apply_entry, (types.float64,) * 3, APPLY_RESULT),
-}
+ENTRIES_SIZE = 1 + len(LINKED_PARTS)  # the key, then an address per part
 _ENTRIES: dict = {}  # numba's type of a Packed → its entries, in this process
+_BY_FINGERPRINT: dict = {}  # numba's fingerprint of a Packed → the same entries (a shortcut, see below)
 # entries of no part: a call through them raises ValueError (writeable, as every entries array: a read-only
 # one is another type to numba, and would compile the loops again)
-UNLINKED = np.zeros(4, dtype=np.int64)
+UNLINKED = np.zeros(ENTRIES_SIZE, dtype=np.int64)
 
 
 def part_address(part: str, args: Packed) -> int:
@@ -457,14 +470,25 @@ def entries_for(args: Packed) -> np.ndarray:
     The loops (both engines', the environment's) call the parts through them, so each loop's library
     holds only its own code. Not to be written; valid in this process only.
     """
+    # numba.typeof of a Packed takes about a millisecond; the fingerprint numba's dispatcher keys its own
+    # type lookup by, tens of microseconds
+    try:
+        fingerprint = compute_fingerprint(args)
+    except (TypeError, ValueError):
+        fingerprint = None
+    entries = _BY_FINGERPRINT.get(fingerprint)
+    if entries is not None:
+        return entries
     ty = numba.typeof(args)
     entries = _ENTRIES.get(ty)
     if entries is None:
-        entries = np.zeros(4, dtype=np.int64)
+        entries = np.zeros(ENTRIES_SIZE, dtype=np.int64)
         entries[linked.KEY] = linked.type_key(ty)
         for part, (slot, *_) in LINKED_PARTS.items():
             entries[slot] = part_address(part, args)
         _ENTRIES[ty] = entries
+    if fingerprint is not None:
+        _BY_FINGERPRINT[fingerprint] = entries
     return entries
 
 
@@ -829,7 +853,7 @@ class ClosedLoop:
         while not self.done:
             start = time.perf_counter()
             until = min(self.k + CHUNK_STEPS, self.steps + 1)
-            what, why = self.plant.run_compiled(args, until)
+            what, why = self.plant.run_compiled(args, until, entries=self.kernel_entries())
             if what != CONTINUE:
                 self._conclude(what, why)
             self._wall += time.perf_counter() - start

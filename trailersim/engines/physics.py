@@ -557,7 +557,7 @@ class PhysicsPlant:
             if what in (COLLISION, FOLD):
                 return what, self.touch_reason()
             return what, self.warning() if what == PLANT_DIVERGED else None
-        return python_driven(self, args, until)
+        return python_driven(self, args, until, entries)
 
 
 _ADVANCE, _READ_INTO = PhysicsPlant.advance, PhysicsPlant.read_into

@@ -245,8 +245,8 @@ class Episode:
         self.kinematic = isinstance(loop.plant, KinematicPlant) and loop.compiled()
 
     def kernel_args(self) -> tuple:
-        plant = self.loop.plant
         loop = self.loop
+        plant = loop.plant
         return loop.kernel_args(), loop.kernel_entries(), plant.wheel, plant.q, plant.angles, plant.face
 
     def step(self, a_v: float, a_w: float, mode: int, gain: tuple[float, float], repeat: int):

@@ -57,6 +57,13 @@ OUTERMOST = {
 }
 
 
+def _tiny():
+    """The default scenario cut to :data:`WARM_DURATION_S` (the kernels' types do not depend on it)."""
+    from trailersim.scenario import scenario_from_dict
+
+    return scenario_from_dict({}, overrides={"duration_s": WARM_DURATION_S})
+
+
 def uncompiled(tasks: Sequence[str] = tuple(OUTERMOST)) -> list[str]:
     """The tasks whose kernels are not in the package's cache yet (none where the package is read-only:
     numba caches elsewhere then, and says nothing here)."""
@@ -74,10 +81,9 @@ def compile_engine(engine: str) -> float:
     (:mod:`trailersim.engines.linked`): it needs only the set-up's kernels (to build the run), not the
     parts, which compile beside it."""
     from trailersim.build import make_loop
-    from trailersim.scenario import scenario_from_dict
 
     start = time.perf_counter()
-    make_loop(scenario_from_dict({}, overrides={"duration_s": WARM_DURATION_S}), engine).compile_loop()
+    make_loop(_tiny(), engine).compile_loop()
     return time.perf_counter() - start
 
 
@@ -107,9 +113,8 @@ def compile_step_part(part: str) -> float:
         raise ValueError(f"unknown step part {part!r}: expected one of {list(STEP_PARTS)}")
     from trailersim.build import make_loop
     from trailersim.engines import loop
-    from trailersim.scenario import scenario_from_dict
 
-    args = make_loop(scenario_from_dict({}, overrides={"duration_s": WARM_DURATION_S}), "kinematic").packed()
+    args = make_loop(_tiny(), "kinematic").packed()
     if part in loop.LINKED_PARTS:
         loop.part_address(part, args)
     return time.perf_counter() - start
@@ -157,11 +162,10 @@ def compile_runs(engines: Sequence[str]) -> float:
     """A tiny run of each of ``engines`` (their loops and the step's parts compiled: it loads them), which
     compiles the rest of what a run calls (its figures, its summary) once; the seconds it took."""
     from trailersim.runs.single import run_engine
-    from trailersim.scenario import scenario_from_dict
 
     start = time.perf_counter()
     for engine in engines:
-        run_engine(scenario_from_dict({}, overrides={"duration_s": WARM_DURATION_S}), engine)
+        run_engine(_tiny(), engine)
     return time.perf_counter() - start
 
 
