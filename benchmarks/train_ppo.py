@@ -98,6 +98,53 @@ def paper_sensors(trailers: int) -> dict:
     return {**{f"sensors.{k}": v for k, v in PAPER_SENSORS.items()}, "sensors.pot_bias_deg": bias}
 
 
+TRAIN_BIAS_DEG = (-1.5, -1.0, -0.5, 0.0, 0.5, 1.0, 1.5)  # --train-sensors mixed: a bias per hitch from these
+
+
+# --actuator-error body: a drive a little off its command, as the MuJoCo body's is (domain randomisation on
+# the kinematic engine: each training episode draws its error; the evaluation has none on paper)
+ACTUATOR_PRESETS = {
+    "body": {
+        "speed_scale": (0.97, 1.03),
+        "yaw_rate_scale": (0.9, 1.1),
+        "yaw_rate_bias_radps": (-0.001, 0.001),
+        "lag_s": (0.0, 0.2),
+    }
+}
+
+
+def actuator_error_of(text: str) -> dict:
+    """``--actuator-error``'s value: a preset's name (:data:`ACTUATOR_PRESETS`) or a JSON mapping of
+    ranges."""
+    if text in ACTUATOR_PRESETS:
+        return ACTUATOR_PRESETS[text]
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError:
+        value = None
+    if not isinstance(value, dict):
+        raise argparse.ArgumentTypeError(
+            f"expected {' or '.join(ACTUATOR_PRESETS)} or a JSON mapping of ranges, got {text!r}"
+        )
+    return {k: tuple(v) if isinstance(v, list) else v for k, v in value.items()}
+
+
+def sensor_curriculum(trailers: int, share: float):
+    """A curriculum (the environment's ``curriculum``) that gives a share of the training episodes the
+    paper's sensor error, each hitch's bias drawn from :data:`TRAIN_BIAS_DEG` (the evaluation's own are
+    1, -1 and 0.5 degrees); the rest keep the ideal sensors. The biases are few, so the environment's
+    cache of scenarios stays small."""
+    paper = {k: v for k, v in paper_sensors(trailers).items() if k != "sensors.pot_bias_deg"}
+
+    def curriculum(episode: int, rng: np.random.Generator) -> dict:
+        if rng.random() >= share:
+            return {}
+        bias = [float(rng.choice(TRAIN_BIAS_DEG)) for _ in range(trailers)]
+        return {"overrides": {**paper, "sensors.pot_bias_deg": bias}}
+
+    return curriculum
+
+
 def evaluate(env, act, overrides=None) -> dict:
     """``act(obs) -> action`` from the evaluation's starts: the share ending ``ok``, the mean return, and
     the settled hinge error (each episode's RMS of the true error from half its time on) [mm]: the median
@@ -156,9 +203,27 @@ def main() -> None:
         help="the environment's smoothness_weight (its default if left out)",
     )
     ap.add_argument(
+        "--train-sensors",
+        type=float,
+        default=0.0,
+        metavar="SHARE",
+        help="the share of training episodes under the paper's sensor error, with biases drawn per episode "
+        "(0: all ideal)",
+    )
+    ap.add_argument(
+        "--actuator-error",
+        type=actuator_error_of,
+        default=None,
+        metavar="PRESET|JSON",
+        help="train with the environment's actuator_error (the kinematic plant's drive off its command, "
+        f"drawn per episode): {', '.join(ACTUATOR_PRESETS)} or a JSON mapping of ranges",
+    )
+    ap.add_argument(
         "--threads", type=int, default=1, help="torch's threads (1: one core, as the targets are stated)"
     )
     args = ap.parse_args()
+    if not 0.0 <= args.train_sensors <= 1.0:
+        ap.error(f"--train-sensors: expected a share from 0 to 1, got {args.train_sensors:g}")
     import torch
     from stable_baselines3 import PPO
 
@@ -190,7 +255,12 @@ def main() -> None:
             return True
 
     env_id = ENV_IDS[args.env]
-    env = Monitor(gymnasium.make(env_id, **kwargs), info_keywords=("status",))
+    train_kwargs = dict(kwargs)
+    if args.actuator_error:
+        train_kwargs["actuator_error"] = args.actuator_error
+    if args.train_sensors:
+        train_kwargs["curriculum"] = sensor_curriculum(args.trailers, args.train_sensors)
+    env = Monitor(gymnasium.make(env_id, **train_kwargs), info_keywords=("status",))
     model = PPO("MlpPolicy", env, seed=args.seed, verbose=0)
     start = time.perf_counter()
     model.learn(total_timesteps=args.steps, callback=Curve(), progress_bar=_has_rich())
@@ -243,6 +313,8 @@ def write_result(args, env_id: str, figures: dict, wall: float, rows, vltm_retur
         "linear_share": args.linear_share,
         "reference_speed": args.reference_speed,
         "smoothness_weight": args.smoothness_weight,
+        "train_sensors": args.train_sensors,
+        "actuator_error": args.actuator_error,
         "steps": args.steps,
         "wall_time_s": wall,
         "episodes": len(rows),
@@ -329,6 +401,12 @@ def plot_curve(rows, path: Path, args, vltm_return: float) -> None:
         *(["residual"] if args.residual else []),
         *(["paced reference"] if getattr(args, "reference_speed", None) == "controller" else []),
         *([f"linear share {args.linear_share:g}"] if getattr(args, "linear_share", None) else []),
+        *(["actuator error"] if getattr(args, "actuator_error", None) else []),
+        *(
+            [f"sensor error in {args.train_sensors:.0%} of training"]
+            if getattr(args, "train_sensors", 0)
+            else []
+        ),
     ]
     ax.set_title(
         f"PPO on {ENV_IDS[args.env].split('/')[1]}{task}, {args.trailers} trailer(s)"

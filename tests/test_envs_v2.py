@@ -341,3 +341,121 @@ def test_the_vector_env_paces_its_reference_as_the_single_env_does():
             o, r, *_ = env.step(actions[i])
             np.testing.assert_array_equal(o, obs[i])
             assert r == rewards[i]
+
+
+ACTUATOR = {"speed_scale": (0.9, 0.9), "yaw_rate_scale": (1.2, 1.2), "yaw_rate_bias_radps": (0.004, 0.004)}
+
+
+def _one_trailer_ode(r0: float, f1: float, v: float, w: float):
+    """The off-hooked one-trailer chain, written out here: the hitch ``r0`` behind the robot's axle, the
+    trailer's axle ``f1`` behind the hitch; state ``(x0, y0, θ0, θ1)``."""
+
+    def rhs(_t, s):
+        phi = s[2] - s[3]
+        return [v * math.cos(s[2]), v * math.sin(s[2]), w, (v * math.sin(phi) - r0 * w * math.cos(phi)) / f1]
+
+    return rhs
+
+
+@pytest.mark.parametrize("lag_s", [0.0, 0.05])
+def test_an_actuator_error_moves_the_train_by_the_realised_not_the_logged_command(lag_s):
+    """``actuator_error``: the loop logs the command it applied, and the plant moves by that command
+    scaled, biased and lagged (a first-order lag, period by period). Re-integrating the chain's own
+    equations from the logged commands through the documented error gives the logged true states."""
+    from scipy.integrate import solve_ivp
+
+    error = {**ACTUATOR, "lag_s": (lag_s, lag_s)}
+    env = v2(scenario=SHORT, actuator_error=error)
+    _, info = env.reset(seed=4)
+    assert info["actuator"] == {
+        "speed_scale": 0.9,
+        "yaw_rate_scale": 1.2,
+        "yaw_rate_bias_radps": 0.004,
+        "lag_s": lag_s,
+    }
+    rng = np.random.default_rng(1)
+    for _ in range(15):
+        env.step(rng.uniform(-1, 1, 2).astype(np.float32))
+    loop, veh = env.current.loop, env.scenario.vehicle
+    data, lay, dt = loop.data[: loop.rows], loop.layout, env.scenario.controller.period_s
+    true = data[:, lay.true : lay.true + 4]
+    assert np.ptp(data[:, lay.w0_cmd]) > 0.05  # the commands turn both ways
+    state = [*true[0, :3], true[0, 2] - true[0, 3]]
+    realised = np.zeros(2)
+    alpha = 1.0 if lag_s == 0 else 1.0 - math.exp(-dt / lag_s)
+    for k in range(len(data) - 1):
+        target = np.array([0.9 * data[k, lay.v0_cmd], 1.2 * data[k, lay.w0_cmd] + 0.004])
+        realised += alpha * (target - realised)
+        rhs = _one_trailer_ode(veh.rear[0], veh.front[0], *realised)
+        state = solve_ivp(rhs, (0.0, dt), state, rtol=1e-12, atol=1e-13).y[:, -1]
+        np.testing.assert_allclose([*state[:3], state[2] - state[3]], true[k + 1], atol=1e-9)
+    ideal = v2(scenario=SHORT)
+    ideal.reset(seed=4)
+    rng = np.random.default_rng(1)
+    for _ in range(15):
+        ideal.step(rng.uniform(-1, 1, 2).astype(np.float32))
+    moved = ideal.current.loop.data[: loop.rows, lay.true : lay.true + 4]
+    assert np.max(np.abs(moved - true)) > 1e-3  # the error is not lost in the noise of the check
+
+
+def test_an_actuator_error_changes_no_other_draw_and_none_is_no_error():
+    """The error is drawn after the reset's seed and start, so a reset's start is the same with it or
+    without; an error drawn as none (scales 1, no bias, no lag) moves the train exactly as no error."""
+    none = {
+        "speed_scale": (1.0, 1.0),
+        "yaw_rate_scale": (1.0, 1.0),
+        "yaw_rate_bias_radps": (0, 0),
+        "lag_s": (0, 0),
+    }
+    runs = {}
+    for name, error in (("without", None), ("none", none), ("drawn", {"speed_scale": (0.8, 1.2)})):
+        env = v2(scenario=SHORT, actuator_error=error)
+        obs, info = env.reset(seed=11)
+        assert ("actuator" in info) is (error is not None)
+        for _ in range(30):
+            env.step(np.array([-0.8, 0.3], np.float32))
+        loop = env.current.loop
+        runs[name] = (obs, loop.data[: loop.rows], info)
+    np.testing.assert_array_equal(runs["without"][0], runs["drawn"][0])
+    np.testing.assert_array_equal(runs["without"][1], runs["none"][1])
+    assert 0.8 <= runs["drawn"][2]["actuator"]["speed_scale"] <= 1.2
+    draws = set()
+    env = v2(scenario=SHORT, actuator_error={"lag_s": (0.0, 0.3)})
+    for seed in range(5):
+        draws.add(env.reset(seed=seed)[1]["actuator"]["lag_s"])
+    assert len(draws) == 5 and all(0.0 <= d <= 0.3 for d in draws)
+
+
+def test_the_vector_env_draws_and_applies_the_actuator_error_as_the_single_env_does():
+    kwargs = {"scenario": SHORT, "action_repeat": 5, "actuator_error": {**ACTUATOR, "lag_s": (0.0, 0.2)}}
+    vec = gymnasium.make_vec(ID, num_envs=2, vectorization_mode="vector_entry_point", **kwargs)
+    single = [gymnasium.make(ID, **kwargs) for _ in range(2)]
+    obs, _ = vec.reset(seed=3)
+    for i, env in enumerate(single):
+        np.testing.assert_array_equal(env.reset(seed=3 + i)[0], obs[i])
+    rng = np.random.default_rng(2)
+    for _ in range(20):
+        actions = rng.uniform(-1, 1, (2, 2)).astype(np.float32)
+        obs, rewards, *_ = vec.step(actions)
+        for i, env in enumerate(single):
+            o, r, *_ = env.step(actions[i])
+            np.testing.assert_array_equal(o, obs[i])
+            assert r == rewards[i]
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"engine": "physics", "actuator_error": {"lag_s": (0.0, 0.1)}}, "kinematic engine's alone"),
+        ({"actuator_error": {"slip": (0.0, 0.1)}}, "unknown key 'slip'"),
+        ({"actuator_error": {"speed_scale": (1.1, 0.9)}}, r"actuator_error.speed_scale: .*low <= high"),
+        ({"actuator_error": {"speed_scale": (0.0, 1.0)}}, "above 0"),
+        ({"actuator_error": {"lag_s": (-0.1, 0.1)}}, "at least 0"),
+        ({"actuator_error": {"yaw_rate_bias_radps": (0.0, math.inf)}}, "finite"),
+        ({"actuator_error": {"lag_s": 0.1}}, "actuator_error.lag_s"),
+        ({"actuator_error": [("lag_s", (0, 1))]}, "a mapping"),
+    ],
+)
+def test_bad_actuator_errors_are_refused(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        TrailerTrackingV1Env(scenario=SHORT, **kwargs)

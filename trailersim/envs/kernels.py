@@ -44,6 +44,12 @@ HITCH_SCALE, ERROR_SCALE, AHEAD_SCALE, V_SCALE, W_SCALE = range(5)
 # safety layer changed, the true hinge error [m], the last command applied (v0 [m/s], ω0 [rad/s]), the step
 WHAT, PERIODS, SATURATED, ERROR, CMD_V0, CMD_W0, STEP = range(7)
 RESULT_WIDTH = 7
+# an actuator error (the environment's ``actuator_error``, drawn per episode), by index: the realised speed
+# and yaw rate over the commanded ones, a yaw-rate bias [rad/s], the first-order lag's share of a period
+# (1: none), and the realised speed and yaw rate now (the lag's state); an empty array: no error
+ACT_SPEED, ACT_YAW, ACT_BIAS, ACT_ALPHA, ACT_V, ACT_W = range(6)
+ACTUATOR_WIDTH = 6
+NO_ACTUATOR_ERROR = np.zeros(0)
 
 
 def observation_sizes(trailers: int, lookahead: int) -> dict[str, int]:
@@ -106,10 +112,31 @@ def command_of(ref, entries, a_v, a_w, mode, gain_v, gain_w):
     return v + a_v * gain_v, w + a_w * gain_w, ref_speed
 
 
+@njit(cache=True, inline="always")
+def actuated(actuator, v0, w0):
+    """The speed and yaw rate the plant realises for the command ``(v0, ω0)`` of a period under
+    ``actuator`` (:data:`ACT_SPEED` .. :data:`ACT_W`; empty: exactly the command). The lag's state moves to
+    the realised values."""
+    if actuator.shape[0] == 0:
+        return v0, w0
+    v = v0 * actuator[ACT_SPEED]
+    w = w0 * actuator[ACT_YAW] + actuator[ACT_BIAS]
+    alpha = actuator[ACT_ALPHA]
+    if alpha < 1.0:
+        v = actuator[ACT_V] + alpha * (v - actuator[ACT_V])
+        w = actuator[ACT_W] + alpha * (w - actuator[ACT_W])
+    actuator[ACT_V], actuator[ACT_W] = v, w
+    return v, w
+
+
 @njit(cache=True)
-def kinematic_agent_step(args, entries, wheel, q, angles, world_face, a_v, a_w, mode, gain_v, gain_w, repeat):
+def kinematic_agent_step(
+    args, entries, wheel, q, angles, world_face, actuator, a_v, a_w, mode, gain_v, gain_w, repeat
+):
     """Hold the agent's action over up to ``repeat`` periods of the kinematic plant, observing after each
-    (``entries``: the step's parts, :func:`~trailersim.engines.loop.entries_for`).
+    (``entries``: the step's parts, :func:`~trailersim.engines.loop.entries_for`). ``actuator`` is the
+    episode's actuator error (:func:`actuated`; empty: none): the plant realises another motion than the
+    command the loop applied and logged, as a body's drive does.
 
     Step k must have been observed (its readings and estimates made) before the call; on return the step
     now is observed too, unless the run ended. Returns ``(what, periods, saturated)``: ``what`` is
@@ -129,6 +156,7 @@ def kinematic_agent_step(args, entries, wheel, q, angles, world_face, a_v, a_w, 
             return what, p, saturated
         saturated += int(args.trace[k, lay.saturated])  # an applied period's row
         start[:] = q
+        v0, w0 = actuated(actuator, v0, w0)
         if not kinematic_advance(geo.rear, geo.front, wheel, q, angles, v0, w0, geo.period_s):
             return PLANT_DIVERGED, p + 1, saturated
         what = touched(world_face, geo.rear, geo.front, q, start, v0, w0, geo.period_s)
@@ -216,7 +244,8 @@ def vector_kernel(
 ):
     """:func:`kinematic_agent_step` and :func:`observation_kernel` for every active world, in one call.
 
-    ``episodes`` is a typed list of ``(Packed, its entries, wheel, q, angles, world face)``, one per world
+    ``episodes`` is a typed list of ``(Packed, its entries, wheel, q, angles, world face, actuator error)``,
+    one per world
     (the entries: :func:`~trailersim.engines.loop.entries_for`); ``actions`` shape ``(N, 2)``; ``out`` the
     observations ``(N, d)`` laid out by ``lay``; ``result`` rows of the columns :data:`WHAT` ..
     :data:`STEP` (the last command applied and the step now).
@@ -224,7 +253,7 @@ def vector_kernel(
     for i in range(len(episodes)):
         if not active[i]:
             continue
-        args, entries, wheel, q, angles, world_face = episodes[i]
+        args, entries, wheel, q, angles, world_face, actuator = episodes[i]
         what, periods, saturated = kinematic_agent_step(
             args,
             entries,
@@ -232,6 +261,7 @@ def vector_kernel(
             q,
             angles,
             world_face,
+            actuator,
             actions[i, 0],
             actions[i, 1],
             mode,

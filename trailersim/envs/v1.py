@@ -28,6 +28,8 @@ argument                 default                     meaning
 ``smoothness_weight``    0.1                         share of the reward a full-rate command change costs
 ``saturation_weight``    0.1                         share of the reward a saturated step costs
 ``start``                :data:`DEFAULT_START`       ranges the start is drawn from at every reset
+``actuator_error``       None                        ranges an actuator error is drawn from at every
+                                                     reset (kinematic engine; see below)
 ``scenarios``            None                        a list of scenarios, one drawn at every reset
 ``curriculum``           None                        ``f(episode, np_random) -> options``, at every reset
 ``render_mode``          None                        None or ``"rgb_array"``
@@ -103,6 +105,14 @@ would stop at its goal (``metrics.stop_at_goal_m``) is refused. The last agent
 step moves time like every other; ``info`` has ``t``, ``status``, ``reason``, ``err_m`` (the true error
 now, from ``reset`` on), ``reward_terms`` and ``periods``.
 
+**Actuator error** (``actuator_error``, the kinematic engine's alone): the plant realises another motion
+than the command the loop applies and logs, as a body's drive does, drawn uniformly per episode from
+ranges (:data:`ACTUATOR_KEYS`; a key left out has no error): ``speed_scale`` and ``yaw_rate_scale``, the
+realised speed and yaw rate over the commanded ones; ``yaw_rate_bias_radps``, a yaw rate added (a drift);
+``lag_s``, the time constant of a first-order lag from the command to the realised motion (0: none). It is
+domain randomisation for a policy trained on paper that must hold on a body: the controller's view and
+the reward are unchanged, the true motion differs. The draw is in ``info["actuator"]`` at ``reset``.
+
 ``reset(seed=..., options=...)``: ``options`` may hold ``start`` (ranges, as the argument),
 ``scenario`` (one to use, or an index into ``scenarios``), ``overrides`` (dotted scenario keys, for
 example sensor noise levels) and ``curriculum`` (a level passed to the curriculum function). The
@@ -129,6 +139,12 @@ from trailersim.engines.kinematic import KinematicPlant
 from trailersim.engines.loop import CONTINUE, ClosedLoop
 from trailersim.envs.base import TrailerEnvBase, episode_scenario
 from trailersim.envs.kernels import (
+    ACT_ALPHA,
+    ACT_BIAS,
+    ACT_SPEED,
+    ACT_YAW,
+    ACTUATOR_WIDTH,
+    NO_ACTUATOR_ERROR,
     PACED,
     PLANNED,
     RESIDUAL,
@@ -154,6 +170,13 @@ DEFAULT_START: dict[str, tuple[float, float]] = {  # drawn uniformly at every re
     "hitch_rad": (-0.1, 0.1),
 }
 START_KEYS = {"lateral_offset_m", "heading_offset_rad", "hitch_rad"}
+# ``actuator_error``'s keys: each one's value with no error, and the least its range may reach
+ACTUATOR_KEYS: dict[str, tuple[float, float]] = {
+    "speed_scale": (1.0, 0.0),  # above 0
+    "yaw_rate_scale": (1.0, 0.0),  # above 0
+    "yaw_rate_bias_radps": (0.0, -math.inf),
+    "lag_s": (0.0, 0.0),  # 0 or more
+}
 DEFAULT_REPEAT = 10
 RESET_OPTIONS = {"scenario", "overrides", "start"}  # what reset(options=...) reads
 MAX_LOOKAHEADS = 32  # points of the path ahead in the observation, at most
@@ -240,14 +263,23 @@ def observation_of(
 class Episode:
     """One episode: its scenario, the loop, the kinematic plant (when the engine is kinematic), the step."""
 
-    def __init__(self, sc: Scenario, loop: ClosedLoop) -> None:
+    def __init__(self, sc: Scenario, loop: ClosedLoop, actuator: np.ndarray = NO_ACTUATOR_ERROR) -> None:
         self.sc, self.loop = sc, loop
         self.kinematic = isinstance(loop.plant, KinematicPlant) and loop.compiled()
+        self.actuator = actuator  # the kernels' actuator error (empty: none)
 
     def kernel_args(self) -> tuple:
         loop = self.loop
         plant = loop.plant
-        return loop.kernel_args(), loop.kernel_entries(), plant.wheel, plant.q, plant.angles, plant.face
+        return (
+            loop.kernel_args(),
+            loop.kernel_entries(),
+            plant.wheel,
+            plant.q,
+            plant.angles,
+            plant.face,
+            self.actuator,
+        )
 
     def step(self, a_v: float, a_w: float, mode: int, gain: tuple[float, float], repeat: int):
         """Hold the action for up to ``repeat`` periods; returns ``(periods applied, of them saturated)``."""
@@ -325,6 +357,7 @@ class TrailerTrackingV1Env(TrailerEnvBase):
         start: Mapping[str, tuple[float, float]] | None = None,
         scenarios: Sequence[str | Path | Mapping[str, Any]] | None = None,
         curriculum: Callable[[int, np.random.Generator], Mapping[str, Any]] | None = None,
+        actuator_error: Mapping[str, tuple[float, float]] | None = None,
         width: int = 640,
         height: int = 480,
     ) -> None:
@@ -366,6 +399,7 @@ class TrailerTrackingV1Env(TrailerEnvBase):
                 f"got {lookahead_m!r}"
             )
         self.engine = Engine(engine)
+        self.actuator_error = self._checked_actuator_error(actuator_error)
         self.render_mode = render_mode
         self.action_repeat = action_repeat
         self.residual, self.residual_scale = bool(residual), float(residual_scale)
@@ -482,6 +516,59 @@ class TrailerTrackingV1Env(TrailerEnvBase):
             if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
                 raise ValueError(f"start.{key}: expected a range (low, high) with low <= high, got {span!r}")
 
+    def _checked_actuator_error(self, ranges: Mapping[str, Any] | None) -> dict[str, tuple[float, float]]:
+        if ranges is None:
+            return {}
+        if not isinstance(ranges, Mapping):
+            raise ValueError(f"actuator_error: expected a mapping of ranges, got {ranges!r}")
+        if self.engine is not Engine.KINEMATIC:
+            raise ValueError(
+                "actuator_error: the kinematic engine's alone (the physics engine's body has its own drive)"
+            )
+        out = {}
+        for key, span in ranges.items():
+            if key not in ACTUATOR_KEYS:
+                raise ValueError(
+                    f"actuator_error: unknown key {key!r} (expected {', '.join(sorted(ACTUATOR_KEYS))})"
+                )
+            least = ACTUATOR_KEYS[key][1]
+            try:
+                lo, hi = (float(x) for x in span)
+            except (TypeError, ValueError):
+                lo = hi = math.nan
+            strict = key.endswith("_scale")
+            if not (
+                math.isfinite(lo)
+                and math.isfinite(hi)
+                and lo <= hi
+                and (lo > least if strict else lo >= least)
+            ):
+                bound = f"{'above' if strict else 'at least'} {least:g}, " if math.isfinite(least) else ""
+                raise ValueError(
+                    f"actuator_error.{key}: expected a range (low, high) of finite numbers with low <= high, "
+                    f"{bound}got {span!r}"
+                )
+            out[key] = (lo, hi)
+        return out
+
+    def _draw_actuator(self, period_s: float) -> tuple[np.ndarray, dict[str, float]]:
+        """An episode's actuator error (the kernels' array) and its draw; none without ``actuator_error``.
+        Drawn after the seed and the start, so that a reset's other draws are the same with or without."""
+        if not self.actuator_error:
+            return NO_ACTUATOR_ERROR, {}
+        drawn = {
+            key: float(self.np_random.uniform(*self.actuator_error[key]))
+            if key in self.actuator_error
+            else none
+            for key, (none, _) in ACTUATOR_KEYS.items()
+        }
+        out = np.zeros(ACTUATOR_WIDTH)
+        out[ACT_SPEED], out[ACT_YAW] = drawn["speed_scale"], drawn["yaw_rate_scale"]
+        out[ACT_BIAS] = drawn["yaw_rate_bias_radps"]
+        lag = drawn["lag_s"]
+        out[ACT_ALPHA] = 1.0 if lag == 0.0 else -math.expm1(-period_s / lag)
+        return out, drawn  # the lag's state starts at rest (ACT_V, ACT_W = 0), as the train does
+
     def _draw_start(self, start: Mapping[str, tuple[float, float]], n: int) -> dict[str, Any]:
         out: dict[str, Any] = {}
         for key, (lo, hi) in start.items():
@@ -536,13 +623,23 @@ class TrailerTrackingV1Env(TrailerEnvBase):
         self.scenario = sc
         loop = make_loop(sc, self.engine, profile=profile, plant=self._physics_plant(sc))
         loop.observe()
-        self.current = Episode(sc, loop)
+        actuator, drawn = self._draw_actuator(sc.controller.period_s)
+        episode = Episode(sc, loop, actuator)
+        if self.actuator_error and not episode.kinematic:
+            raise ValueError(
+                "actuator_error: needs the compiled kinematic loop (this scenario's controller or "
+                "estimators run in Python)"
+            )
+        self.current = episode
         self.episode += 1
         self._last_cmd = (0.0, 0.0)
         err = observation_kernel(
             loop.kernel_args(), self.lookahead_m, self.scales, self.observation_layout, self._obs
         )
-        return self._observation(), self._info(err, {}, 0)
+        info = self._info(err, {}, 0)
+        if drawn:
+            info["actuator"] = drawn
+        return self._observation(), info
 
     def _physics_plant(self, sc: Scenario):
         if self.engine is not Engine.PHYSICS:
