@@ -2,7 +2,7 @@
 observation, and the same for N kinematic worlds in one call.
 
 One world is a :class:`~trailersim.engines.loop.Packed` (the loop's faces), the kinematic plant's
-arrays and its world face. An agent step holds the agent's command for ``repeat`` control periods
+arrays, its world face and its actuator error (:func:`actuated`). An agent step holds the agent's command for ``repeat`` control periods
 (the safety layer limits each), observing after every period exactly as ``trailersim run`` does;
 when the last period reaches the scenario's end, the final row is logged in the same call, so no
 step of the agent is a step in which time does not pass.
