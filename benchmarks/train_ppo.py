@@ -109,7 +109,13 @@ ACTUATOR_PRESETS = {
         "yaw_rate_scale": (0.9, 1.1),
         "yaw_rate_bias_radps": (-0.001, 0.001),
         "lag_s": (0.0, 0.2),
-    }
+    },
+    "body_lag": {  # the same with a lag in every episode
+        "speed_scale": (0.97, 1.03),
+        "yaw_rate_scale": (0.9, 1.1),
+        "yaw_rate_bias_radps": (-0.001, 0.001),
+        "lag_s": (0.05, 0.3),
+    },
 }
 
 
