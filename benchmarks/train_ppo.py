@@ -98,25 +98,20 @@ def paper_sensors(trailers: int) -> dict:
     return {**{f"sensors.{k}": v for k, v in PAPER_SENSORS.items()}, "sensors.pot_bias_deg": bias}
 
 
-TRAIN_BIAS_DEG = (-1.5, -1.0, -0.5, 0.0, 0.5, 1.0, 1.5)  # --train-sensors mixed: a bias per hitch from these
+TRAIN_BIAS_DEG = (-1.5, -1.0, -0.5, 0.0, 0.5, 1.0, 1.5)  # --train-sensors: a bias per hitch from these
 
 
-# --actuator-error body: a drive a little off its command, as the MuJoCo body's is (domain randomisation on
-# the kinematic engine: each training episode draws its error; the evaluation has none on paper)
-ACTUATOR_PRESETS = {
+# --actuator-error body: a drive a little off its command (domain randomisation on the kinematic engine: each
+# training episode draws its error; the evaluation has none on paper); body_lag: the same, with a lag always
+ACTUATOR_PRESETS: dict[str, dict] = {
     "body": {
         "speed_scale": (0.97, 1.03),
         "yaw_rate_scale": (0.9, 1.1),
         "yaw_rate_bias_radps": (-0.001, 0.001),
         "lag_s": (0.0, 0.2),
     },
-    "body_lag": {  # the same with a lag in every episode
-        "speed_scale": (0.97, 1.03),
-        "yaw_rate_scale": (0.9, 1.1),
-        "yaw_rate_bias_radps": (-0.001, 0.001),
-        "lag_s": (0.05, 0.3),
-    },
 }
+ACTUATOR_PRESETS["body_lag"] = {**ACTUATOR_PRESETS["body"], "lag_s": (0.05, 0.3)}
 
 
 def actuator_error_of(text: str) -> dict:
@@ -137,9 +132,9 @@ def actuator_error_of(text: str) -> dict:
 
 def sensor_curriculum(trailers: int, share: float):
     """A curriculum (the environment's ``curriculum``) that gives a share of the training episodes the
-    paper's sensor error, each hitch's bias drawn from :data:`TRAIN_BIAS_DEG` (the evaluation's own are
-    1, -1 and 0.5 degrees); the rest keep the ideal sensors. The biases are few, so the environment's
-    cache of scenarios stays small."""
+    paper's sensor error, each hitch's bias drawn from :data:`TRAIN_BIAS_DEG` (among them the
+    evaluation's own, 1, -1 and 0.5 degrees); the rest keep the ideal sensors. The biases are few, so the
+    environment's cache of scenarios holds at most 7^n of them."""
     paper = {k: v for k, v in paper_sensors(trailers).items() if k != "sensors.pot_bias_deg"}
 
     def curriculum(episode: int, rng: np.random.Generator) -> dict:

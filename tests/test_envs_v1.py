@@ -54,12 +54,20 @@ def test_make_without_a_scenario_has_the_default_and_its_episode_length_in_the_s
     assert env.unwrapped.scenario.vehicle.trailers == 1
 
 
-@pytest.mark.parametrize("env_id", [ID, trailersim.envs.ENV_ID_V2])
-def test_the_vector_env_equals_n_single_envs_step_for_step(env_id):
+ACTUATOR = {"speed_scale": (0.9, 1.1), "yaw_rate_bias_radps": (-0.01, 0.01), "lag_s": (0.0, 0.2)}
+
+
+@pytest.mark.parametrize(
+    ("env_id", "options"),
+    [(ID, {}), (trailersim.envs.ENV_ID_V2, {}), (trailersim.envs.ENV_ID_V2, {"actuator_error": ACTUATOR})],
+    ids=["v1", "v2", "v2-actuator-error"],
+)
+def test_the_vector_env_equals_n_single_envs_step_for_step(env_id, options):
     """Random actions (episodes fail and reset on the way): the native vector env against Gymnasium's
-    SyncVectorEnv of single envs, with the same seeds (v1, and v2 with its own reward and scales)."""
+    SyncVectorEnv of single envs, with the same seeds (v1, and v2 with its own reward and scales, and
+    with an actuator error drawn at every reset)."""
     n = 3
-    kw = {"scenario": SHORT}
+    kw = {"scenario": SHORT, **options}
     native = gymnasium.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kw)
     sync = gymnasium.make_vec(env_id, num_envs=n, vectorization_mode="sync", **kw)
     assert type(native).__name__ == "TrailerTrackingVectorEnv"

@@ -419,28 +419,19 @@ def test_an_actuator_error_changes_no_other_draw_and_none_is_no_error():
     np.testing.assert_array_equal(runs["without"][0], runs["drawn"][0])
     np.testing.assert_array_equal(runs["without"][1], runs["none"][1])
     assert 0.8 <= runs["drawn"][2]["actuator"]["speed_scale"] <= 1.2
+    env = v2(scenario=SHORT, actuator_error={**ACTUATOR, "lag_s": (0.1, 0.1)})
+    logs = []
+    for _ in range(2):  # the same seed and actions twice: the lag starts at rest in every episode
+        env.reset(seed=5)
+        for _ in range(10):
+            env.step(np.array([-1.0, 1.0], np.float32))
+        logs.append(env.current.loop.data[: env.current.loop.rows].copy())
+    np.testing.assert_array_equal(*logs)
     draws = set()
     env = v2(scenario=SHORT, actuator_error={"lag_s": (0.0, 0.3)})
     for seed in range(5):
         draws.add(env.reset(seed=seed)[1]["actuator"]["lag_s"])
     assert len(draws) == 5 and all(0.0 <= d <= 0.3 for d in draws)
-
-
-def test_the_vector_env_draws_and_applies_the_actuator_error_as_the_single_env_does():
-    kwargs = {"scenario": SHORT, "action_repeat": 5, "actuator_error": {**ACTUATOR, "lag_s": (0.0, 0.2)}}
-    vec = gymnasium.make_vec(ID, num_envs=2, vectorization_mode="vector_entry_point", **kwargs)
-    single = [gymnasium.make(ID, **kwargs) for _ in range(2)]
-    obs, _ = vec.reset(seed=3)
-    for i, env in enumerate(single):
-        np.testing.assert_array_equal(env.reset(seed=3 + i)[0], obs[i])
-    rng = np.random.default_rng(2)
-    for _ in range(20):
-        actions = rng.uniform(-1, 1, (2, 2)).astype(np.float32)
-        obs, rewards, *_ = vec.step(actions)
-        for i, env in enumerate(single):
-            o, r, *_ = env.step(actions[i])
-            np.testing.assert_array_equal(o, obs[i])
-            assert r == rewards[i]
 
 
 @pytest.mark.parametrize(
@@ -449,11 +440,19 @@ def test_the_vector_env_draws_and_applies_the_actuator_error_as_the_single_env_d
         ({"engine": "physics", "actuator_error": {"lag_s": (0.0, 0.1)}}, "kinematic engine's alone"),
         ({"actuator_error": {"slip": (0.0, 0.1)}}, "unknown key 'slip'"),
         ({"actuator_error": {"speed_scale": (1.1, 0.9)}}, r"actuator_error.speed_scale: .*low <= high"),
-        ({"actuator_error": {"speed_scale": (0.0, 1.0)}}, "above 0"),
-        ({"actuator_error": {"lag_s": (-0.1, 0.1)}}, "at least 0"),
-        ({"actuator_error": {"yaw_rate_bias_radps": (0.0, math.inf)}}, "finite"),
+        ({"actuator_error": {"speed_scale": (0.0, 1.0)}}, r"within \(0, 10\]"),
+        ({"actuator_error": {"lag_s": (-0.1, 0.1)}}, r"within \[0, 10\]"),
+        ({"actuator_error": {"yaw_rate_bias_radps": (0.0, math.inf)}}, "within"),
+        ({"actuator_error": {"yaw_rate_bias_radps": (math.nan, 0.0)}}, "within"),
         ({"actuator_error": {"lag_s": 0.1}}, "actuator_error.lag_s"),
         ({"actuator_error": [("lag_s", (0, 1))]}, "a mapping"),
+        ({"actuator_error": {"lag_s": "02"}}, "two numbers"),
+        ({"actuator_error": {"lag_s": {0: 1, 1: 2}}}, "two numbers"),
+        ({"actuator_error": {"lag_s": (False, True)}}, "two numbers"),
+        ({"actuator_error": {"lag_s": (0, 0.1, 0.2)}}, "two numbers"),
+        ({"actuator_error": {"lag_s": (0, 10**400)}}, r"within \[0, 10\]"),
+        ({"actuator_error": {"yaw_rate_bias_radps": (-1.7e308, 1.7e308)}}, "within"),
+        ({"actuator_error": {"speed_scale": (1.0, 1e300)}}, r"within \(0, 10\]"),
     ],
 )
 def test_bad_actuator_errors_are_refused(kwargs, message):

@@ -2,10 +2,10 @@
 observation, and the same for N kinematic worlds in one call.
 
 One world is a :class:`~trailersim.engines.loop.Packed` (the loop's faces), the kinematic plant's
-arrays, its world face and its actuator error (:func:`actuated`). An agent step holds the agent's command for ``repeat`` control periods
-(the safety layer limits each), observing after every period exactly as ``trailersim run`` does;
-when the last period reaches the scenario's end, the final row is logged in the same call, so no
-step of the agent is a step in which time does not pass.
+arrays, its world face and its actuator error (:func:`actuated`). An agent step holds the agent's
+command for ``repeat`` control periods (the safety layer limits each), observing after every period
+exactly as ``trailersim run`` does; when the last period reaches the scenario's end, the final row is
+logged in the same call, so no step of the agent is a step in which time does not pass.
 """
 
 from __future__ import annotations
@@ -115,8 +115,10 @@ def command_of(ref, entries, a_v, a_w, mode, gain_v, gain_w):
 @njit(cache=True, inline="always")
 def actuated(actuator, v0, w0):
     """The speed and yaw rate the plant realises for the command ``(v0, ω0)`` of a period under
-    ``actuator`` (:data:`ACT_SPEED` .. :data:`ACT_W`; empty: exactly the command). The lag's state moves to
-    the realised values."""
+    ``actuator`` (:data:`ACT_SPEED` .. :data:`ACT_W`; empty: exactly the command), held over the period:
+    the command scaled, the drift added (at rest too), then a discrete first-order lag,
+    ``r_k = r_{k−1} + α (u_k − r_{k−1})`` with ``α = 1 − exp(−period / lag)``. The lag's state moves to the
+    realised values."""
     if actuator.shape[0] == 0:
         return v0, w0
     v = v0 * actuator[ACT_SPEED]

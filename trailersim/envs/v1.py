@@ -106,12 +106,15 @@ step moves time like every other; ``info`` has ``t``, ``status``, ``reason``, ``
 now, from ``reset`` on), ``reward_terms`` and ``periods``.
 
 **Actuator error** (``actuator_error``, the kinematic engine's alone): the plant realises another motion
-than the command the loop applies and logs, as a body's drive does, drawn uniformly per episode from
-ranges (:data:`ACTUATOR_KEYS`; a key left out has no error): ``speed_scale`` and ``yaw_rate_scale``, the
-realised speed and yaw rate over the commanded ones; ``yaw_rate_bias_radps``, a yaw rate added (a drift);
-``lag_s``, the time constant of a first-order lag from the command to the realised motion (0: none). It is
-domain randomisation for a policy trained on paper that must hold on a body: the controller's view and
-the reward are unchanged, the true motion differs. The draw is in ``info["actuator"]`` at ``reset``.
+than the command the loop applies and logs, as a servo that tracks its command imperfectly does, drawn
+uniformly per episode from ranges (:data:`ACTUATOR_KEYS`; a key left out has no error):
+``speed_scale`` and ``yaw_rate_scale``, the realised speed and yaw rate over the commanded ones;
+``yaw_rate_bias_radps``, a yaw rate added (a drift, at rest too); ``lag_s``, the time constant of a
+discrete first-order lag from the command to the realised motion (0: none;
+:func:`~trailersim.envs.kernels.actuated`). The wheels, and so the encoders, turn with the realised
+motion: it is a tracking error of the drive, not a slip. It is domain randomisation for a policy trained
+on paper that must hold on a body: the controller's view and the reward are unchanged, the true motion
+differs. The single environment's reset has the draw in ``info["actuator"]``.
 
 ``reset(seed=..., options=...)``: ``options`` may hold ``start`` (ranges, as the argument),
 ``scenario`` (one to use, or an index into ``scenarios``), ``overrides`` (dotted scenario keys, for
@@ -126,6 +129,7 @@ import json
 import logging
 import math
 from collections.abc import Callable, Mapping, Sequence
+from numbers import Real
 from pathlib import Path
 from typing import Any
 
@@ -170,12 +174,13 @@ DEFAULT_START: dict[str, tuple[float, float]] = {  # drawn uniformly at every re
     "hitch_rad": (-0.1, 0.1),
 }
 START_KEYS = {"lateral_offset_m", "heading_offset_rad", "hitch_rad"}
-# ``actuator_error``'s keys: each one's value with no error, and the least its range may reach
-ACTUATOR_KEYS: dict[str, tuple[float, float]] = {
-    "speed_scale": (1.0, 0.0),  # above 0
-    "yaw_rate_scale": (1.0, 0.0),  # above 0
-    "yaw_rate_bias_radps": (0.0, -math.inf),
-    "lag_s": (0.0, 0.0),  # 0 or more
+# ``actuator_error``'s keys: each one's value with no error, and the open or closed interval its range
+# must lie in
+ACTUATOR_KEYS: dict[str, tuple[float, float, float, bool]] = {  # (none, least, most, least excluded)
+    "speed_scale": (1.0, 0.0, 10.0, True),
+    "yaw_rate_scale": (1.0, 0.0, 10.0, True),
+    "yaw_rate_bias_radps": (0.0, -10.0, 10.0, False),
+    "lag_s": (0.0, 0.0, 10.0, False),
 }
 DEFAULT_REPEAT = 10
 RESET_OPTIONS = {"scenario", "overrides", "start"}  # what reset(options=...) reads
@@ -266,6 +271,8 @@ class Episode:
     def __init__(self, sc: Scenario, loop: ClosedLoop, actuator: np.ndarray = NO_ACTUATOR_ERROR) -> None:
         self.sc, self.loop = sc, loop
         self.kinematic = isinstance(loop.plant, KinematicPlant) and loop.compiled()
+        if actuator.dtype != np.float64 or actuator.shape not in ((0,), (ACTUATOR_WIDTH,)):
+            raise ValueError(f"an actuator error is {ACTUATOR_WIDTH} or no float64 values, got {actuator!r}")
         self.actuator = actuator  # the kernels' actuator error (empty: none)
 
     def kernel_args(self) -> tuple:
@@ -521,7 +528,7 @@ class TrailerTrackingV1Env(TrailerEnvBase):
             return {}
         if not isinstance(ranges, Mapping):
             raise ValueError(f"actuator_error: expected a mapping of ranges, got {ranges!r}")
-        if self.engine is not Engine.KINEMATIC:
+        if ranges and self.engine is not Engine.KINEMATIC:
             raise ValueError(
                 "actuator_error: the kinematic engine's alone (the physics engine's body has its own drive)"
             )
@@ -531,36 +538,37 @@ class TrailerTrackingV1Env(TrailerEnvBase):
                 raise ValueError(
                     f"actuator_error: unknown key {key!r} (expected {', '.join(sorted(ACTUATOR_KEYS))})"
                 )
-            least = ACTUATOR_KEYS[key][1]
+            _, least, most, excluded = ACTUATOR_KEYS[key]
+            pair = (
+                isinstance(span, Sequence)
+                and not isinstance(span, str | bytes)
+                and len(span) == 2
+                and all(isinstance(x, Real) and not isinstance(x, bool) for x in span)
+            )
             try:
-                lo, hi = (float(x) for x in span)
-            except (TypeError, ValueError):
+                lo, hi = (float(span[0]), float(span[1])) if pair else (math.nan, math.nan)
+            except OverflowError:  # an integer beyond a float
                 lo = hi = math.nan
-            strict = key.endswith("_scale")
-            if not (
-                math.isfinite(lo)
-                and math.isfinite(hi)
-                and lo <= hi
-                and (lo > least if strict else lo >= least)
-            ):
-                bound = f"{'above' if strict else 'at least'} {least:g}, " if math.isfinite(least) else ""
+            inside = (lo > least if excluded else lo >= least) and hi <= most
+            if not (lo <= hi and inside):  # NaN fails every comparison
                 raise ValueError(
-                    f"actuator_error.{key}: expected a range (low, high) of finite numbers with low <= high, "
-                    f"{bound}got {span!r}"
+                    f"actuator_error.{key}: expected a range (low, high) of two numbers with low <= high, "
+                    f"within {'(' if excluded else '['}{least:g}, {most:g}], got {span!r}"
                 )
             out[key] = (lo, hi)
         return out
 
     def _draw_actuator(self, period_s: float) -> tuple[np.ndarray, dict[str, float]]:
         """An episode's actuator error (the kernels' array) and its draw; none without ``actuator_error``.
-        Drawn after the seed and the start, so that a reset's other draws are the same with or without."""
+        Drawn after the seed and the start, so that a seeded reset's start is the same with or without it
+        (later resets follow the generator on, and differ)."""
         if not self.actuator_error:
             return NO_ACTUATOR_ERROR, {}
         drawn = {
             key: float(self.np_random.uniform(*self.actuator_error[key]))
             if key in self.actuator_error
             else none
-            for key, (none, _) in ACTUATOR_KEYS.items()
+            for key, (none, *_) in ACTUATOR_KEYS.items()
         }
         out = np.zeros(ACTUATOR_WIDTH)
         out[ACT_SPEED], out[ACT_YAW] = drawn["speed_scale"], drawn["yaw_rate_scale"]
@@ -617,19 +625,19 @@ class TrailerTrackingV1Env(TrailerEnvBase):
             **self._draw_start(start, base.vehicle.trailers),
         }
         sc = self._load(source, overrides)
-        if key is None or key != self._shaped_for:  # another train, path or limits than the last episode's
-            self._shape_of(sc, profile)
-            self._shaped_for = key
-        self.scenario = sc
         loop = make_loop(sc, self.engine, profile=profile, plant=self._physics_plant(sc))
-        loop.observe()
         actuator, drawn = self._draw_actuator(sc.controller.period_s)
         episode = Episode(sc, loop, actuator)
-        if self.actuator_error and not episode.kinematic:
+        if self.actuator_error and not episode.kinematic:  # refused before the environment changes
             raise ValueError(
                 "actuator_error: needs the compiled kinematic loop (this scenario's controller or "
                 "estimators run in Python)"
             )
+        if key is None or key != self._shaped_for:  # another train, path or limits than the last episode's
+            self._shape_of(sc, profile)
+            self._shaped_for = key
+        self.scenario = sc
+        loop.observe()
         self.current = episode
         self.episode += 1
         self._last_cmd = (0.0, 0.0)
