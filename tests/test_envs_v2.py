@@ -458,3 +458,11 @@ def test_an_actuator_error_changes_no_other_draw_and_none_is_no_error():
 def test_bad_actuator_errors_are_refused(kwargs, message):
     with pytest.raises(ValueError, match=message):
         TrailerTrackingV1Env(scenario=SHORT, **kwargs)
+
+
+@pytest.mark.parametrize(
+    "span", ["02", (0.0, 0.1, 0.2), (0.1, -0.1), (math.nan, 0.0), (True, True), (0, 10**400)]
+)
+def test_bad_start_ranges_are_refused(span):
+    with pytest.raises(ValueError, match=r"start\.lateral_offset_m: expected a range"):
+        TrailerTrackingV1Env(scenario=SHORT, start={"lateral_offset_m": span})

@@ -193,6 +193,21 @@ MAX_EPISODE_STEPS = 600  # the default scenario's 60 s at 10 periods of 10 ms pe
 BOUNDS = {"hitch": 1.5, "error": 1.5, "heading": 1.0, "ahead": 1.5, "command": 1.0}
 
 
+def _range_of(span: Any) -> tuple[float, float]:
+    """A range's ``(low, high)`` as floats, or NaNs where ``span`` is not two real numbers (a string, a
+    mapping, booleans, an integer beyond a float), so that the caller's check refuses it."""
+    pair = (
+        isinstance(span, Sequence)
+        and not isinstance(span, str | bytes)
+        and len(span) == 2
+        and all(isinstance(x, Real) and not isinstance(x, bool) for x in span)
+    )
+    try:
+        return (float(span[0]), float(span[1])) if pair else (math.nan, math.nan)
+    except OverflowError:
+        return math.nan, math.nan
+
+
 def _scenario_source(scenario: str | Path | Mapping[str, Any] | None) -> tuple[dict, str, Path, str]:
     if scenario is None:
         return dict(DEFAULT_SCENARIO), "<default scenario>", Path("."), "line_one_trailer"
@@ -519,9 +534,12 @@ class TrailerTrackingV1Env(TrailerEnvBase):
         for key, span in start.items():
             if key not in START_KEYS:
                 raise ValueError(f"start: unknown key {key!r} (expected {', '.join(sorted(START_KEYS))})")
-            lo, hi = span
+            lo, hi = _range_of(span)
             if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
-                raise ValueError(f"start.{key}: expected a range (low, high) with low <= high, got {span!r}")
+                raise ValueError(
+                    f"start.{key}: expected a range (low, high) of two finite numbers with low <= high, got "
+                    f"{span!r}"
+                )
 
     def _checked_actuator_error(self, ranges: Mapping[str, Any] | None) -> dict[str, tuple[float, float]]:
         if ranges is None:
@@ -539,16 +557,7 @@ class TrailerTrackingV1Env(TrailerEnvBase):
                     f"actuator_error: unknown key {key!r} (expected {', '.join(sorted(ACTUATOR_KEYS))})"
                 )
             _, least, most, excluded = ACTUATOR_KEYS[key]
-            pair = (
-                isinstance(span, Sequence)
-                and not isinstance(span, str | bytes)
-                and len(span) == 2
-                and all(isinstance(x, Real) and not isinstance(x, bool) for x in span)
-            )
-            try:
-                lo, hi = (float(span[0]), float(span[1])) if pair else (math.nan, math.nan)
-            except OverflowError:  # an integer beyond a float
-                lo = hi = math.nan
+            lo, hi = _range_of(span)
             inside = (lo > least if excluded else lo >= least) and hi <= most
             if not (lo <= hi and inside):  # NaN fails every comparison
                 raise ValueError(
