@@ -196,6 +196,8 @@ BOUNDS = {"hitch": 1.5, "error": 1.5, "heading": 1.0, "ahead": 1.5, "command": 1
 def _range_of(span: Any) -> tuple[float, float]:
     """A range's ``(low, high)`` as floats, or NaNs where ``span`` is not two real numbers (a string, a
     mapping, booleans, an integer beyond a float), so that the caller's check refuses it."""
+    if isinstance(span, np.ndarray) and span.ndim == 1:
+        span = span.tolist()
     pair = (
         isinstance(span, Sequence)
         and not isinstance(span, str | bytes)
