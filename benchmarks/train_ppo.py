@@ -127,7 +127,7 @@ def actuator_error_of(text: str) -> dict:
         raise argparse.ArgumentTypeError(
             f"expected {' or '.join(ACTUATOR_PRESETS)} or a JSON mapping of ranges, got {text!r}"
         )
-    return {k: tuple(v) if isinstance(v, list) else v for k, v in value.items()}
+    return value  # the environment checks the ranges
 
 
 def sensor_curriculum(trailers: int, share: float):

@@ -131,7 +131,7 @@ import math
 from collections.abc import Callable, Mapping, Sequence
 from numbers import Real
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from gymnasium import spaces
@@ -174,13 +174,22 @@ DEFAULT_START: dict[str, tuple[float, float]] = {  # drawn uniformly at every re
     "hitch_rad": (-0.1, 0.1),
 }
 START_KEYS = {"lateral_offset_m", "heading_offset_rad", "hitch_rad"}
-# ``actuator_error``'s keys: each one's value with no error, and the open or closed interval its range
-# must lie in
-ACTUATOR_KEYS: dict[str, tuple[float, float, float, bool]] = {  # (none, least, most, least excluded)
-    "speed_scale": (1.0, 0.0, 10.0, True),
-    "yaw_rate_scale": (1.0, 0.0, 10.0, True),
-    "yaw_rate_bias_radps": (0.0, -10.0, 10.0, False),
-    "lag_s": (0.0, 0.0, 10.0, False),
+
+
+class ActuatorKey(NamedTuple):
+    """An ``actuator_error`` key: its value with no error, and the interval its range must lie in."""
+
+    none: float
+    least: float
+    most: float
+    least_excluded: bool
+
+
+ACTUATOR_KEYS = {
+    "speed_scale": ActuatorKey(1.0, 0.0, 10.0, least_excluded=True),
+    "yaw_rate_scale": ActuatorKey(1.0, 0.0, 10.0, least_excluded=True),
+    "yaw_rate_bias_radps": ActuatorKey(0.0, -10.0, 10.0, least_excluded=False),
+    "lag_s": ActuatorKey(0.0, 0.0, 10.0, least_excluded=False),
 }
 DEFAULT_REPEAT = 10
 RESET_OPTIONS = {"scenario", "overrides", "start"}  # what reset(options=...) reads
@@ -558,13 +567,13 @@ class TrailerTrackingV1Env(TrailerEnvBase):
                 raise ValueError(
                     f"actuator_error: unknown key {key!r} (expected {', '.join(sorted(ACTUATOR_KEYS))})"
                 )
-            _, least, most, excluded = ACTUATOR_KEYS[key]
+            b = ACTUATOR_KEYS[key]
             lo, hi = _range_of(span)
-            inside = (lo > least if excluded else lo >= least) and hi <= most
+            inside = (lo > b.least if b.least_excluded else lo >= b.least) and hi <= b.most
             if not (lo <= hi and inside):  # NaN fails every comparison
                 raise ValueError(
                     f"actuator_error.{key}: expected a range (low, high) of two numbers with low <= high, "
-                    f"within {'(' if excluded else '['}{least:g}, {most:g}], got {span!r}"
+                    f"within {'(' if b.least_excluded else '['}{b.least:g}, {b.most:g}], got {span!r}"
                 )
             out[key] = (lo, hi)
         return out
@@ -575,11 +584,10 @@ class TrailerTrackingV1Env(TrailerEnvBase):
         (later resets follow the generator on, and differ)."""
         if not self.actuator_error:
             return NO_ACTUATOR_ERROR, {}
+        ranges = self.actuator_error
         drawn = {
-            key: float(self.np_random.uniform(*self.actuator_error[key]))
-            if key in self.actuator_error
-            else none
-            for key, (none, *_) in ACTUATOR_KEYS.items()
+            key: float(self.np_random.uniform(*ranges[key])) if key in ranges else b.none
+            for key, b in ACTUATOR_KEYS.items()
         }
         out = np.zeros(ACTUATOR_WIDTH)
         out[ACT_SPEED], out[ACT_YAW] = drawn["speed_scale"], drawn["yaw_rate_scale"]
